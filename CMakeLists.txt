@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.22)
+project(vdtm VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VDTM_BUILD_TESTS "Build the test suite" ON)
+option(VDTM_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(VDTM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VDTM_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(VDTM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(glm CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(OpenImageIO CONFIG REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+find_package(Ceres REQUIRED)
+find_package(Threads REQUIRED)
+
+include(cmake/vdtm_module.cmake)
+
+# Modules, in dependency order (core -> geometry -> scene -> importers -> ... -> cli).
+# Each folder is one static library vdtm_<name>; *_test.cc files beside the code become tests.
+vdtm_module(core      DIR src/core      DEPS glm::glm TBB::tbb Threads::Threads)
+vdtm_module(geometry  DIR src/geometry  DEPS vdtm_core)
+vdtm_module(scene     DIR src/scene     DEPS vdtm_geometry)
+vdtm_module(colmap    DIR importers/colmap DEPS vdtm_scene)
+vdtm_module(meshio    DIR importers/mesh   DEPS vdtm_geometry)
+vdtm_module(importers DIR importers     DEPS vdtm_colmap vdtm_meshio OpenImageIO::OpenImageIO)
+vdtm_module(render    DIR src/render    DEPS vdtm_importers opencv_core opencv_imgproc opencv_calib3d)
+vdtm_module(synth     DIR src/synth     DEPS vdtm_render)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_synth CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(vdtm src/main.cc)
+target_link_libraries(vdtm PRIVATE vdtm_cli)
+
+if(VDTM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  vdtm_module_tests()
+  add_subdirectory(tests)
+endif()
+
+if(VDTM_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
+endif()
+
+if(VDTM_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,38 @@
+# vdtm_module(NAME DIR dir DEPS targets...): a static library vdtm_NAME from dir/*.cc (tests,
+# fuzz targets and benchmarks excluded), and a test executable per dir/*_test.cc linking it.
+set(VDTM_MODULES "" CACHE INTERNAL "")
+
+function(vdtm_module name)
+  cmake_parse_arguments(ARG "" "DIR" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${ARG_DIR}/*.cc)
+  list(FILTER sources EXCLUDE REGEX "_(test|fuzz|bench)\\.cc$")
+  set(target vdtm_${name})
+  if(sources)
+    add_library(${target} STATIC ${sources})
+    target_include_directories(${target} PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+    target_link_libraries(${target} PUBLIC ${ARG_DEPS})
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+    target_link_libraries(${target} INTERFACE ${ARG_DEPS})
+  endif()
+  set(VDTM_MODULES ${VDTM_MODULES} "${name}|${ARG_DIR}" CACHE INTERNAL "")
+endfunction()
+
+function(vdtm_module_tests)
+  foreach(entry ${VDTM_MODULES})
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 name)
+    list(GET parts 1 dir)
+    file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*_test.cc)
+    foreach(test_source ${tests})
+      get_filename_component(test_name ${test_source} NAME_WE)
+      add_executable(${test_name} ${test_source})
+      target_link_libraries(${test_name} PRIVATE vdtm_${name} GTest::gtest GTest::gtest_main)
+      target_compile_definitions(${test_name} PRIVATE
+        VDTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VDTM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+      gtest_discover_tests(${test_name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                           DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+    endforeach()
+  endforeach()
+endfunction()

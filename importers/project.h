@@ -1,0 +1,66 @@
+// A vdtm PROJECT is a COLMAP workspace folder:
+//   images/            the photographs, named as in the model
+//   sparse/0/ | sparse/  the COLMAP model (.bin or .txt)
+//   masks/             optional, COLMAP's convention masks/<image name>.png, black = ignore
+//   proxy.ply | proxy.obj  the proxy mesh (optional for `info`, needed for rendering)
+// Each part can be overridden.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "geometry/mesh.h"
+#include "importers/colmap/colmap_io.h"
+#include "importers/mesh/mesh_io.h"
+#include "scene/reconstruction.h"
+
+namespace vdtm {
+
+struct ProjectOptions {
+  std::filesystem::path project_dir;
+  std::filesystem::path images_dir;  // empty: project_dir/images
+  std::filesystem::path sparse_dir;  // empty: project_dir/sparse/0, else project_dir/sparse
+  std::filesystem::path masks_dir;   // empty: project_dir/masks if it exists
+  std::filesystem::path mesh_path;   // empty: project_dir/proxy.ply, else proxy.obj, if present
+};
+
+struct ProjectPaths {
+  std::filesystem::path images_dir;
+  std::filesystem::path sparse_dir;
+  std::filesystem::path masks_dir;  // empty when the project has no masks
+  std::filesystem::path mesh_path;  // empty when the project has no mesh
+};
+
+// Throws InputError when a required part (images folder, model folder) is missing, or an
+// override names something that does not exist.
+ProjectPaths ResolveProjectPaths(const ProjectOptions& options);
+
+// Throws InputError when `name` is absolute or escapes `folder` through "..".
+std::filesystem::path ResolveInside(const std::filesystem::path& folder, const std::string& name,
+                                    const std::string& what_for_errors);
+
+struct Project {
+  ProjectPaths paths;
+  Reconstruction model;
+  ColmapFormat format = ColmapFormat::kText;
+  std::optional<TriangleMesh> mesh;  // nullopt when no mesh was found
+  MeshReadReport mesh_report;
+
+  std::filesystem::path ImagePath(const Image& image) const;
+  // Empty when the project has no masks folder or no mask for this image.
+  std::filesystem::path MaskPath(const Image& image) const;
+};
+
+// Loads the model and mesh (not the photographs). Image names are checked to stay inside the
+// images folder.
+Project LoadProject(const ProjectOptions& options);
+
+// Per-pixel validity of one photograph: 1 = usable, 0 = masked (mask file black, or the
+// photograph's pixel pure blue (0,0,255), the reserved colour of thesis §6.5.2; pure blue is
+// exactly (0, 0, 1) in sRGB and in linear light, so `photo_linear` is tested directly).
+FloatImage LoadValidity(const Project& project, const Image& image, const FloatImage& photo_linear);
+
+}  // namespace vdtm
