@@ -1,0 +1,32 @@
+// vdtm: view-dependent texture mapping from photographs and a COLMAP reconstruction.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vdtm: novel views and fly-arounds from photographs by view-dependent texture mapping"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "vdtm 0.1.0");
+
+  vdtm::cli::Runner runner;
+  vdtm::cli::RegisterInfo(app, &runner);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return runner ? runner() : 2;
+  } catch (const vdtm::InputError& e) {
+    std::fprintf(stderr, "vdtm: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vdtm: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,14 @@
+# Integration tests: every tests/*_test.cc links the whole library and may use the vdtm binary,
+# sample_project and ../shared/datasets.
+file(GLOB integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(test_source ${integration_tests})
+  get_filename_component(test_name ${test_source} NAME_WE)
+  add_executable(${test_name} ${test_source})
+  target_link_libraries(${test_name} PRIVATE vdtm_cli GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${test_name} PRIVATE
+    VDTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VDTM_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    VDTM_EXE="$<TARGET_FILE:vdtm>")
+  add_dependencies(${test_name} vdtm)
+  gtest_discover_tests(${test_name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
+endforeach()

@@ -1,0 +1,15 @@
+# Benchmarks print figures; none is a test. Each tests/bench/*_bench.cc is a Google Benchmark
+# executable linking the whole library. Run them with `cmake --build build --target bench`.
+find_package(benchmark REQUIRED)
+file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
+set(bench_targets "")
+foreach(bench_source ${benches})
+  get_filename_component(bench_name ${bench_source} NAME_WE)
+  add_executable(${bench_name} ${bench_source})
+  target_link_libraries(${bench_name} PRIVATE vdtm_cli benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${bench_name} PRIVATE VDTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  list(APPEND bench_targets ${bench_name})
+endforeach()
+if(bench_targets)
+  add_custom_target(bench DEPENDS ${bench_targets})
+endif()
