@@ -48,6 +48,7 @@ struct Project {
   ColmapFormat format = ColmapFormat::kText;
   std::optional<TriangleMesh> mesh;  // nullopt when no mesh was found
   MeshReadReport mesh_report;
+  std::vector<std::string> warnings;  // tolerated inconsistencies of the model
 
   std::filesystem::path ImagePath(const Image& image) const;
   // Empty when the project has no masks folder or no mask for this image.
@@ -57,6 +58,20 @@ struct Project {
 // Loads the model and mesh (not the photographs). Image names are checked to stay inside the
 // images folder.
 Project LoadProject(const ProjectOptions& options);
+
+// The state of one registered image's file on disk.
+struct ImageFileStatus {
+  enum class State { kOk, kMissing, kUnreadable, kWrongSize };
+  const Image* image = nullptr;
+  State state = State::kOk;
+  int width = 0;   // as found in the file (0 when missing/unreadable)
+  int height = 0;
+  std::string message;  // the InputError text for anything but kOk
+};
+
+// Opens the header of every registered image (not its pixels) and checks its size against the
+// camera. Order follows the model.
+std::vector<ImageFileStatus> CheckImageFiles(const Project& project);
 
 // Per-pixel validity of one photograph: 1 = usable, 0 = masked (mask file black, or the
 // photograph's pixel pure blue (0,0,255), the reserved colour of thesis §6.5.2; pure blue is

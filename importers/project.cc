@@ -1,0 +1,176 @@
+#include "importers/project.h"
+
+#include "importers/image_io.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool IsDir(const fs::path& path) {
+  std::error_code error;
+  return fs::is_directory(path, error);
+}
+
+bool IsFile(const fs::path& path) {
+  std::error_code error;
+  return fs::is_regular_file(path, error);
+}
+
+fs::path Override(const fs::path& given, const char* flag, bool want_dir) {
+  if ((want_dir && !IsDir(given)) || (!want_dir && !IsFile(given))) {
+    throw InputError(given.string(), std::string(flag) + " names " +
+                                         (want_dir ? "a folder" : "a file") +
+                                         " that does not exist");
+  }
+  return given;
+}
+
+}  // namespace
+
+ProjectPaths ResolveProjectPaths(const ProjectOptions& options) {
+  const fs::path& root = options.project_dir;
+  if (!root.empty() && !IsDir(root)) {
+    throw InputError(root.string(), "project folder not found; expected a COLMAP workspace "
+                                    "(images/, sparse/0/, optional masks/ and proxy.ply)");
+  }
+  ProjectPaths paths;
+  if (!options.images_dir.empty()) {
+    paths.images_dir = Override(options.images_dir, "--images", true);
+  } else {
+    paths.images_dir = root / "images";
+    if (!IsDir(paths.images_dir)) {
+      throw InputError(paths.images_dir.string(),
+                       "images folder not found; expected the photographs here (or --images DIR)");
+    }
+  }
+  if (!options.sparse_dir.empty()) {
+    paths.sparse_dir = Override(options.sparse_dir, "--sparse", true);
+  } else if (IsDir(root / "sparse" / "0")) {
+    paths.sparse_dir = root / "sparse" / "0";
+  } else if (IsDir(root / "sparse")) {
+    paths.sparse_dir = root / "sparse";
+  } else {
+    throw InputError((root / "sparse").string(),
+                     "COLMAP model not found; expected sparse/0/ or sparse/ (or --sparse DIR)");
+  }
+  if (!options.masks_dir.empty()) {
+    paths.masks_dir = Override(options.masks_dir, "--masks", true);
+  } else if (IsDir(root / "masks")) {
+    paths.masks_dir = root / "masks";
+  }
+  if (!options.mesh_path.empty()) {
+    paths.mesh_path = Override(options.mesh_path, "--mesh", false);
+  } else if (IsFile(root / "proxy.ply")) {
+    paths.mesh_path = root / "proxy.ply";
+  } else if (IsFile(root / "proxy.obj")) {
+    paths.mesh_path = root / "proxy.obj";
+  }
+  return paths;
+}
+
+fs::path ResolveInside(const fs::path& folder, const std::string& name,
+                       const std::string& what_for_errors) {
+  const fs::path relative(name);
+  if (name.empty() || relative.is_absolute() || relative.has_root_path()) {
+    throw InputError(what_for_errors,
+                     "'" + name + "' is not a relative path inside " + folder.string());
+  }
+  for (const auto& part : relative) {
+    if (part == "..") {
+      throw InputError(what_for_errors, "'" + name + "' escapes " + folder.string() +
+                                            " through '..'");
+    }
+  }
+  return folder / relative;
+}
+
+fs::path Project::ImagePath(const Image& image) const {
+  return ResolveInside(paths.images_dir, image.name, paths.sparse_dir.string());
+}
+
+fs::path Project::MaskPath(const Image& image) const {
+  if (paths.masks_dir.empty()) return {};
+  // COLMAP's convention: the mask of "a/b.jpg" is masks/a/b.jpg.png.
+  const fs::path mask = ResolveInside(paths.masks_dir, image.name + ".png", paths.sparse_dir.string());
+  return IsFile(mask) ? mask : fs::path();
+}
+
+Project LoadProject(const ProjectOptions& options) {
+  Project project;
+  project.paths = ResolveProjectPaths(options);
+  project.format = DetectColmapFormat(project.paths.sparse_dir);
+  project.model = ReadReconstruction(project.paths.sparse_dir, project.format, &project.warnings);
+  if (!project.paths.mesh_path.empty()) {
+    project.mesh = ReadMesh(project.paths.mesh_path, &project.mesh_report);
+  }
+  return project;
+}
+
+std::vector<ImageFileStatus> CheckImageFiles(const Project& project) {
+  std::vector<ImageFileStatus> statuses;
+  statuses.reserve(project.model.images.size());
+  for (const Image& image : project.model.images) {
+    ImageFileStatus status;
+    status.image = &image;
+    const fs::path path = project.ImagePath(image);
+    if (!IsFile(path)) {
+      status.state = ImageFileStatus::State::kMissing;
+      status.message = InputError(path.string(), "image file not found (registered in the model as '" +
+                                                     image.name + "')")
+                           .what();
+      statuses.push_back(std::move(status));
+      continue;
+    }
+    try {
+      const ImageHeader header = ReadImageHeader(path);
+      status.width = header.width;
+      status.height = header.height;
+    } catch (const InputError& e) {
+      status.state = ImageFileStatus::State::kUnreadable;
+      status.message = e.what();
+      statuses.push_back(std::move(status));
+      continue;
+    }
+    const Camera& camera = project.model.CameraOf(image);
+    if (static_cast<uint64_t>(status.width) != camera.width ||
+        static_cast<uint64_t>(status.height) != camera.height) {
+      status.state = ImageFileStatus::State::kWrongSize;
+      status.message = InputError(path.string(), "image is " + std::to_string(status.width) + "x" +
+                                                     std::to_string(status.height) +
+                                                     "; its camera " + std::to_string(camera.camera_id) +
+                                                     " expects " + std::to_string(camera.width) + "x" +
+                                                     std::to_string(camera.height))
+                           .what();
+    }
+    statuses.push_back(std::move(status));
+  }
+  return statuses;
+}
+
+FloatImage LoadValidity(const Project& project, const Image& image, const FloatImage& photo_linear) {
+  FloatImage validity(photo_linear.width, photo_linear.height, 1, 1.0f);
+  const fs::path mask_path = project.MaskPath(image);
+  if (!mask_path.empty()) {
+    const FloatImage mask = ReadImageRaw1(mask_path);
+    if (mask.width != photo_linear.width || mask.height != photo_linear.height) {
+      throw InputError(mask_path.string(),
+                       "mask is " + std::to_string(mask.width) + "x" + std::to_string(mask.height) +
+                           "; expected the photograph's size " + std::to_string(photo_linear.width) +
+                           "x" + std::to_string(photo_linear.height));
+    }
+    for (size_t i = 0; i < mask.data.size(); ++i) {
+      if (mask.data[i] < 0.5f) validity.data[i] = 0.0f;
+    }
+  }
+  if (photo_linear.channels >= 3) {
+    const size_t count = static_cast<size_t>(photo_linear.width) * photo_linear.height;
+    for (size_t i = 0; i < count; ++i) {
+      const float* rgb = &photo_linear.data[i * photo_linear.channels];
+      if (rgb[0] == 0.0f && rgb[1] == 0.0f && rgb[2] == 1.0f) validity.data[i] = 0.0f;
+    }
+  }
+  return validity;
+}
+
+}  // namespace vdtm
