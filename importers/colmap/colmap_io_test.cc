@@ -1,6 +1,7 @@
 #include "importers/colmap/colmap_io.h"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -9,6 +10,9 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "core/error.h"
 
 namespace vdtm {
 namespace {
@@ -354,19 +358,27 @@ std::string CamerasBinaryError(const std::string& bytes) {
 }
 
 TEST(ColmapIoErrors, TruncatedBinary) {
+  Reconstruction two;
+  two.cameras.push_back(Camera{1, CameraModelId::kSimplePinhole, 10, 10, {1, 2, 3}});
+  two.cameras.push_back(Camera{2, CameraModelId::kOpenCV, 10, 10, {1, 1, 2, 3, 0, 0, 0, 0}});
+  const std::string full = Write(two, ColmapFormat::kBinary).cameras;
+  ASSERT_EQ(full.size(), 144u);
+  EXPECT_EQ(CamerasBinaryError(full.substr(0, 130)),
+            "cameras.bin: byte 128: file ends inside camera parameter; expected 8 more bytes, 2 left");
   Reconstruction model = SyntheticModel(8);
-  const std::string full = Write(model, ColmapFormat::kBinary).cameras;
-  EXPECT_EQ(CamerasBinaryError(full.substr(0, 20)),
-            "cameras.bin: byte 16: file ends inside WIDTH; expected 8 more bytes, 4 left");
   EXPECT_EQ(CamerasBinaryError(full.substr(0, 5)),
             "cameras.bin: byte 0: file ends inside camera count; expected 8 more bytes, 5 left");
+  // Cutting into the last image's 2D points: its count no longer fits what follows.
+  const Image& last = model.images.back();
   const std::string images = Write(model, ColmapFormat::kBinary).images;
+  const size_t count_at = images.size() - last.points2D.size() * 24 - 8;
   EXPECT_EQ(ErrorOf([&] {
               std::istringstream in(images.substr(0, images.size() - 3));
               ReadImagesBinary(in, "images.bin");
             }),
-            "images.bin: byte " + std::to_string(images.size() - 8) +
-                ": file ends inside POINT3D_ID; expected 8 more bytes, 5 left");
+            "images.bin: byte " + std::to_string(count_at) + ": POINTS2D count is " +
+                std::to_string(last.points2D.size()) + ", but only " +
+                std::to_string(last.points2D.size() * 24 - 3) + " bytes follow (at least 24 per entry)");
 }
 
 TEST(ColmapIoErrors, CountLargerThanFile) {
