@@ -1,0 +1,74 @@
+// Scenes built in memory for the render module's tests and benchmarks: a box proxy, pinhole
+// cameras around it, and "photographs" rasterised with a procedural texture, so that no test
+// needs files.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/image.h"
+#include "geometry/mesh.h"
+#include "render/rasterizer.h"
+#include "render/view_geometry.h"
+
+namespace vdtm::testing {
+
+// An axis-aligned box, 12 triangles, counter-clockwise seen from outside.
+inline TriangleMesh MakeBox(const glm::dvec3& lo, const glm::dvec3& hi) {
+  TriangleMesh mesh;
+  for (int i = 0; i < 8; ++i) {
+    mesh.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  }
+  const uint32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    mesh.faces.push_back({q[0], q[1], q[2]});
+    mesh.faces.push_back({q[0], q[2], q[3]});
+  }
+  return mesh;
+}
+
+// A smooth, colourful, view-independent texture in linear light (period ~ `scale`).
+inline glm::vec3 ProceduralAlbedo(const glm::dvec3& p, double scale) {
+  const glm::dvec3 q = p / scale;
+  const double a = std::sin(2.1 * q.x + 0.7 * q.y) * std::cos(1.3 * q.z - 0.4 * q.x);
+  const double b = std::sin(1.7 * q.y - 1.1 * q.z + 0.3);
+  const double c = std::cos(2.3 * q.z + 0.9 * q.x - 0.5 * q.y);
+  return glm::vec3(0.45 + 0.35 * a, 0.45 + 0.35 * b, 0.45 + 0.35 * c);
+}
+
+// A "photograph" of the mesh with the procedural texture (RGB, linear), background `background`.
+// `shade` adds a view-dependent term so that view dependence matters: + spec * (n . h)^20.
+inline FloatImage RenderPhoto(const TriangleMesh& mesh, const PinholeIntrinsics& k,
+                              const Rigid3d& cam_from_world, double texture_scale,
+                              float specular = 0.0f, glm::vec3 background = glm::vec3(0.0f)) {
+  const LocalFrame frame = LocalFrameFor(mesh);
+  const LocalMesh local = LocalMesh::Make(mesh, frame);
+  const ViewCamera view = ViewCamera::Make(k, cam_from_world, frame);
+  const GBuffer g = Rasterize(local, view, GBufferContents::kFull);
+  FloatImage photo(k.width, k.height, 3);
+  const glm::vec3 light = glm::normalize(glm::vec3(0.3f, -0.8f, 0.5f));
+  for (int y = 0; y < k.height; ++y) {
+    for (int x = 0; x < k.width; ++x) {
+      const size_t i = g.Index(x, y);
+      glm::vec3 c = background;
+      if (g.Covered(i)) {
+        const glm::dvec3 p = glm::dvec3(g.position[i]) + frame.origin;
+        c = ProceduralAlbedo(p, texture_scale);
+        if (specular > 0.0f) {
+          glm::vec3 n = g.normal[i];
+          const glm::vec3 to_eye = glm::normalize(view.center - g.position[i]);
+          if (glm::dot(n, to_eye) < 0.0f) n = -n;
+          const glm::vec3 h = glm::normalize(to_eye + light);
+          c += glm::vec3(specular * std::pow(std::max(0.0f, glm::dot(n, h)), 20.0f));
+        }
+      }
+      for (int ch = 0; ch < 3; ++ch) photo.at(x, y, ch) = c[ch];
+    }
+  }
+  return photo;
+}
+
+}  // namespace vdtm::testing
