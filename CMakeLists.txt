@@ -20,6 +20,15 @@ if(VDTM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(VDTM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "VDTM_FUZZ needs clang (configure with CXX=clang++ CC=clang)")
+  endif()
+  # Libraries get coverage instrumentation; tests/fuzz adds the libFuzzer driver at link time.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(glm CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
@@ -46,8 +55,8 @@ vdtm_module(cli       DIR src/cli       DEPS vdtm_synth CLI11::CLI11 nlohmann_js
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)
 
+enable_testing()
 if(VDTM_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
   vdtm_module_tests()
