@@ -30,4 +30,8 @@ void WritePly(std::ostream& out, const TriangleMesh& mesh, PlyEncoding encoding)
 void WritePly(const std::filesystem::path& path, const TriangleMesh& mesh,
               PlyEncoding encoding = PlyEncoding::kBinaryLittleEndian);
 
+// Removes the faces for which IsDegenerateFace holds, keeping the order of the others; returns
+// how many were removed. The readers call it; proxy builders may too.
+size_t DropDegenerateFaces(TriangleMesh& mesh);
+
 }  // namespace vdtm

@@ -1,0 +1,36 @@
+// Format dispatch by extension, and the steps every mesh reader shares.
+#include "importers/mesh/mesh_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <fstream>
+
+#include "core/error.h"
+
+namespace vdtm {
+
+size_t DropDegenerateFaces(TriangleMesh& mesh) {
+  const auto degenerate = [&mesh](const std::array<uint32_t, 3>& face) {
+    return IsDegenerateFace(mesh, face);
+  };
+  const auto kept_end = std::remove_if(mesh.faces.begin(), mesh.faces.end(), degenerate);
+  const size_t dropped = static_cast<size_t>(mesh.faces.end() - kept_end);
+  mesh.faces.erase(kept_end, mesh.faces.end());
+  return dropped;
+}
+
+TriangleMesh ReadMesh(const std::filesystem::path& path, MeshReadReport* report) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const bool is_ply = extension == ".ply";
+  if (!is_ply && extension != ".obj") {
+    throw InputError(path.string(), "unknown mesh format '" + path.extension().string() +
+                                        "' (expected .ply or .obj)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "cannot open mesh file");
+  return is_ply ? ReadPly(in, path.string(), report) : ReadObj(in, path.string(), report);
+}
+
+}  // namespace vdtm
