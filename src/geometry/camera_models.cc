@@ -232,9 +232,11 @@ bool CamFromImageModel(CameraModelId model, const double* params, double x, doub
     return true;
   }
   if (model == CameraModelId::kFOV) {
-    // Closed-form inverse (COLMAP FOVCameraModel::Undistortion): with rd = |(xd, yd)|,
-    // r = tan(rd omega) / (2 tan(omega / 2)), i.e. (u, v) = (xd, yd) [tan(y) / y] / [tan(w) / w]
-    // with y = rd omega, w = omega / 2. Only rays with rd |omega| < pi/2 are in front.
+    // Closed-form inverse of the exact model (COLMAP FOVCameraModel::Undistortion): with
+    // rd = |(xd, yd)|, r = tan(rd omega) / (2 tan(omega / 2)), i.e. (u, v) = (xd, yd)
+    // [tan(y) / y] / [tan(w) / w] with y = rd omega, w = omega / 2. Only rays with
+    // rd |omega| < pi/2 are in front. Newton then polishes it to the projection as implemented
+    // (which differs inside COLMAP's small-omega band).
     const double omega = params[4];
     const double y2 = (xd * xd + yd * yd) * omega * omega;
     constexpr double kHalfPi = std::numbers::pi / 2.0;

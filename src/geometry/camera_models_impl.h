@@ -12,13 +12,18 @@
 // u * theta_d / r. We call the plane the polynomial acts on the "distortion plane": (u, v) for the
 // perspective models, (a, b) for the fisheye models.
 //
-// Small-argument limits: COLMAP switches to the identity when r < DBL_EPSILON (fisheye) and to
-// second-order Taylor series when omega^2 < 1e-4 or r^2 < 1e-4 (FOV). Here atan(x)/x and tan(x)/x
-// switch to Taylor series that are exact to double precision (truncation error < 2e-17) below
-// x^2 = 1e-4, so the map has no division by zero, no jump at the switch and finite Jet
-// derivatives at r = 0. Outside those bands the formulas are COLMAP's term for term. Inside
-// COLMAP's FOV bands COLMAP's own truncated series differ from the exact model by up to about
-// (2 r tan(omega / 2))^4 / 5 relative (~1e-8 for omega ~ 1, r = 0.01): far below a pixel.
+// Small-argument limits. Fisheye: COLMAP switches to the identity when r < DBL_EPSILON; here
+// theta / r = atan(r) / r switches to its Taylor series below r^2 = 1e-4 (exact to double
+// precision, truncation error < 2e-17), so the map is the same to rounding, has no division by
+// zero and keeps finite Jet derivatives at r = 0. FOV: for omega^2 < 1e-4 COLMAP uses the series
+// 1 - omega^2/12 + omega^2 r^2/3, and we keep it verbatim so that projections match the model
+// COLMAP fitted (note: that is the series of the *inverse* factor; the exact factor is
+// 1 + omega^2/12 - omega^2 r^2/3, so inside this band COLMAP's model differs from Devernay &
+// Faugeras' by omega^2 (2 r^2/3 - 1/6) relative, < 5e-5). For r^2 < 1e-4 COLMAP switches to a
+// second-order series in r that jumps at the switch by up to ~(2 r tan(omega/2))^4 / 5 relative
+// (~2e-9 for omega = 0.9, ~3e-6 for omega = 2.5); a jump would leave a ring of pixels without a
+// ray, so there we use the exact formula with series for atan(x)/x and tan(x)/x that are exact to
+// double precision. Everywhere else the formulas are COLMAP's term for term.
 #pragma once
 
 #include <cmath>
@@ -154,12 +159,18 @@ bool DistortOnPlaneT(CameraModelId model, const T* params, const T& a, const T& 
       // COLMAP FOVCameraModel::Distortion (Devernay & Faugeras 2001, "Straight lines have to be
       // straight"): (xd, yd) = (u, v) atan(2 r tan(omega / 2)) / (r omega), written as
       // [atan(x) / x] [tan(omega / 2) / (omega / 2)] with x = 2 r tan(omega / 2), which has the
-      // limits 1 as r -> 0 and omega -> 0 built in.
+      // r -> 0 limit built in.
       const T omega = k[0];
-      const T tan_half_omega = tan(omega / T(2));
-      const T x2 = T(4) * r2 * tan_half_omega * tan_half_omega;
-      const T factor =
-          internal::AtanOverX(x2) * internal::TanOverX(omega * omega / T(4));
+      const T omega2 = omega * omega;
+      T factor;
+      if (omega2 < T(1e-4)) {
+        // COLMAP 3.8's small-omega branch, verbatim (see the file comment).
+        factor = (omega2 * r2) / T(3) - omega2 / T(12) + T(1);
+      } else {
+        const T tan_half_omega = tan(omega / T(2));
+        const T x2 = T(4) * r2 * tan_half_omega * tan_half_omega;
+        factor = internal::AtanOverX(x2) * internal::TanOverX(omega2 / T(4));
+      }
       *xd = a * factor;
       *yd = b * factor;
       return true;

@@ -52,7 +52,8 @@ std::vector<Camera> ModerateCameras() {
 std::string Name(const Camera& camera) { return std::string(GetCameraModel(camera.model).name); }
 
 // Independent, literal transcription of COLMAP 3.8's WorldToImage for each model, for
-// comparison only (FOV uses the exact formula, not COLMAP's small-argument bands).
+// comparison only (FOV: COLMAP's omega^2 < 1e-4 series, elsewhere the exact formula rather than
+// COLMAP's r^2 < 1e-4 series).
 glm::dvec2 ReferenceProject(const Camera& camera, const glm::dvec3& p) {
   const std::vector<double>& q = camera.params;
   const double u = p.x / p.z;
@@ -104,8 +105,13 @@ glm::dvec2 ReferenceProject(const Camera& camera, const glm::dvec3& p) {
     case M::kFOV: {
       const double w = k[0];
       double factor = 1.0;
-      if (r > 0 && w != 0) factor = std::atan(2 * r * std::tan(w / 2)) / (r * w);
-      if (r == 0 && w != 0) factor = 2 * std::tan(w / 2) / w;
+      if (w * w < 1e-4) {
+        factor = w * w * r2 / 3 - w * w / 12 + 1;
+      } else if (r > 0) {
+        factor = std::atan(2 * r * std::tan(w / 2)) / (r * w);
+      } else {
+        factor = 2 * std::tan(w / 2) / w;
+      }
       xd = u * factor;
       yd = v * factor;
       break;
@@ -293,17 +299,38 @@ TEST(CameraModels, SmallRadiusLimitIsContinuousAndExact) {
 }
 
 TEST(CameraModels, FovLimitsOmegaToZero) {
-  // omega = 0 is the pinhole; small omega (inside COLMAP's omega^2 < 1e-4 band) stays close to
-  // the exact formula.
+  // omega = 0 is the pinhole; for omega^2 < 1e-4 COLMAP's series 1 - omega^2/12 + omega^2 r^2/3.
   const Camera pinhole = MakeCamera(M::kPinhole, {400, 410, 320, 240});
   const glm::dvec3 p(0.3, -0.2, 1.0);
   const glm::dvec2 expected = *pinhole.ImageFromCam(p);
   ExpectPixel(MakeCamera(M::kFOV, {400, 410, 320, 240, 0.0}), p, expected.x, expected.y, 1e-12);
+  // omega = 0.005, r^2 = 0.13: factor = 1 + 2.5e-5 (0.13/3 - 1/12) = 1 - 2.5e-5 * 0.04
+  // = 0.999999; x = 120 * 0.999999 + 320 = 439.99988, y = -82 * 0.999999 + 240 = 158.000082.
+  ExpectPixel(MakeCamera(M::kFOV, {400, 410, 320, 240, 0.005}), p, 439.99988, 158.000082, 1e-9);
   for (const double omega : {1e-9, 1e-4, 5e-3, 0.0099, 0.0101, 0.5, 2.0}) {
     const Camera fov = MakeCamera(M::kFOV, {400, 410, 320, 240, omega});
     const glm::dvec2 ref = ReferenceProject(fov, p);
     ExpectPixel(fov, p, ref.x, ref.y, 1e-10);
     EXPECT_TRUE(RoundTrip(fov, ref));
+  }
+}
+
+TEST(CameraModels, FovSmallRadiusMatchesColmapSeriesToItsTruncationError) {
+  // COLMAP's r^2 < 1e-4 series -2 t (4 r^2 t^2 - 3) / (3 omega), t = tan(omega / 2), against the
+  // exact model used here: they differ by about (2 r t)^4 / 5 relative.
+  for (const double omega : {0.9, 2.5}) {
+    const double t = std::tan(omega / 2);
+    for (const double r : {1e-6, 1e-3, 0.00999}) {
+      const double params[5] = {400, 400, 320, 240, omega};
+      const double colmap_factor = -2 * t * (4 * r * r * t * t - 3) / (3 * omega);
+      double xd = 0.0;
+      double yd = 0.0;
+      ASSERT_TRUE(DistortOnPlaneT(M::kFOV, params, r, 0.0, &xd, &yd));
+      const double factor = xd / r;
+      const double x4 = std::pow(2 * r * t, 4);
+      EXPECT_NEAR(factor, colmap_factor, 0.25 * x4 * colmap_factor + 1e-14) << omega << " " << r;
+      EXPECT_GT(std::abs(factor - colmap_factor), 0.15 * x4 * colmap_factor - 1e-14);
+    }
   }
 }
 
