@@ -18,20 +18,48 @@ std::vector<CameraModelInfo> MakeModelTable() {
       {CameraModelId::kPinhole, "PINHOLE", 4, "fx, fy, cx, cy", {0, 1}, {2, 3}, {}},
       {CameraModelId::kSimpleRadial, "SIMPLE_RADIAL", 4, "f, cx, cy, k", {0}, {1, 2}, {3}},
       {CameraModelId::kRadial, "RADIAL", 5, "f, cx, cy, k1, k2", {0}, {1, 2}, {3, 4}},
-      {CameraModelId::kOpenCV, "OPENCV", 8, "fx, fy, cx, cy, k1, k2, p1, p2", {0, 1}, {2, 3},
+      {CameraModelId::kOpenCV,
+       "OPENCV",
+       8,
+       "fx, fy, cx, cy, k1, k2, p1, p2",
+       {0, 1},
+       {2, 3},
        {4, 5, 6, 7}},
-      {CameraModelId::kOpenCVFisheye, "OPENCV_FISHEYE", 8, "fx, fy, cx, cy, k1, k2, k3, k4",
-       {0, 1}, {2, 3}, {4, 5, 6, 7}},
-      {CameraModelId::kFullOpenCV, "FULL_OPENCV", 12,
-       "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6", {0, 1}, {2, 3},
+      {CameraModelId::kOpenCVFisheye,
+       "OPENCV_FISHEYE",
+       8,
+       "fx, fy, cx, cy, k1, k2, k3, k4",
+       {0, 1},
+       {2, 3},
+       {4, 5, 6, 7}},
+      {CameraModelId::kFullOpenCV,
+       "FULL_OPENCV",
+       12,
+       "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6",
+       {0, 1},
+       {2, 3},
        {4, 5, 6, 7, 8, 9, 10, 11}},
       {CameraModelId::kFOV, "FOV", 5, "fx, fy, cx, cy, omega", {0, 1}, {2, 3}, {4}},
-      {CameraModelId::kSimpleRadialFisheye, "SIMPLE_RADIAL_FISHEYE", 4, "f, cx, cy, k", {0},
-       {1, 2}, {3}},
-      {CameraModelId::kRadialFisheye, "RADIAL_FISHEYE", 5, "f, cx, cy, k1, k2", {0}, {1, 2},
+      {CameraModelId::kSimpleRadialFisheye,
+       "SIMPLE_RADIAL_FISHEYE",
+       4,
+       "f, cx, cy, k",
+       {0},
+       {1, 2},
+       {3}},
+      {CameraModelId::kRadialFisheye,
+       "RADIAL_FISHEYE",
+       5,
+       "f, cx, cy, k1, k2",
+       {0},
+       {1, 2},
        {3, 4}},
-      {CameraModelId::kThinPrismFisheye, "THIN_PRISM_FISHEYE", 12,
-       "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, sx1, sy1", {0, 1}, {2, 3},
+      {CameraModelId::kThinPrismFisheye,
+       "THIN_PRISM_FISHEYE",
+       12,
+       "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, sx1, sy1",
+       {0, 1},
+       {2, 3},
        {4, 5, 6, 7, 8, 9, 10, 11}},
   };
   for (size_t i = 0; i < table.size(); ++i) {
@@ -54,8 +82,12 @@ struct Dual2 {
       : v(value), d0(der0), d1(der1) {}
 };
 
-Dual2 operator+(const Dual2& a, const Dual2& b) { return Dual2(a.v + b.v, a.d0 + b.d0, a.d1 + b.d1); }
-Dual2 operator-(const Dual2& a, const Dual2& b) { return Dual2(a.v - b.v, a.d0 - b.d0, a.d1 - b.d1); }
+Dual2 operator+(const Dual2& a, const Dual2& b) {
+  return Dual2(a.v + b.v, a.d0 + b.d0, a.d1 + b.d1);
+}
+Dual2 operator-(const Dual2& a, const Dual2& b) {
+  return Dual2(a.v - b.v, a.d0 - b.d0, a.d1 - b.d1);
+}
 Dual2 operator*(const Dual2& a, const Dual2& b) {
   return Dual2(a.v * b.v, a.d0 * b.v + a.v * b.d0, a.d1 * b.v + a.v * b.d1);
 }
@@ -113,8 +145,8 @@ class PlaneSolver {
 
   // Newton's method for D(p) = target from *p; true if it converged with det J > 0 at the root.
   bool Newton(double target0, double target1, double* a, double* b) const {
-    const double scale = std::max({std::abs(target0), std::abs(target1), std::abs(*a),
-                                   std::abs(*b), std::numeric_limits<double>::min()});
+    const double scale = std::max({std::abs(target0), std::abs(target1), std::abs(*a), std::abs(*b),
+                                   std::numeric_limits<double>::min()});
     double pa = *a;
     double pb = *b;
     for (int iter = 0; iter < kMaxNewtonIterations; ++iter) {
@@ -206,7 +238,8 @@ const CameraModelInfo* FindCameraModel(std::string_view name) {
 
 const CameraModelInfo& GetCameraModel(CameraModelId id) {
   const CameraModelInfo* info = FindCameraModel(static_cast<int>(id));
-  VDTM_CHECK_MSG(info != nullptr, "unknown camera model id " + std::to_string(static_cast<int>(id)));
+  VDTM_CHECK_MSG(info != nullptr,
+                 "unknown camera model id " + std::to_string(static_cast<int>(id)));
   return *info;
 }
 

@@ -37,17 +37,28 @@ inline constexpr int kNumCameraModels = 11;  // ids 0..10 as in COLMAP 3.8
 // Number of parameters of a model, usable at compile time; -1 for ids COLMAP 3.8 does not define.
 constexpr int CameraModelNumParams(CameraModelId model) {
   switch (model) {
-    case CameraModelId::kSimplePinhole: return 3;
-    case CameraModelId::kPinhole: return 4;
-    case CameraModelId::kSimpleRadial: return 4;
-    case CameraModelId::kRadial: return 5;
-    case CameraModelId::kOpenCV: return 8;
-    case CameraModelId::kOpenCVFisheye: return 8;
-    case CameraModelId::kFullOpenCV: return 12;
-    case CameraModelId::kFOV: return 5;
-    case CameraModelId::kSimpleRadialFisheye: return 4;
-    case CameraModelId::kRadialFisheye: return 5;
-    case CameraModelId::kThinPrismFisheye: return 12;
+    case CameraModelId::kSimplePinhole:
+      return 3;
+    case CameraModelId::kPinhole:
+      return 4;
+    case CameraModelId::kSimpleRadial:
+      return 4;
+    case CameraModelId::kRadial:
+      return 5;
+    case CameraModelId::kOpenCV:
+      return 8;
+    case CameraModelId::kOpenCVFisheye:
+      return 8;
+    case CameraModelId::kFullOpenCV:
+      return 12;
+    case CameraModelId::kFOV:
+      return 5;
+    case CameraModelId::kSimpleRadialFisheye:
+      return 4;
+    case CameraModelId::kRadialFisheye:
+      return 5;
+    case CameraModelId::kThinPrismFisheye:
+      return 12;
   }
   return -1;
 }
@@ -149,8 +160,8 @@ bool DistortOnPlaneT(CameraModelId model, const T* params, const T& a, const T& 
       // radial factor (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6).
       const T r4 = r2 * r2;
       const T r6 = r4 * r2;
-      const T radial = (T(1) + k[0] * r2 + k[1] * r4 + k[4] * r6) /
-                       (T(1) + k[5] * r2 + k[6] * r4 + k[7] * r6);
+      const T radial =
+          (T(1) + k[0] * r2 + k[1] * r4 + k[4] * r6) / (T(1) + k[5] * r2 + k[6] * r4 + k[7] * r6);
       *xd = a * radial + T(2) * k[2] * ab + k[3] * (r2 + T(2) * a2);
       *yd = b * radial + T(2) * k[3] * ab + k[2] * (r2 + T(2) * b2);
       return true;

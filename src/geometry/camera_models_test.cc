@@ -20,7 +20,8 @@ using M = CameraModelId;
 
 constexpr double kPi = std::numbers::pi;
 
-Camera MakeCamera(M model, std::vector<double> params, uint64_t width = 640, uint64_t height = 480) {
+Camera MakeCamera(M model, std::vector<double> params, uint64_t width = 640,
+                  uint64_t height = 480) {
   Camera camera;
   camera.camera_id = 1;
   camera.model = model;
@@ -44,8 +45,8 @@ std::vector<Camera> ModerateCameras() {
       MakeCamera(M::kFOV, {400, 410, 320, 240, 0.9}),
       MakeCamera(M::kSimpleRadialFisheye, {300, 320, 240, 0.05}),
       MakeCamera(M::kRadialFisheye, {300, 320, 240, 0.05, -0.01}),
-      MakeCamera(M::kThinPrismFisheye, {300, 310, 320, 240, 0.05, -0.01, 0.001, -0.002, 0.002,
-                                        -0.0005, 0.0007, -0.0003}),
+      MakeCamera(M::kThinPrismFisheye,
+                 {300, 310, 320, 240, 0.05, -0.01, 0.001, -0.002, 0.002, -0.0005, 0.0007, -0.0003}),
   };
 }
 
@@ -179,10 +180,17 @@ bool RoundTrip(const Camera& camera, const glm::dvec2& pixel, double tol = 1e-9)
 }
 
 TEST(CameraModelTable, IdsNamesAndCountsMatchColmap38) {
-  const std::vector<std::pair<std::string, int>> expected = {
-      {"SIMPLE_PINHOLE", 3}, {"PINHOLE", 4},     {"SIMPLE_RADIAL", 4},         {"RADIAL", 5},
-      {"OPENCV", 8},         {"OPENCV_FISHEYE", 8}, {"FULL_OPENCV", 12},       {"FOV", 5},
-      {"SIMPLE_RADIAL_FISHEYE", 4}, {"RADIAL_FISHEYE", 5}, {"THIN_PRISM_FISHEYE", 12}};
+  const std::vector<std::pair<std::string, int>> expected = {{"SIMPLE_PINHOLE", 3},
+                                                             {"PINHOLE", 4},
+                                                             {"SIMPLE_RADIAL", 4},
+                                                             {"RADIAL", 5},
+                                                             {"OPENCV", 8},
+                                                             {"OPENCV_FISHEYE", 8},
+                                                             {"FULL_OPENCV", 12},
+                                                             {"FOV", 5},
+                                                             {"SIMPLE_RADIAL_FISHEYE", 4},
+                                                             {"RADIAL_FISHEYE", 5},
+                                                             {"THIN_PRISM_FISHEYE", 12}};
   ASSERT_EQ(AllCameraModels().size(), expected.size());
   for (int id = 0; id < static_cast<int>(expected.size()); ++id) {
     const CameraModelInfo* by_id = FindCameraModel(id);
@@ -226,8 +234,8 @@ TEST(CameraModels, ProjectionMatchesHandWorkedValues) {
   ExpectPixel(MakeCamera(M::kSimpleRadial, {500, 320, 240, 0.1}), p, 395.24375, 189.8375, 1e-10);
   // radial = 0.1 * 0.0325 - 0.05 * 0.0325^2 = 0.0031971875;
   // xd = 0.15 * 1.0031971875 = 0.150479578125 -> 395.2397890625; yd -> 189.840140625.
-  ExpectPixel(MakeCamera(M::kRadial, {500, 320, 240, 0.1, -0.05}), p, 395.2397890625,
-              189.840140625, 1e-10);
+  ExpectPixel(MakeCamera(M::kRadial, {500, 320, 240, 0.1, -0.05}), p, 395.2397890625, 189.840140625,
+              1e-10);
   // radial as above; du = 0.15 radial + 2 p1 uv + p2 (r^2 + 2u^2)
   //   = 0.000479578125 - 0.00003 - 0.002 * 0.0775 = 0.000294578125 -> x = 395.1472890625;
   // dv = -0.1 radial + 2 p2 uv + p1 (r^2 + 2v^2)
@@ -247,8 +255,8 @@ TEST(CameraModels, ProjectionMatchesHandWorkedValues) {
   // radial = (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6) = 1.0025562866163391;
   // xd = 0.15 radial + 2 p1 uv + p2 (r^2 + 2u^2) = 0.15019844299245087,
   // yd = -0.1 radial + 2 p2 uv + p1 (r^2 + 2v^2) = -0.10014312866163391.
-  ExpectPixel(MakeCamera(M::kFullOpenCV, {500, 450, 320, 240, 0.1, -0.05, 0.001, -0.002, 0.01,
-                                          0.02, -0.01, 0.005}),
+  ExpectPixel(MakeCamera(M::kFullOpenCV,
+                         {500, 450, 320, 240, 0.1, -0.05, 0.001, -0.002, 0.01, 0.02, -0.01, 0.005}),
               p, 395.09922149622543, 194.93559210226474, 1e-9);
   // factor = atan(2 r tan(0.45)) / (0.9 r) = 1.0627948319664873; xd = 0.15941922479497309,
   // yd = -0.10627948319664873.
@@ -289,8 +297,8 @@ TEST(CameraModels, SmallRadiusLimitIsContinuousAndExact) {
     const double cx = camera.PrincipalPointX();
     const double cy = camera.PrincipalPointY();
     ExpectPixel(camera, glm::dvec3(0.0, 0.0, 1.0), cx, cy, 0.0);
-    for (const double r : {1e-300, 1e-12, 1e-6, 0.01 * (1 - 1e-12), 0.01, 0.01 * (1 + 1e-12),
-                           0.02}) {
+    for (const double r :
+         {1e-300, 1e-12, 1e-6, 0.01 * (1 - 1e-12), 0.01, 0.01 * (1 + 1e-12), 0.02}) {
       const glm::dvec3 p(0.6 * r, -0.8 * r, 1.0);
       const glm::dvec2 expected = ReferenceProject(camera, p);
       ExpectPixel(camera, p, expected.x, expected.y, 1e-12);
@@ -361,9 +369,9 @@ TEST(CameraModels, PointToPixelToRayKeepsDirection) {
 TEST(CameraModels, PointsBehindOrOnCameraPlaneDoNotProject) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (const Camera& camera : ModerateCameras()) {
-    for (const glm::dvec3& p : {glm::dvec3(0.1, 0.2, 0.0), glm::dvec3(0.1, 0.2, -0.0),
-                                glm::dvec3(0.0, 0.0, -1.0), glm::dvec3(0.1, 0.2, -1e-300),
-                                glm::dvec3(5.0, -3.0, -2.0), glm::dvec3(0.0, 0.0, nan)}) {
+    for (const glm::dvec3& p :
+         {glm::dvec3(0.1, 0.2, 0.0), glm::dvec3(0.1, 0.2, -0.0), glm::dvec3(0.0, 0.0, -1.0),
+          glm::dvec3(0.1, 0.2, -1e-300), glm::dvec3(5.0, -3.0, -2.0), glm::dvec3(0.0, 0.0, nan)}) {
       EXPECT_FALSE(camera.ImageFromCam(p).has_value()) << Name(camera) << " z = " << p.z;
     }
     EXPECT_TRUE(camera.ImageFromCam(glm::dvec3(0.1, 0.2, 1e-3)).has_value()) << Name(camera);

@@ -18,7 +18,8 @@ void ExpectNear(const glm::dvec3& a, const glm::dvec3& b, double tol) {
 
 Rigid3d RandomRigid(std::mt19937& rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  const glm::dquat q = glm::normalize(glm::dquat(normal(rng), normal(rng), normal(rng), normal(rng)));
+  const glm::dquat q =
+      glm::normalize(glm::dquat(normal(rng), normal(rng), normal(rng), normal(rng)));
   return {q, glm::dvec3(normal(rng), normal(rng), normal(rng)) * 10.0};
 }
 
@@ -54,8 +55,8 @@ TEST(Rigid3d, InverseAndCompositionRoundTrip) {
     ExpectNear((c_from_b * b_from_a) * point_in_a, c_from_b * (b_from_a * point_in_a), 1e-12);
     const Rigid3d identity = b_from_a.Inverse() * b_from_a;
     ExpectNear(identity * point_in_a, point_in_a, 1e-12);
-    ExpectNear(b_from_a.RotationMatrix() * point_in_a + b_from_a.translation,
-               b_from_a * point_in_a, 1e-12);
+    ExpectNear(b_from_a.RotationMatrix() * point_in_a + b_from_a.translation, b_from_a * point_in_a,
+               1e-12);
   }
 }
 
