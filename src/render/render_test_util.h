@@ -3,6 +3,7 @@
 // needs files.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -69,6 +70,45 @@ inline FloatImage RenderPhoto(const TriangleMesh& mesh, const PinholeIntrinsics&
     }
   }
   return photo;
+}
+
+}  // namespace vdtm::testing
+
+namespace vdtm::testing {
+
+// PSNR in dB of the sRGB encodings of two linear RGB(A) images over pixels where `use` is true
+// (first three channels; values clamped to [0, 1] as an 8-bit file would be).
+template <typename Use>
+double PsnrSrgb(const FloatImage& a, const FloatImage& b, const Use& use) {
+  double sum = 0.0;
+  size_t count = 0;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < a.width; ++x) {
+      if (!use(x, y)) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double va = LinearToSrgb(std::clamp(a.at(x, y, c), 0.0f, 1.0f));
+        const double vb = LinearToSrgb(std::clamp(b.at(x, y, c), 0.0f, 1.0f));
+        sum += (va - vb) * (va - vb);
+      }
+      ++count;
+    }
+  }
+  if (count == 0) return 0.0;
+  const double mse = sum / (3.0 * count);
+  return mse > 0.0 ? 10.0 * std::log10(1.0 / mse) : 200.0;
+}
+
+// `count` cameras on a ring of radius `radius` around the origin at height `height` (y down:
+// negative is above), looking at the origin.
+inline std::vector<Rigid3d> RingOfCameras(int count, double radius, double height,
+                                          double phase = 0.0) {
+  std::vector<Rigid3d> poses;
+  for (int i = 0; i < count; ++i) {
+    const double a = phase + 2.0 * M_PI * i / count;
+    poses.push_back(LookAt({radius * std::cos(a), height, radius * std::sin(a)}, {0, 0, 0},
+                           {0, -1, 0}));
+  }
+  return poses;
 }
 
 }  // namespace vdtm::testing

@@ -1,0 +1,42 @@
+// Per-pixel blending of the candidate photos (thesis §6.3-6.4; Buehler et al. 2001, §4): the
+// inner loop of the renderer, over a G-buffer already rasterised.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "render/rasterizer.h"
+#include "render/render_options.h"
+#include "render/source_view.h"
+
+namespace vdtm {
+
+// A source photo as the inner loop reads it: its projection and depth-map constants in floats.
+struct Candidate {
+  const SourceView* view = nullptr;
+  int32_t source = -1;  // index among the renderer's sources
+  glm::vec4 rows[3];    // P = K [R | t] in the local frame; rows[2] gives the camera depth
+  glm::vec3 center{0.0f};
+  float width = 0.0f, height = 0.0f;
+  float depth_sx = 1.0f, depth_sy = 1.0f;  // prepared-image pixel -> depth-map pixel
+  int depth_w = 0, depth_h = 0;
+  float bias_per_depth = 0.0f;  // depth_bias_pixels / depth-map focal length
+};
+
+Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options);
+
+// Is the local point, at camera depth `z` and pixel (u, v) of the candidate, on the first
+// surface the candidate sees there? Same face as the depth map's texel, or a depth within the
+// depth- and slope-scaled bias. The texel is the one containing (u, v): no interpolation across
+// silhouettes, so a far surface never borrows a near one's depth.
+bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence);
+
+// Blends every covered pixel of `g` into `out` (colour, state, layers), rows in parallel.
+// `face_best` (kBestPerFace only): per face, the index into `candidates` of its photo, or -1.
+void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
+               const glm::vec3& virtual_center, const RenderOptions& options,
+               const std::vector<int32_t>& face_best, RenderResult* out);
+
+}  // namespace vdtm

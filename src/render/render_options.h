@@ -1,0 +1,52 @@
+// Options and results of rendering one frame (see renderer.h for the algorithm).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "render/fitness.h"
+#include "render/hole_fill.h"
+#include "render/rasterizer.h"
+#include "render/source_view.h"
+
+namespace vdtm {
+
+// How samples are combined. kViewDependent is the method; the others are the baselines the
+// evaluation compares it against.
+enum class BlendMode {
+  kViewDependent,  // k best by fitness, ULR weights x feather
+  kNearestPhoto,   // one photo for the whole frame: the one whose centre is nearest
+  kBestPerFace,    // one photo per face, chosen without regard to the viewer (a baked atlas)
+  kAverage,        // unweighted mean of every photo that sees the point
+};
+
+struct RenderOptions {
+  int k = 4;  // photos blended per pixel
+  FitnessMetric fitness = FitnessMetric::kThesis;
+  BlendMode blend = BlendMode::kViewDependent;
+  // ULR's stability epsilon, in penalty units (dimensionless): a view with D below it counts as
+  // coincident with the virtual camera.
+  float epsilon = 1e-6f;
+  // Visibility bias in depth-map pixels: a point is visible in a photo when its depth there is
+  // within z * (bias / f_depthmap) * (1 + tan(incidence)) of the depth map (scale-free).
+  float depth_bias_pixels = 1.5f;
+  bool fill_holes = true;
+  SourceViewOptions source;
+
+  bool Validate(std::string* why) const;
+};
+
+// One rendered frame. `color` is RGBA in linear light with straight alpha: alpha 1 on the
+// proxy's surface where a colour exists (blended or filled), 0 elsewhere (colour 0 there).
+struct RenderResult {
+  FloatImage color;
+  std::vector<PixelState> state;
+  std::vector<float> total_weight;  // sum of blending weights before normalisation
+  std::vector<int32_t> top_source;  // index of the most-weighted source, -1 where none
+  std::vector<uint8_t> contributors;  // sources with non-zero weight
+  GBuffer gbuffer;
+};
+
+}  // namespace vdtm

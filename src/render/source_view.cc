@@ -1,0 +1,205 @@
+#include "render/source_view.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+
+namespace vdtm {
+namespace {
+
+// Relative depth step between neighbouring depth-map pixels of different faces that counts as
+// a discontinuity (an occlusion edge) rather than a crease.
+constexpr float kDepthJump = 0.02f;
+// Where the pinhole pixel has no preimage: far enough outside that bilinear taps see only the
+// constant border.
+constexpr float kOutside = -16.0f;
+
+template <typename F>
+void ParallelRows(int height, const F& body) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y != r.end(); ++y) body(y);
+  });
+}
+
+}  // namespace
+
+bool SourceViewOptions::Validate(std::string* why) const {
+  if (!(feather_fraction >= 0.0 && feather_fraction <= 0.5)) {
+    *why = "feather fraction must lie in [0, 0.5] (a fraction of the image diagonal)";
+    return false;
+  }
+  if (!(depth_map_scale > 0.0 && depth_map_scale <= 1.0)) {
+    *why = "depth-map scale must lie in (0, 1]";
+    return false;
+  }
+  return true;
+}
+
+UndistortionMap UndistortionMap::Make(const Camera& camera) {
+  UndistortionMap map;
+  map.pinhole = IdealPinholeOf(camera);
+  const PinholeIntrinsics& k = map.pinhole;
+  const size_t pixels = static_cast<size_t>(k.width) * k.height;
+  map.map_x.assign(pixels, kOutside);
+  map.map_y.assign(pixels, kOutside);
+  ParallelRows(k.height, [&](int y) {
+    for (int x = 0; x < k.width; ++x) {
+      const glm::dvec3 ray(((x + 0.5) - k.cx) / k.fx, ((y + 0.5) - k.cy) / k.fy, 1.0);
+      const std::optional<glm::dvec2> pixel = camera.ImageFromCam(ray);
+      if (!pixel || !std::isfinite(pixel->x) || !std::isfinite(pixel->y)) continue;
+      const size_t i = static_cast<size_t>(y) * k.width + x;
+      // cv::remap puts pixel centres at integer coordinates; COLMAP at +0.5.
+      map.map_x[i] = static_cast<float>(pixel->x - 0.5);
+      map.map_y[i] = static_cast<float>(pixel->y - 0.5);
+    }
+  });
+  return map;
+}
+
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const FloatImage& photo_linear,
+                             const FloatImage* validity, const UndistortionMap* undistortion,
+                             const LocalMesh& mesh, const LocalFrame& frame,
+                             const SourceViewOptions& options) {
+  VDTM_CHECK(photo_linear.channels >= 3);
+  VDTM_CHECK(photo_linear.width == static_cast<int>(camera.width) &&
+             photo_linear.height == static_cast<int>(camera.height));
+  VDTM_CHECK(validity == nullptr || (validity->width == photo_linear.width &&
+                                     validity->height == photo_linear.height &&
+                                     validity->channels == 1));
+  const bool distorted = !IsPinholeModel(camera);
+  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
+
+  SourceView view;
+  view.name = name;
+  const PinholeIntrinsics k = IdealPinholeOf(camera);
+  view.camera = ViewCamera::Make(k, cam_from_world, frame);
+  const int w = k.width, h = k.height;
+  const size_t pixels = static_cast<size_t>(w) * h;
+  view.texels.assign(pixels, glm::vec4(0.0f));
+
+  // 1. Colour and validity on the ideal pinhole grid.
+  cv::Mat valid(h + 2, w + 2, CV_8U, cv::Scalar(0));  // one pixel of 0 border: the frame edge
+  if (!distorted) {
+    ParallelRows(h, [&](int y) {
+      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+      for (int x = 0; x < w; ++x) {
+        const float* rgb = photo_linear.pixel(x, y);
+        const size_t i = static_cast<size_t>(y) * w + x;
+        view.texels[i] = glm::vec4(rgb[0], rgb[1], rgb[2], 0.0f);
+        valid_row[x] = (validity == nullptr || validity->at(x, y) >= 0.5f) ? 1 : 0;
+      }
+    });
+  } else {
+    VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
+    cv::Mat color(h, w, CV_32FC3);
+    ParallelRows(h, [&](int y) {
+      float* out = color.ptr<float>(y);
+      for (int x = 0; x < w; ++x) {
+        const float* rgb = photo_linear.pixel(x, y);
+        out[3 * x] = rgb[0];
+        out[3 * x + 1] = rgb[1];
+        out[3 * x + 2] = rgb[2];
+      }
+    });
+    cv::Mat ones(h, w, CV_32F, cv::Scalar(1.0f));
+    const cv::Mat src_valid =
+        validity != nullptr
+            ? cv::Mat(h, w, CV_32F, const_cast<float*>(validity->data.data()))
+            : ones;
+    const cv::Mat map_x(h, w, CV_32F, const_cast<float*>(undistortion->map_x.data()));
+    const cv::Mat map_y(h, w, CV_32F, const_cast<float*>(undistortion->map_y.data()));
+    cv::Mat color_out, valid_out;
+    cv::remap(color, color_out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar());
+    // A pinhole pixel is valid only if every tap it blends is inside the photo and unmasked.
+    cv::Mat binary_valid;
+    cv::threshold(src_valid, binary_valid, 0.5, 1.0, cv::THRESH_BINARY);
+    cv::remap(binary_valid, valid_out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+              cv::Scalar(0.0));
+    ParallelRows(h, [&](int y) {
+      const float* c = color_out.ptr<float>(y);
+      const float* v = valid_out.ptr<float>(y);
+      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+      for (int x = 0; x < w; ++x) {
+        view.texels[static_cast<size_t>(y) * w + x] = glm::vec4(c[3 * x], c[3 * x + 1], c[3 * x + 2], 0.0f);
+        valid_row[x] = v[x] >= 0.999f ? 1 : 0;
+      }
+    });
+  }
+
+  // Usable pixels (inside the frame, unmasked), before silhouettes join the feather's zeros.
+  std::vector<uint8_t> usable(pixels);
+  ParallelRows(h, [&](int y) {
+    const uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+    std::copy(valid_row, valid_row + w, usable.begin() + static_cast<size_t>(y) * w);
+  });
+
+  // 2. Depth map ("shadow map", thesis §6.3.1) with face ids.
+  const int dw = std::max(1, static_cast<int>(std::lround(w * options.depth_map_scale)));
+  const int dh = std::max(1, static_cast<int>(std::lround(h * options.depth_map_scale)));
+  view.depth_camera = ViewCamera::Make(k.Resized(dw, dh), cam_from_world, frame);
+  GBuffer depth = Rasterize(mesh, view.depth_camera, GBufferContents::kDepthAndFace);
+
+  // 3. Silhouettes and depth jumps of the proxy in this photo become zeros of the feather.
+  if (options.feather_silhouettes) {
+    std::vector<uint8_t> edge(static_cast<size_t>(dw) * dh, 0);
+    ParallelRows(dh, [&](int y) {
+      for (int x = 0; x < dw; ++x) {
+        const size_t i = static_cast<size_t>(y) * dw + x;
+        if (depth.face_id[i] == kNoFace) continue;
+        const float z = depth.depth[i];
+        const int nx[4] = {x - 1, x + 1, x, x};
+        const int ny[4] = {y, y, y - 1, y + 1};
+        for (int j = 0; j < 4 && !edge[i]; ++j) {
+          if (nx[j] < 0 || ny[j] < 0 || nx[j] >= dw || ny[j] >= dh) continue;
+          const size_t n = static_cast<size_t>(ny[j]) * dw + nx[j];
+          if (depth.face_id[n] == kNoFace) {
+            edge[i] = 1;
+          } else if (depth.face_id[n] != depth.face_id[i] &&
+                     std::abs(depth.depth[n] - z) > kDepthJump * std::min(z, depth.depth[n])) {
+            edge[i] = 1;  // both sides of a jump see it, each from its own pixel
+          }
+        }
+      }
+    });
+    const double sx = static_cast<double>(dw) / w, sy = static_cast<double>(dh) / h;
+    ParallelRows(h, [&](int y) {
+      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+      const int dy = std::min(dh - 1, static_cast<int>((y + 0.5) * sy));
+      for (int x = 0; x < w; ++x) {
+        const int dx = std::min(dw - 1, static_cast<int>((x + 0.5) * sx));
+        if (edge[static_cast<size_t>(dy) * dw + dx]) valid_row[x] = 0;
+      }
+    });
+  }
+
+  // 4. Feather: distance (pixels) to the nearest invalid pixel, frame edge or silhouette, ramped
+  // over feather_fraction of the diagonal by t (2 - t): continuous, and flat where it reaches 1.
+  // Silhouette pixels lie on the proxy and are usable by their own camera, so the edge counts
+  // as half a pixel away (the distance is taken + 0.5): a photo still reproduces itself to its
+  // outline (epipole consistency) while its weight near the outline is small.
+  cv::Mat distance;
+  cv::distanceTransform(valid, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
+  const double ramp = std::max(1.0, options.feather_fraction * std::hypot(w, h));
+  const float inv_ramp = static_cast<float>(1.0 / ramp);
+  ParallelRows(h, [&](int y) {
+    const float* d = distance.ptr<float>(y + 1) + 1;
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
+      view.texels[i].w = t * (2.0f - t);
+    }
+  });
+
+  view.depth = std::move(depth.depth);
+  view.depth_face = std::move(depth.face_id);
+  return view;
+}
+
+}  // namespace vdtm
