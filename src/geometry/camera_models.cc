@@ -132,7 +132,7 @@ struct PlaneEval {
 
 class PlaneSolver {
  public:
-  PlaneSolver(CameraModelId model, const double* params) : model_(model) {
+  PlaneSolver(CameraModelId model, const double* params) : model_(model), raw_params_(params) {
     const int n = CameraModelNumParams(model);
     for (int i = 0; i < n; ++i) params_[i] = Dual2(params[i]);
   }
@@ -177,14 +177,60 @@ class PlaneSolver {
   }
 
   // True if det J > 0 along the segment from the origin (where D is the identity to first order)
-  // to p: p then lies on the branch of D through the principal point.
+  // to p: p then lies on the branch of D through the principal point. Cheap, exact answer first
+  // where the distortion is provably unfolded on the disc through p, then sampling.
   bool OnMainBranch(double a, double b) const {
+    if (UnfoldedOnDisc(std::hypot(a, b))) return true;
     for (int i = 1; i < kBranchSamples; ++i) {
       const double t = static_cast<double>(i) / kBranchSamples;
       const PlaneEval e = Evaluate(t * a, t * b, 0.0, 0.0);
       if (!e.Finite() || !(e.Det() > 0.0)) return false;
     }
     return true;
+  }
+
+  // True if D has det J > 0 and is one-to-one on the whole disc |p| <= rho. For the polynomial
+  // models D = identity + E, and a bound L on the spectral norm of E's Jacobian over the disc
+  // (sum over terms c s^i of (2i + 1) |c| rho^(2i) for the radial part, 12 (|p1| + |p2|) rho for
+  // the tangential part, 2 (|sx1| + |sy1|) rho for the thin prism) proves it when L < 1.
+  // FOV's radial map is monotonic for |omega| < pi. FULL_OPENCV's rational factor has no bound.
+  bool UnfoldedOnDisc(double rho) const {
+    const double* k = raw_params_ + camera_models_internal::ExtraOffset(model_);
+    const double r2 = rho * rho;
+    const double r4 = r2 * r2;
+    double bound = std::numeric_limits<double>::infinity();
+    switch (model_) {
+      case CameraModelId::kSimplePinhole:
+      case CameraModelId::kPinhole:
+        return true;
+      case CameraModelId::kFOV:
+        return std::abs(k[0]) < std::numbers::pi;
+      case CameraModelId::kSimpleRadial:
+      case CameraModelId::kSimpleRadialFisheye:
+        bound = 3 * std::abs(k[0]) * r2;
+        break;
+      case CameraModelId::kRadial:
+      case CameraModelId::kRadialFisheye:
+        bound = 3 * std::abs(k[0]) * r2 + 5 * std::abs(k[1]) * r4;
+        break;
+      case CameraModelId::kOpenCV:
+        bound = 3 * std::abs(k[0]) * r2 + 5 * std::abs(k[1]) * r4 +
+                12 * (std::abs(k[2]) + std::abs(k[3])) * rho;
+        break;
+      case CameraModelId::kOpenCVFisheye:
+        bound = 3 * std::abs(k[0]) * r2 + 5 * std::abs(k[1]) * r4 + 7 * std::abs(k[2]) * r4 * r2 +
+                9 * std::abs(k[3]) * r4 * r4;
+        break;
+      case CameraModelId::kThinPrismFisheye:
+        bound = 3 * std::abs(k[0]) * r2 + 5 * std::abs(k[1]) * r4 + 7 * std::abs(k[4]) * r4 * r2 +
+                9 * std::abs(k[5]) * r4 * r4 + 12 * (std::abs(k[2]) + std::abs(k[3])) * rho +
+                2 * (std::abs(k[6]) + std::abs(k[7])) * rho;
+        break;
+      case CameraModelId::kFullOpenCV:
+        return false;
+    }
+    // A margin for rounding in the bound itself.
+    return bound < 0.99;
   }
 
   // Solves D(p) = target on the main branch; *p holds the starting guess.
@@ -213,6 +259,7 @@ class PlaneSolver {
 
  private:
   CameraModelId model_;
+  const double* raw_params_;
   Dual2 params_[kMaxParams];
 };
 

@@ -342,14 +342,6 @@ TEST(CameraModels, FovSmallRadiusMatchesColmapSeriesToItsTruncationError) {
   }
 }
 
-TEST(CameraModels, RoundTripOverPixelGrid) {
-  for (const Camera& camera : ModerateCameras()) {
-    for (const glm::dvec2& pixel : PixelGrid(camera)) {
-      EXPECT_TRUE(RoundTrip(camera, pixel)) << Name(camera) << " " << pixel.x << ", " << pixel.y;
-    }
-  }
-}
-
 TEST(CameraModels, PointToPixelToRayKeepsDirection) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> lateral(-0.8, 0.8);
@@ -459,6 +451,18 @@ bool OnMainBranchNumerically(const Camera& camera, const glm::dvec3& ray) {
     if (!(dx.x * dy.y - dx.y * dy.x > 0.0)) return false;
   }
   return true;
+}
+
+TEST(CameraModels, RoundTripOverPixelGrid) {
+  for (const Camera& camera : ModerateCameras()) {
+    for (const glm::dvec2& pixel : PixelGrid(camera)) {
+      EXPECT_TRUE(RoundTrip(camera, pixel)) << Name(camera) << " " << pixel.x << ", " << pixel.y;
+      const auto ray = camera.CamFromImage(pixel);
+      if (ray.has_value()) {
+        EXPECT_TRUE(OnMainBranchNumerically(camera, *ray)) << Name(camera);
+      }
+    }
+  }
 }
 
 TEST(CameraModels, StrongDistortionWithTangentialTermsNeverLies) {
