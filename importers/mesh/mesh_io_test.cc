@@ -392,6 +392,29 @@ TEST(PlyErrors, MalformedElementCount) {
             "test.ply:3: expected a non-negative element count, found '-3'");
 }
 
+TEST(PlyErrors, MissingFormat) {
+  EXPECT_EQ(PlyError("ply\nelement vertex 0\nend_header\n"),
+            "test.ply:3: missing 'format' line before 'end_header'");
+}
+
+TEST(PlyErrors, FloatListCount) {
+  EXPECT_EQ(PlyError("ply\nformat ascii 1.0\nelement face 1\n"
+                     "property list float int vertex_indices\nend_header\n"),
+            "test.ply:4: list count type must be an integer type, found 'float'");
+}
+
+TEST(PlyErrors, NegativeListLengthBinary) {
+  std::string header = BinaryTriangleHeader("binary_little_endian");
+  header.replace(header.find("list uchar"), 10, "list char");
+  Bytes body(false);
+  for (double v : {0., 0., 0., 1., 0., 0., 0., 1., 0.}) body.Put(v);
+  const size_t face = header.size() + body.data().size();
+  body.Put(int8_t{-3}).Put(int32_t{0}).Put(int32_t{1}).Put(int32_t{2});
+  EXPECT_EQ(PlyError(header + body.data()),
+            "test.ply: byte " + std::to_string(face) +
+                ": negative length -3 of list 'vertex_indices' in face 0 (expected a length >= 0)");
+}
+
 TEST(PlyErrors, MissingCoordinate) {
   EXPECT_EQ(PlyError("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                      "element face 0\nproperty list uchar int vertex_indices\nend_header\n"),
