@@ -60,6 +60,8 @@ if(VDTM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   vdtm_module_tests()
+  # The ceres::Jet instantiation of the camera models (geometry itself does not link Ceres).
+  target_link_libraries(camera_models_jet_test PRIVATE Ceres::ceres)
   add_subdirectory(tests)
 endif()
 
