@@ -682,7 +682,6 @@ class AsciiBody {
 
   void ReadFaces(const PlyElement& element, const PlyLayout& layout, uint64_t vertex_count,
                  TriangleMesh& mesh, size_t* polygons) {
-    CheckRoom(element);
     std::vector<uint32_t> polygon;
     ForEachRecord(element, [&](uint64_t r, std::string_view rest) {
       for (size_t i = 0; i < element.properties.size(); ++i) {
