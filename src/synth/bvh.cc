@@ -1,0 +1,250 @@
+#include "synth/bvh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+
+namespace vdtm {
+
+namespace {
+
+constexpr uint32_t kLeafSize = 4;
+
+glm::vec3 SafeInverse(const glm::vec3& d) {
+  const float inf = std::numeric_limits<float>::infinity();
+  return {d.x != 0.0f ? 1.0f / d.x : inf, d.y != 0.0f ? 1.0f / d.y : inf,
+          d.z != 0.0f ? 1.0f / d.z : inf};
+}
+
+}  // namespace
+
+bool IntersectRayBox(const glm::vec3& origin, const glm::vec3& inv_direction,
+                     const glm::vec3& box_min, const glm::vec3& box_max, float t_min, float t_max,
+                     float* t_enter) {
+  for (int axis = 0; axis < 3; ++axis) {
+    float t0 = (box_min[axis] - origin[axis]) * inv_direction[axis];
+    float t1 = (box_max[axis] - origin[axis]) * inv_direction[axis];
+    // A zero direction component with the origin on a slab plane gives 0 * inf = NaN; such a ray
+    // runs inside the plane, which we count as inside the slab.
+    if (t0 != t0) t0 = -std::numeric_limits<float>::infinity();
+    if (t1 != t1) t1 = std::numeric_limits<float>::infinity();
+    if (t0 > t1) std::swap(t0, t1);
+    t_min = std::max(t_min, t0);
+    t_max = std::min(t_max, t1);
+    if (t_min > t_max) return false;
+  }
+  if (t_enter != nullptr) *t_enter = t_min;
+  return true;
+}
+
+std::optional<float> IntersectRayTriangle(const SynthRay& ray, const glm::vec3& v0,
+                                          const glm::vec3& v1, const glm::vec3& v2, float t_min,
+                                          float t_max) {
+  const glm::vec3 e1 = v1 - v0;
+  const glm::vec3 e2 = v2 - v0;
+  const glm::vec3 p = glm::cross(ray.direction, e2);
+  const float det = glm::dot(e1, p);
+  if (det == 0.0f) return std::nullopt;  // ray parallel to the triangle's plane
+  const float inv_det = 1.0f / det;
+  const glm::vec3 s = ray.origin - v0;
+  const float u = glm::dot(s, p) * inv_det;
+  if (u < 0.0f || u > 1.0f) return std::nullopt;
+  const glm::vec3 q = glm::cross(s, e1);
+  const float v = glm::dot(ray.direction, q) * inv_det;
+  if (v < 0.0f || u + v > 1.0f) return std::nullopt;
+  const float t = glm::dot(e2, q) * inv_det;
+  if (t <= t_min || t >= t_max) return std::nullopt;
+  return t;
+}
+
+SynthBvh::SynthBvh(const TriangleMesh& mesh, const std::vector<uint32_t>& faces) {
+  face_ids_ = faces;
+  if (face_ids_.empty()) {
+    face_ids_.resize(mesh.faces.size());
+    for (size_t i = 0; i < face_ids_.size(); ++i) face_ids_[i] = static_cast<uint32_t>(i);
+  }
+  const size_t n = face_ids_.size();
+  VDTM_CHECK_MSG(n > 0 && n < std::numeric_limits<uint32_t>::max(), "BVH needs triangles");
+  v0_.resize(n);
+  v1_.resize(n);
+  v2_.resize(n);
+  std::vector<glm::vec3> centroids(n);
+  order_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    VDTM_CHECK(face_ids_[i] < mesh.faces.size());
+    const auto& f = mesh.faces[face_ids_[i]];
+    v0_[i] = glm::vec3(mesh.vertices[f[0]]);
+    v1_[i] = glm::vec3(mesh.vertices[f[1]]);
+    v2_[i] = glm::vec3(mesh.vertices[f[2]]);
+    centroids[i] = (v0_[i] + v1_[i] + v2_[i]) / 3.0f;
+    order_[i] = static_cast<uint32_t>(i);
+  }
+  nodes_.reserve(2 * n + 1);
+  Build(0, static_cast<uint32_t>(n), centroids);
+}
+
+namespace {
+
+float HalfArea(const glm::vec3& lo, const glm::vec3& hi) {
+  const glm::vec3 e = glm::max(hi - lo, glm::vec3(0.0f));
+  return e.x * e.y + e.y * e.z + e.z * e.x;
+}
+
+}  // namespace
+
+// Binned surface area heuristic (Wald 2007, "On fast construction of SAH-based bounding volume
+// hierarchies"): the scene mixes long walls and tiny sills, where a median split wastes much.
+// Deterministic: bins depend only on the geometry, ties go to the lower axis and bin.
+uint32_t SynthBvh::Build(uint32_t begin, uint32_t end, const std::vector<glm::vec3>& centroids) {
+  const uint32_t index = static_cast<uint32_t>(nodes_.size());
+  nodes_.emplace_back();
+  const float big = std::numeric_limits<float>::max();
+  glm::vec3 lo(big), hi(-big), clo(big), chi(-big);
+  for (uint32_t i = begin; i < end; ++i) {
+    const uint32_t tri = order_[i];
+    lo = glm::min(lo, glm::min(v0_[tri], glm::min(v1_[tri], v2_[tri])));
+    hi = glm::max(hi, glm::max(v0_[tri], glm::max(v1_[tri], v2_[tri])));
+    clo = glm::min(clo, centroids[tri]);
+    chi = glm::max(chi, centroids[tri]);
+  }
+  nodes_[index].box_min = lo;
+  nodes_[index].box_max = hi;
+  const uint32_t count = end - begin;
+  const auto make_leaf = [&]() {
+    nodes_[index].offset = begin;
+    nodes_[index].count = count;
+    return index;
+  };
+  if (count <= kLeafSize) return make_leaf();
+
+  constexpr int kBins = 16;
+  float best_cost = static_cast<float>(count) * HalfArea(lo, hi);  // cost of a leaf
+  int best_axis = -1, best_split = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const float extent = chi[axis] - clo[axis];
+    if (extent <= 0.0f) continue;
+    glm::vec3 bin_lo[kBins], bin_hi[kBins];
+    uint32_t bin_count[kBins] = {};
+    for (int b = 0; b < kBins; ++b) {
+      bin_lo[b] = glm::vec3(big);
+      bin_hi[b] = glm::vec3(-big);
+    }
+    for (uint32_t i = begin; i < end; ++i) {
+      const uint32_t tri = order_[i];
+      const int b = std::min(kBins - 1, static_cast<int>(kBins * (centroids[tri][axis] - clo[axis]) / extent));
+      ++bin_count[b];
+      bin_lo[b] = glm::min(bin_lo[b], glm::min(v0_[tri], glm::min(v1_[tri], v2_[tri])));
+      bin_hi[b] = glm::max(bin_hi[b], glm::max(v0_[tri], glm::max(v1_[tri], v2_[tri])));
+    }
+    // Sweep: right-side areas from the top, then left sides from the bottom.
+    float right_area[kBins];
+    uint32_t right_count[kBins];
+    glm::vec3 rlo(big), rhi(-big);
+    uint32_t rc = 0;
+    for (int b = kBins - 1; b > 0; --b) {
+      rlo = glm::min(rlo, bin_lo[b]);
+      rhi = glm::max(rhi, bin_hi[b]);
+      rc += bin_count[b];
+      right_area[b] = rc > 0 ? HalfArea(rlo, rhi) : 0.0f;
+      right_count[b] = rc;
+    }
+    glm::vec3 llo(big), lhi(-big);
+    uint32_t lc = 0;
+    for (int b = 1; b < kBins; ++b) {
+      llo = glm::min(llo, bin_lo[b - 1]);
+      lhi = glm::max(lhi, bin_hi[b - 1]);
+      lc += bin_count[b - 1];
+      if (lc == 0 || right_count[b] == 0) continue;
+      // The constant traversal cost (one box test ~ one triangle) favours fewer levels.
+      const float cost = 1.0f * HalfArea(lo, hi) + static_cast<float>(lc) * HalfArea(llo, lhi) +
+                         static_cast<float>(right_count[b]) * right_area[b];
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_axis = axis;
+        best_split = b;
+      }
+    }
+  }
+  if (best_axis < 0) {
+    if (count <= 4 * kLeafSize) return make_leaf();
+    // No split beats a leaf (coincident centroids): fall back to halving the list.
+    best_axis = 0;
+  }
+  uint32_t mid;
+  if (best_axis >= 0 && best_split > 0) {
+    const int axis = best_axis;
+    const float extent = chi[axis] - clo[axis];
+    const auto in_left = [&](uint32_t tri) {
+      return std::min(kBins - 1, static_cast<int>(kBins * (centroids[tri][axis] - clo[axis]) / extent)) <
+             best_split;
+    };
+    mid = static_cast<uint32_t>(
+        std::stable_partition(order_.begin() + begin, order_.begin() + end, in_left) -
+        order_.begin());
+  } else {
+    mid = begin + count / 2;
+  }
+  Build(begin, mid, centroids);
+  const uint32_t second = Build(mid, end, centroids);
+  nodes_[index].offset = second;
+  nodes_[index].count = 0;
+  return index;
+}
+
+template <bool kAnyHit>
+std::optional<SynthHit> SynthBvh::Traverse(const SynthRay& ray, float t_min, float t_max) const {
+  const glm::vec3 inv = SafeInverse(ray.direction);
+  std::optional<SynthHit> best;
+  uint32_t stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    float t_enter = 0.0f;
+    if (!IntersectRayBox(ray.origin, inv, node.box_min, node.box_max, t_min, t_max, &t_enter)) {
+      continue;
+    }
+    if (node.count > 0) {
+      for (uint32_t i = node.offset; i < node.offset + node.count; ++i) {
+        const uint32_t tri = order_[i];
+        const auto t = IntersectRayTriangle(ray, v0_[tri], v1_[tri], v2_[tri], t_min, t_max);
+        if (!t) continue;
+        if constexpr (kAnyHit) return SynthHit{*t, face_ids_[tri]};
+        // Equal t (shared edges): the lower triangle id wins, so the result does not depend on
+        // the traversal order.
+        if (!best || *t < best->t || (*t == best->t && face_ids_[tri] < best->face)) {
+          best = SynthHit{*t, face_ids_[tri]};
+          t_max = std::nextafter(*t, std::numeric_limits<float>::max());
+        }
+      }
+      continue;
+    }
+    const uint32_t first = static_cast<uint32_t>(&node - nodes_.data()) + 1;
+    const uint32_t second = node.offset;
+    // Visit the child nearer along the ray first (pushed last) so t_max shrinks sooner.
+    const glm::vec3 c1 = nodes_[first].box_min + nodes_[first].box_max;
+    const glm::vec3 c2 = nodes_[second].box_min + nodes_[second].box_max;
+    const bool first_nearer = glm::dot(c1 - c2, ray.direction) <= 0.0f;
+    VDTM_CHECK(top + 2 <= 64);
+    if (first_nearer) {
+      stack[top++] = second;
+      stack[top++] = first;
+    } else {
+      stack[top++] = first;
+      stack[top++] = second;
+    }
+  }
+  return best;
+}
+
+std::optional<SynthHit> SynthBvh::Intersect(const SynthRay& ray, float t_min, float t_max) const {
+  return Traverse<false>(ray, t_min, t_max);
+}
+
+bool SynthBvh::Occluded(const SynthRay& ray, float t_min, float t_max) const {
+  return Traverse<true>(ray, t_min, t_max).has_value();
+}
+
+}  // namespace vdtm
