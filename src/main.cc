@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   vdtm::cli::Runner runner;
   vdtm::cli::RegisterInfo(app, &runner);
   vdtm::cli::RegisterSynth(app, &runner);
+  vdtm::cli::RegisterRender(app, &runner);
 
   try {
     app.parse(argc, argv);

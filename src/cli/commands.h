@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 // Each registers `app.add_subcommand(...)` and sets *runner to run it when it was chosen.
 void RegisterInfo(CLI::App& app, Runner* runner);
 void RegisterSynth(CLI::App& app, Runner* runner);
+void RegisterRender(CLI::App& app, Runner* runner);
 
 }  // namespace vdtm::cli

@@ -61,7 +61,7 @@ bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, floa
 
 void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
                const glm::vec3& virtual_center, const RenderOptions& options,
-               const std::vector<int32_t>& face_best, RenderResult* out) {
+               const std::vector<int32_t>& face_rank, RenderResult* out) {
   const int w = g.width, h = g.height;
   const size_t pixels = static_cast<size_t>(w) * h;
   out->color = FloatImage(w, h, 4, 0.0f);
@@ -87,12 +87,13 @@ void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
         const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
         const float n_dot_v = glm::dot(normal, virtual_ray);
 
-        // 1. Project into every candidate; reject cheaply (frame, side); score fitness.
-        const int only = mode == BlendMode::kBestPerFace ? face_best[face] : -1;
+        // 1. Project into every candidate; reject cheaply (frame, side); score fitness. The
+        // per-face baseline ranks by its view-independent face order instead.
+        const int32_t* rank_row =
+            mode == BlendMode::kBestPerFace ? &face_rank[static_cast<size_t>(face) * n] : nullptr;
         for (int j = 0; j < n; ++j) {
           Probe& pr = probes[j];
           pr.penalty = kInf;
-          if (mode == BlendMode::kBestPerFace && j != only) continue;
           const Candidate& c = candidates[j];
           const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
           if (!(hz > 0.0f)) continue;
@@ -102,7 +103,9 @@ void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
           const glm::vec3 d = p - c.center;
           const float n_dot_d = glm::dot(normal, d);
           if (!(n_dot_d * n_dot_v > 0.0f)) continue;  // the photo sees the other side
-          pr.penalty = FitnessPenalty(options.fitness, d, virtual_ray, normal);
+          pr.penalty = rank_row != nullptr
+                           ? static_cast<float>(rank_row[j])
+                           : FitnessPenalty(options.fitness, d, virtual_ray, normal);
           const float inv_z = 1.0f / hz;
           pr.u = hx * inv_z;
           pr.v = hy * inv_z;
@@ -114,7 +117,9 @@ void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
         // 2. Walk candidates by increasing penalty; keep the first k+1 visible ones (the k to
         // blend and the threshold of ULR's falloff). Ties go to the lower index.
         chosen.clear();
-        const int wanted = mode == BlendMode::kViewDependent ? k + 1 : n;
+        const int wanted = mode == BlendMode::kViewDependent ? k + 1
+                           : mode == BlendMode::kAverage     ? n
+                                                             : 1;
         while (static_cast<int>(chosen.size()) < wanted) {
           int best = -1;
           float best_penalty = kInf;
@@ -156,7 +161,8 @@ void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
             weight = 1.0f;
           }
           if (!(weight > 0.0f)) continue;
-          sum += weight * glm::vec3(texel);
+          // The texel is premultiplied by its feather: divide it out for the colour.
+          sum += (weight / feather) * glm::vec3(texel);
           total += weight;
           if (count < 255) ++count;
           if (weight > top_weight) {

@@ -34,9 +34,10 @@ Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOpti
 bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence);
 
 // Blends every covered pixel of `g` into `out` (colour, state, layers), rows in parallel.
-// `face_best` (kBestPerFace only): per face, the index into `candidates` of its photo, or -1.
+// `face_rank` (kBestPerFace only): faces x candidates, the rank of each candidate for the face
+// (0 = best); each pixel takes the best-ranked candidate that sees it.
 void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
                const glm::vec3& virtual_center, const RenderOptions& options,
-               const std::vector<int32_t>& face_best, RenderResult* out);
+               const std::vector<int32_t>& face_rank, RenderResult* out);
 
 }  // namespace vdtm

@@ -1,6 +1,9 @@
 #include "render/renderer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <utility>
 
 #include <tbb/parallel_for.h>
 
@@ -14,38 +17,41 @@ bool SameCamera(const Camera& a, const Camera& b) {
   return a.model == b.model && a.width == b.width && a.height == b.height && a.params == b.params;
 }
 
-// A view-independent choice per face (the "baked atlas" baseline): the photo that sees the
-// face's centroid with the largest projected area per unit surface, cos(incidence) f^2 / z^2.
-std::vector<int32_t> BestPhotoPerFace(const LocalMesh& mesh, const std::vector<Candidate>& cands) {
-  std::vector<int32_t> best(mesh.faces.size(), -1);
+// A view-independent order of the photos per face (the "baked atlas" baseline): by the
+// projected area per unit surface at the face's centroid, cos(incidence) f^2 / z^2, photos that
+// see the centroid first. Returns faces x candidates ranks (0 = best).
+std::vector<int32_t> RankPhotosPerFace(const LocalMesh& mesh, const std::vector<Candidate>& cands) {
+  const size_t n = cands.size();
+  std::vector<int32_t> rank(mesh.faces.size() * n, 0);
+  std::vector<std::pair<float, int32_t>> scored(n);
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
-    const glm::vec3 n = mesh.face_normals[f];
-    if (n == glm::vec3(0.0f)) continue;
+    const glm::vec3 normal = mesh.face_normals[f];
     const auto& face = mesh.faces[f];
     const glm::vec3 p =
         (mesh.vertices[face[0]] + mesh.vertices[face[1]] + mesh.vertices[face[2]]) / 3.0f;
-    float best_score = 0.0f;
-    for (size_t j = 0; j < cands.size(); ++j) {
+    for (size_t j = 0; j < n; ++j) {
       const Candidate& c = cands[j];
+      float score = 0.0f;
       const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
-      if (!(hz > 0.0f)) continue;
-      const float u = (glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w) / hz;
-      const float v = (glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w) / hz;
-      if (u < 0.0f || v < 0.0f || u > c.width || v > c.height) continue;
-      const glm::vec3 d = p - c.center;
-      const float len = glm::length(d);
-      const float cos_incidence = std::abs(glm::dot(n, d)) / len;
-      const float tan_incidence = std::sqrt(std::max(0.0f, 1.0f - cos_incidence * cos_incidence)) /
-                                  std::max(cos_incidence, 1e-6f);
-      if (!VisibleIn(c, u, v, hz, static_cast<int32_t>(f), tan_incidence)) continue;
-      const float score = cos_incidence / (hz * hz) * (c.width * c.height);
-      if (score > best_score) {
-        best_score = score;
-        best[f] = static_cast<int32_t>(j);
+      if (hz > 0.0f) {
+        const glm::vec3 d = p - c.center;
+        const float cos_incidence = std::abs(glm::dot(normal, d)) / glm::length(d);
+        score = cos_incidence / (hz * hz) * (c.width * c.height);
+        const float u = (glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w) / hz;
+        const float v = (glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w) / hz;
+        const float tan_incidence =
+            std::sqrt(std::max(0.0f, 1.0f - cos_incidence * cos_incidence)) /
+            std::max(cos_incidence, 1e-6f);
+        const bool sees_centroid = u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height &&
+                                   VisibleIn(c, u, v, hz, static_cast<int32_t>(f), tan_incidence);
+        if (sees_centroid) score += 1e30f;  // those first, by area among themselves
       }
+      scored[j] = {-score, static_cast<int32_t>(j)};
     }
+    std::sort(scored.begin(), scored.end());
+    for (size_t r = 0; r < n; ++r) rank[f * n + scored[r].second] = static_cast<int32_t>(r);
   }
-  return best;
+  return rank;
 }
 
 }  // namespace
@@ -131,12 +137,12 @@ RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d
     }
     candidates = {candidates[nearest]};
   }
-  std::vector<int32_t> face_best;
-  if (options_.blend == BlendMode::kBestPerFace) face_best = BestPhotoPerFace(mesh_, candidates);
+  std::vector<int32_t> face_rank;
+  if (options_.blend == BlendMode::kBestPerFace) face_rank = RankPhotosPerFace(mesh_, candidates);
 
   RenderResult result;
   result.gbuffer = Rasterize(mesh_, virtual_camera, GBufferContents::kFull);
-  Composite(candidates, result.gbuffer, virtual_camera.center, options_, face_best, &result);
+  Composite(candidates, result.gbuffer, virtual_camera.center, options_, face_rank, &result);
   if (options_.fill_holes) {
     FillHoles(result.gbuffer.face_id, &result.color, &result.state);
     for (size_t i = 0; i < result.state.size(); ++i) {

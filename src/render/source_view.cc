@@ -193,7 +193,11 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
       const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
-      view.texels[i].w = t * (2.0f - t);
+      // Colour premultiplied by the feather: bilinear taps on masked or outside texels then
+      // add nothing, so neither an occluder's colour nor pure blue leaks into a sample.
+      const float feather = t * (2.0f - t);
+      glm::vec4& texel = view.texels[i];
+      texel = glm::vec4(glm::vec3(texel) * feather, feather);
     }
   });
 

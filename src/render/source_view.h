@@ -48,7 +48,8 @@ struct UndistortionMap {
 struct SourceView {
   std::string name;
   ViewCamera camera;              // the prepared image's ideal pinhole, local frame
-  std::vector<glm::vec4> texels;  // linear RGB + feather weight in [0, 1], row-major
+  // Linear RGB premultiplied by the feather weight, and the feather weight in [0, 1]; row-major.
+  std::vector<glm::vec4> texels;
   ViewCamera depth_camera;        // the depth map's camera (same pose, scaled intrinsics)
   std::vector<float> depth;       // camera z of the nearest proxy surface, +inf where empty
   std::vector<int32_t> depth_face;

@@ -1,0 +1,174 @@
+// `vdtm render PROJECT --view NAME [-o OUT] [options]`: one novel view by view-dependent
+// texture mapping (render/renderer.h).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "cli/commands.h"
+#include "cli/project_flags.h"
+#include "core/error.h"
+#include "importers/colmap/colmap_io.h"
+#include "importers/image_io.h"
+#include "render/layers.h"
+#include "render/project_render.h"
+
+namespace vdtm::cli {
+namespace {
+
+struct RenderCommandOptions {
+  ProjectOptions project;
+  std::string view;
+  std::filesystem::path views_dir;
+  std::filesystem::path output;
+  std::filesystem::path layers_dir;
+  bool leave_out = false;
+  std::string size;
+  double scale = 1.0;
+  std::string fitness = "thesis";
+  std::string blend = "vdtm";
+  bool no_fill = false;
+  RenderOptions render;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+int RunRender(RenderCommandOptions options) {
+  const auto start = std::chrono::steady_clock::now();
+  options.render.fitness = options.fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
+  static const std::map<std::string, BlendMode> kBlends = {
+      {"vdtm", BlendMode::kViewDependent}, {"nearest", BlendMode::kNearestPhoto},
+      {"face", BlendMode::kBestPerFace}, {"average", BlendMode::kAverage}};
+  options.render.blend = kBlends.at(options.blend);
+  options.render.fill_holes = !options.no_fill;
+  std::string why;
+  if (!options.render.Validate(&why)) throw InputError("options", why);
+
+  const Project project = LoadProject(options.project);
+  if (!project.mesh) {
+    throw InputError(options.project.project_dir.string(),
+                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+  }
+
+  // The viewpoint: from --views DIR (e.g. truth/heldout/sparse/0) or the project's model.
+  Reconstruction views_model;
+  const Reconstruction* views = &project.model;
+  std::string views_where = project.paths.sparse_dir.string();
+  if (!options.views_dir.empty()) {
+    views_model = ReadReconstruction(options.views_dir);
+    views_model.RebuildIndex();
+    views = &views_model;
+    views_where = options.views_dir.string();
+  }
+  const Image* view = views->FindImageByName(options.view);
+  if (view == nullptr) {
+    throw InputError(views_where, "no image named '" + options.view + "' in this model");
+  }
+  const Camera& camera = views->CameraOf(*view);
+
+  int width = static_cast<int>(camera.width), height = static_cast<int>(camera.height);
+  if (!options.size.empty()) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(options.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 ||
+        w > 32768 || h > 32768) {
+      throw InputError("--size", "expected WxH in pixels (e.g. 1280x720), got '" + options.size + "'");
+    }
+    width = w;
+    height = h;
+  } else if (options.scale != 1.0) {
+    width = std::max(1, static_cast<int>(std::lround(width * options.scale)));
+    height = std::max(1, static_cast<int>(std::lround(height * options.scale)));
+  }
+  if (options.output.empty()) {
+    options.output = std::filesystem::path(options.view).stem().string() + "_vdtm.png";
+  }
+
+  Renderer renderer(*project.mesh, options.render);
+  std::vector<std::string> exclude;
+  if (options.leave_out) exclude.push_back(options.view);
+  const auto load_start = std::chrono::steady_clock::now();
+  const std::vector<std::string> names = AddProjectSources(project, exclude, &renderer);
+  if (names.empty()) throw InputError(views_where, "no source photographs left to render from");
+  const double load_seconds = Seconds(load_start);
+
+  const auto render_start = std::chrono::steady_clock::now();
+  const ViewRender frame = RenderCameraView(renderer, camera, view->cam_from_world, width, height);
+  const double render_seconds = Seconds(render_start);
+
+  WriteImageLinear(options.output, frame.rgba);
+  if (!options.layers_dir.empty()) {
+    WriteRenderLayers(options.layers_dir, frame.result, names, options.render.k);
+  }
+  size_t covered = 0, holes = 0, filled = 0;
+  for (PixelState s : frame.result.state) {
+    covered += s != PixelState::kEmpty;
+    holes += s == PixelState::kHole;
+    filled += s == PixelState::kFilled;
+  }
+  std::printf("%s: %dx%d from %zu photos; proxy covers %.1f%% of the frame, %.2f%% filled, "
+              "%.2f%% left empty; sources %.2f s, frame %.3f s, total %.2f s\n",
+              options.output.string().c_str(), width, height, names.size(),
+              100.0 * covered / frame.result.state.size(),
+              covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
+              load_seconds, render_seconds, Seconds(start));
+  return 0;
+}
+
+}  // namespace
+
+void RegisterRender(CLI::App& app, Runner* runner) {
+  auto options = std::make_shared<RenderCommandOptions>();
+  CLI::App* command = app.add_subcommand(
+      "render", "Render one view by view-dependent texture mapping from the photos and the proxy");
+  AddProjectFlags(command, &options->project);
+  command->add_option("--view", options->view, "Image NAME whose pose and intrinsics to render")
+      ->required();
+  command->add_option("--views", options->views_dir,
+                      "COLMAP model holding the view (e.g. truth/heldout/sparse/0); default the "
+                      "project's model");
+  command->add_option("-o,--output", options->output,
+                      "Output image: .png (8-bit sRGB + alpha) or .exr (linear float + alpha); "
+                      "default <view stem>_vdtm.png");
+  command->add_flag("--leave-out", options->leave_out,
+                    "Drop photo NAME from the sources (predict a photo from the others)");
+  auto* size = command->add_option("--size", options->size, "Output size WxH (default the camera's)");
+  command->add_option("--scale", options->scale, "Output size as a factor of the camera's")
+      ->check(CLI::Range(0.01, 16.0))
+      ->excludes(size);
+  command->add_option("-k", options->render.k, "Photos blended per pixel")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  command->add_option("--fitness", options->fitness,
+                      "thesis: sin(u_r,u_v)/|cos(u_r,n)| (Debevec 1996 §6.3); angle: the plain angle")
+      ->check(CLI::IsMember({"thesis", "angle"}))
+      ->capture_default_str();
+  command->add_option("--blend", options->blend,
+                      "vdtm (k best, ULR weights), or the baselines nearest (one nearest photo), "
+                      "face (one photo per face), average (unweighted)")
+      ->check(CLI::IsMember({"vdtm", "nearest", "face", "average"}))
+      ->capture_default_str();
+  command->add_option("--feather", options->render.source.feather_fraction,
+                      "Feather ramp at borders, masks and silhouettes, as a fraction of the photo "
+                      "diagonal")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
+  command->add_option("--depth-scale", options->render.source.depth_map_scale,
+                      "Depth-map resolution relative to the photo, (0, 1]")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  command->add_option("--depth-bias", options->render.depth_bias_pixels,
+                      "Visibility bias in depth-map pixels (scaled by depth and slope)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  command->add_flag("--no-fill", options->no_fill, "Leave holes transparent (no hole filling)");
+  command->add_option("--layers", options->layers_dir,
+                      "Also write diagnostic layers (weights, top photo + legend, photo count, "
+                      "holes) into this folder");
+  command->callback([runner, options] { *runner = [options] { return RunRender(*options); }; });
+}
+
+}  // namespace vdtm::cli

@@ -1,0 +1,88 @@
+#include "render/project_render.h"
+
+#include <algorithm>
+#include <exception>
+
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+#include "importers/image_io.h"
+#include "render/camera_warp.h"
+
+namespace vdtm {
+
+std::vector<std::string> AddProjectSources(const Project& project,
+                                           const std::vector<std::string>& exclude,
+                                           Renderer* renderer) {
+  const Reconstruction& model = project.model;
+  std::vector<const Image*> images;
+  for (const Image& image : model.images) {
+    if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
+      images.push_back(&image);
+    }
+  }
+  std::vector<FloatImage> photos(images.size()), validity(images.size());
+  std::vector<std::exception_ptr> errors(images.size());
+  // Exceptions are caught inside the parallel region and rethrown after it, first one first.
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+    try {
+      const Image& image = *images[i];
+      const Camera& camera = model.CameraOf(image);
+      const std::filesystem::path path = project.ImagePath(image);
+      photos[i] = ReadImageLinear(path);
+      if (photos[i].width != static_cast<int>(camera.width) ||
+          photos[i].height != static_cast<int>(camera.height)) {
+        throw InputError(path.string(), "photo is " + std::to_string(photos[i].width) + "x" +
+                                            std::to_string(photos[i].height) + "; its camera " +
+                                            std::to_string(camera.camera_id) + " is " +
+                                            std::to_string(camera.width) + "x" +
+                                            std::to_string(camera.height));
+      }
+      validity[i] = LoadValidity(project, image, photos[i]);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  std::vector<Renderer::SourceInput> inputs;
+  std::vector<std::string> names;
+  for (size_t i = 0; i < images.size(); ++i) {
+    inputs.push_back({images[i]->name, &model.CameraOf(*images[i]), images[i]->cam_from_world,
+                      &photos[i], &validity[i]});
+    names.push_back(images[i]->name);
+  }
+  renderer->AddSources(inputs);
+  return names;
+}
+
+ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
+                            const Rigid3d& cam_from_world, int width, int height,
+                            const std::vector<bool>& enabled) {
+  ViewRender out;
+  const PinholeIntrinsics k = IdealPinholeOf(camera);
+  if (width <= 0 || height <= 0) {
+    width = k.width;
+    height = k.height;
+  }
+  if (IsPinholeModel(camera)) {
+    out.result = renderer.Render(k.Resized(width, height), cam_from_world, enabled);
+    out.rgba = out.result.color;
+    return out;
+  }
+  const DistortedOutputPlan plan = PlanDistortedOutput(camera);
+  out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
+  out.rgba = ResampleToCamera(out.result.color, plan);
+  if (width != plan.width || height != plan.height) {
+    FloatImage resized(width, height, 4);
+    const cv::Mat src(plan.height, plan.width, CV_32FC4, out.rgba.data.data());
+    cv::Mat dst(height, width, CV_32FC4, resized.data.data());
+    cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+    out.rgba = std::move(resized);
+  }
+  return out;
+}
+
+}  // namespace vdtm

@@ -1,0 +1,35 @@
+// Rendering a project's views: loading its photographs as sources, and rendering the view of a
+// COLMAP camera of any model (pinhole canvas, then resampled into the camera; camera_warp.h).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "geometry/rigid3.h"
+#include "importers/project.h"
+#include "render/renderer.h"
+
+namespace vdtm {
+
+// Loads every registered photograph of `project` (linear light, masks and pure blue as
+// validity) except those named in `exclude`, in parallel, and adds them to `renderer` in model
+// order. Throws InputError for a missing or unreadable photo, or one whose size differs from its
+// camera's. Returns the names added, in source order.
+std::vector<std::string> AddProjectSources(const Project& project,
+                                           const std::vector<std::string>& exclude,
+                                           Renderer* renderer);
+
+struct ViewRender {
+  FloatImage rgba;      // linear RGB + alpha at the requested size
+  RenderResult result;  // on the (pinhole) canvas the renderer drew
+};
+
+// Renders the view of `camera` at `cam_from_world`. Pinhole cameras are rendered directly at
+// `width` x `height` (0: the camera's size; the intrinsics scale with the size); distorted ones
+// on an enclosing pinhole canvas, resampled into the camera, then resized if asked.
+ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
+                            const Rigid3d& cam_from_world, int width, int height,
+                            const std::vector<bool>& enabled = {});
+
+}  // namespace vdtm
