@@ -14,5 +14,6 @@ using Runner = std::function<int()>;
 void RegisterInfo(CLI::App& app, Runner* runner);
 void RegisterSynth(CLI::App& app, Runner* runner);
 void RegisterRender(CLI::App& app, Runner* runner);
+void RegisterFlyaround(CLI::App& app, Runner* runner);
 
 }  // namespace vdtm::cli

@@ -1,0 +1,272 @@
+// `vdtm flyaround PROJECT [-o OUT.mp4]`: render a camera path frame by frame, resumably, and
+// encode the frames into an H.264 video.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/project_flags.h"
+#include "cli/render_flags.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "importers/image_io.h"
+#include "path/camera_path.h"
+#include "render/project_render.h"
+#include "video/encoder.h"
+#include "video/frame_plan.h"
+
+namespace vdtm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kPi = 3.14159265358979323846;
+
+struct FlyaroundOptions {
+  ProjectOptions project;
+  fs::path output;
+  fs::path frames_dir;
+  std::string path = "orbit";
+  int frames = 360;
+  double fps = 30.0;
+  std::string size = "1280x720";
+  std::string frames_range;
+  std::string shard;
+  bool gif = false;
+  bool no_encode = false;
+  bool overwrite = false;
+  bool quiet = false;
+  int progress_every = 0;
+  RenderFlags render;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Project& project,
+                                     std::string* identity) {
+  BoundingBox scene = ComputeBoundingBox(*project.mesh);
+  if (options.path == "orbit") {
+    *identity = "orbit";
+    return MakeOrbitPath(project.model, scene);
+  }
+  if (options.path == "photos") {
+    *identity = "photos";
+    return MakePhotosPath(project.model);
+  }
+  const fs::path file(options.path);
+  if (file.extension() != ".json") {
+    throw InputError("--path", "expected orbit, photos or a keyframe FILE.json, got '" + options.path + "'");
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open camera path file");
+  std::stringstream text;
+  text << in.rdbuf();
+  *identity = "file:" + text.str();
+  std::istringstream again(text.str());
+  return ReadKeyframesJson(again, file.string(), EstimateUp(project.model),
+                           MedianVerticalFov(project.model));
+}
+
+// The settings that decide the frames' pixels, so a resumed or sharded render never mixes
+// frames of different renders.
+nlohmann::json Manifest(const FlyaroundOptions& options, const std::string& path_identity,
+                        int width, int height) {
+  const RenderOptions& r = options.render.render;
+  return {{"path", path_identity},
+          {"frames", options.frames},
+          {"width", width},
+          {"height", height},
+          {"k", r.k},
+          {"fitness", options.render.fitness},
+          {"blend", options.render.blend},
+          {"feather", r.source.feather_fraction},
+          {"depth_scale", r.source.depth_map_scale},
+          {"depth_bias", r.depth_bias_pixels},
+          {"fill", !options.render.no_fill}};
+}
+
+void CheckOrWriteManifest(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {
+  const fs::path file = frames_dir / "flyaround.json";
+  std::error_code error;
+  if (!overwrite && fs::exists(file, error)) {
+    std::ifstream in(file);
+    nlohmann::json existing;
+    try {
+      existing = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(file.string(), "unreadable manifest; remove it or use --overwrite");
+    }
+    if (existing != manifest) {
+      throw InputError(file.string(),
+                       "the frames in this folder were rendered with other settings; use "
+                       "--overwrite to replace them, or another --frames-dir");
+    }
+    return;
+  }
+  WriteFileAtomically(file, [&](std::ostream& out) { out << manifest.dump(2) << "\n"; });
+}
+
+int RunFlyaround(FlyaroundOptions options) {
+  const auto start = std::chrono::steady_clock::now();
+  const RenderOptions render_options = options.render.Resolve();
+  int width = 0, height = 0;
+  ParseSize(options.size, "--size", &width, &height);
+  if (options.frames < 1 || options.frames > 1000000) {
+    throw InputError("--frames", "expected 1..1000000 frames, got " + std::to_string(options.frames));
+  }
+  EncodeOptions encode;
+  encode.fps = options.fps;
+  std::string why;
+  if (!encode.Validate(&why)) throw InputError("--fps", why);
+
+  FrameSelection selection;
+  if (!options.frames_range.empty()) {
+    const auto range = ParseFrameRange(options.frames_range);
+    if (!range) throw InputError("--frames-range", "expected A:B (B exclusive), got '" + options.frames_range + "'");
+    selection.begin = range->first;
+    selection.end = range->second;
+  }
+  if (!options.shard.empty()) {
+    const auto shard = ParseShard(options.shard);
+    if (!shard) throw InputError("--shard", "expected I/N with 0 <= I < N, got '" + options.shard + "'");
+    selection.shard_index = shard->first;
+    selection.shard_count = shard->second;
+  }
+  if (!selection.Validate(options.frames, &why)) throw InputError("--frames-range", why);
+
+  const Project project = LoadProject(options.project);
+  if (!project.mesh) {
+    throw InputError(options.project.project_dir.string(),
+                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh); fit one with `vdtm proxy`");
+  }
+  if (options.output.empty()) {
+    fs::path name = fs::absolute(options.project.project_dir).lexically_normal().filename();
+    if (name.empty()) name = "vdtm";
+    options.output = name.string() + "_flyaround.mp4";
+  }
+  if (options.frames_dir.empty()) {
+    options.frames_dir = options.output.parent_path() / (options.output.stem().string() + "_frames");
+  }
+  std::string path_identity;
+  const std::unique_ptr<CameraPath> path = MakePath(options, project, &path_identity);
+
+  std::error_code error;
+  fs::create_directories(options.frames_dir, error);
+  if (error) throw InputError(options.frames_dir.string(), "cannot create frames folder: " + error.message());
+  CheckOrWriteManifest(options.frames_dir, Manifest(options, path_identity, width, height), options.overwrite);
+
+  const std::vector<int> frames = selection.Frames(options.frames);
+  std::vector<int> todo;
+  for (int frame : frames) {
+    if (options.overwrite || !FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
+      todo.push_back(frame);
+    }
+  }
+
+  double prepare_seconds = 0.0, render_seconds = 0.0;
+  size_t source_count = 0;
+  Progress progress("flyaround", static_cast<int>(frames.size()), options.quiet, options.progress_every);
+  progress.Skip(static_cast<int>(frames.size() - todo.size()));
+  if (!todo.empty()) {
+    const auto prepare_start = std::chrono::steady_clock::now();
+    Renderer renderer(*project.mesh, render_options);
+    source_count = AddProjectSources(project, {}, &renderer).size();
+    if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
+    prepare_seconds = Seconds(prepare_start);
+
+    const auto render_start = std::chrono::steady_clock::now();
+    for (int frame : todo) {
+      const PathPose pose = path->Frame(frame, options.frames);
+      PinholeIntrinsics intrinsics;
+      intrinsics.width = width;
+      intrinsics.height = height;
+      intrinsics.fy = 0.5 * height / std::tan(0.5 * pose.vertical_fov_deg * kPi / 180.0);
+      intrinsics.fx = intrinsics.fy;
+      intrinsics.cx = 0.5 * width;
+      intrinsics.cy = 0.5 * height;
+      const RenderResult result = renderer.Render(intrinsics, pose.cam_from_world);
+      // Video frames are opaque: composite the straight-alpha render over black.
+      FloatImage rgb(width, height, 3);
+      for (size_t i = 0; i < static_cast<size_t>(width) * height; ++i) {
+        const float* rgba = &result.color.data[i * 4];
+        for (int c = 0; c < 3; ++c) rgb.data[i * 3 + c] = rgba[c] * rgba[3];
+      }
+      WriteImageLinear(FramePath(options.frames_dir, frame, options.frames), rgb);
+      progress.Step();
+    }
+    render_seconds = Seconds(render_start);
+  }
+  progress.Finish();
+
+  bool all_done = true;
+  for (int frame = 0; frame < options.frames && all_done; ++frame) {
+    all_done = FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height);
+  }
+  if (!options.no_encode && all_done) {
+    const auto encode_start = std::chrono::steady_clock::now();
+    const std::string pattern = FramePattern(options.frames_dir, options.frames);
+    EncodeMp4(pattern, options.output, encode);
+    if (options.gif) {
+      fs::path gif = options.output;
+      gif.replace_extension(".gif");
+      EncodeGif(pattern, gif, encode);
+    }
+    if (!options.quiet) {
+      std::fprintf(stderr, "flyaround: encoded %s (%d frames at %.6g fps) in %.1f s\n",
+                   options.output.string().c_str(), options.frames, options.fps, Seconds(encode_start));
+    }
+  } else if (!options.no_encode && !options.quiet) {
+    std::fprintf(stderr, "flyaround: frames of other shards are still missing in %s; the video is "
+                         "encoded by the run that completes them (or run again without --shard)\n",
+                 options.frames_dir.string().c_str());
+  }
+  if (!options.quiet) {
+    std::printf("%zu frames rendered (%zu already there) at %dx%d from %zu photos: prepare %.2f s, "
+                "%.1f ms/frame, total %.1f s\n",
+                todo.size(), frames.size() - todo.size(), width, height, source_count, prepare_seconds,
+                todo.empty() ? 0.0 : 1000.0 * render_seconds / todo.size(), Seconds(start));
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterFlyaround(CLI::App& app, Runner* runner) {
+  auto options = std::make_shared<FlyaroundOptions>();
+  CLI::App* command = app.add_subcommand(
+      "flyaround", "Render a fly-around video along a camera path (resumable, shardable)");
+  AddProjectFlags(command, &options->project);
+  command->add_option("-o,--output", options->output,
+                      "Output video (.mp4, H.264 yuv420p); default <project name>_flyaround.mp4");
+  command->add_option("--path", options->path,
+                      "orbit (circle around the scene at the photos' radius and height), photos "
+                      "(spline through the source cameras in name order), or keyframes FILE.json")
+      ->capture_default_str();
+  command->add_option("--frames", options->frames, "Number of frames")->capture_default_str();
+  command->add_option("--fps", options->fps, "Frames per second of the video")->capture_default_str();
+  command->add_option("--size", options->size, "Frame size WxH")->capture_default_str();
+  command->add_option("--frames-dir", options->frames_dir,
+                      "Folder for the frames (default OUT_frames beside the video)");
+  command->add_option("--frames-range", options->frames_range,
+                      "Render only frames A..B-1 of the path (A:B, either side may be empty)");
+  command->add_option("--shard", options->shard,
+                      "Render only every N-th frame starting at I (I/N), for parallel renders");
+  command->add_flag("--gif", options->gif, "Also write a GIF preview beside the video");
+  command->add_flag("--no-encode", options->no_encode, "Render frames only; do not encode");
+  command->add_flag("--overwrite", options->overwrite,
+                    "Re-render frames that already exist, even from other settings");
+  command->add_flag("-q,--quiet", options->quiet, "No progress or summary output");
+  command->add_option("--progress-every", options->progress_every,
+                      "When stderr is not a terminal, print progress every N frames (default 10%)");
+  AddRenderFlags(command, &options->render);
+  command->callback([runner, options] { *runner = [options] { return RunFlyaround(*options); }; });
+}
+
+}  // namespace vdtm::cli

@@ -1,0 +1,110 @@
+#include "video/encoder.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+extern char** environ;
+
+namespace vdtm {
+namespace {
+
+std::string Tail(const std::filesystem::path& log, size_t max_chars) {
+  std::ifstream in(log, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  if (s.size() > max_chars) s = "..." + s.substr(s.size() - max_chars);
+  return s;
+}
+
+std::string Number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.6g", value);
+  return text;
+}
+
+void Encode(const std::vector<std::string>& args_before_output, const std::filesystem::path& output,
+            const EncodeOptions& options) {
+  std::string why;
+  if (!options.Validate(&why)) throw InputError(output.string(), why);
+  AtomicOutput atomic(output);
+  std::vector<std::string> args = args_before_output;
+  args.push_back(atomic.temp_path().string());
+  const std::filesystem::path log = output.string() + ".ffmpeg.log";
+  const int status = RunProgram(options.ffmpeg, args, log);
+  if (status != 0) {
+    throw InputError(output.string(),
+                     status < 0 ? "cannot run '" + options.ffmpeg + "' (is ffmpeg installed?)"
+                                : "ffmpeg failed (exit " + std::to_string(status) + "): " +
+                                      Tail(log, 600));
+  }
+  atomic.Commit();
+  std::error_code ignored;
+  std::filesystem::remove(log, ignored);
+}
+
+}  // namespace
+
+bool EncodeOptions::Validate(std::string* why) const {
+  if (!(fps > 0.0 && fps <= 240.0)) {
+    *why = "--fps must be in (0, 240], got " + Number(fps);
+    return false;
+  }
+  if (crf < 0 || crf > 51) {
+    *why = "crf must be in 0..51";
+    return false;
+  }
+  return true;
+}
+
+int RunProgram(const std::string& program, const std::vector<std::string>& args,
+               const std::filesystem::path& log_path) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(program.c_str()));
+  for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  const int spawned = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return -1;
+  if (WIFEXITED(status)) return WEXITSTATUS(status) == 127 ? -1 : WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+void EncodeMp4(const std::string& pattern, const std::filesystem::path& output,
+               const EncodeOptions& options) {
+  // pad to even sizes: yuv420p needs them.
+  Encode({"-y", "-hide_banner", "-loglevel", "error", "-framerate", Number(options.fps),
+          "-start_number", "0", "-i", pattern, "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+          "-c:v", "libx264", "-preset", "medium", "-crf", std::to_string(options.crf),
+          "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4"},
+         output, options);
+}
+
+void EncodeGif(const std::string& pattern, const std::filesystem::path& output,
+               const EncodeOptions& options) {
+  Encode({"-y", "-hide_banner", "-loglevel", "error", "-framerate", Number(options.fps),
+          "-start_number", "0", "-i", pattern, "-vf",
+          "fps=15,scale='min(480,iw)':-2:flags=lanczos,split[a][b];[a]palettegen[p];[b][p]paletteuse",
+          "-loop", "0", "-f", "gif"},
+         output, options);
+}
+
+}  // namespace vdtm
