@@ -1,0 +1,126 @@
+// `vdtm flyaround` end to end on a small synthetic capture: frame count of the video (ffprobe),
+// resuming after an interrupted run, sharded renders byte-identical to a single process, and
+// refusing to mix frames of different settings.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+using test_util::Quote;
+using test_util::ReadText;
+using test_util::RunCommand;
+using test_util::Vdtm;
+
+// (append, not `"frame_0000" + ... + ".png"`: GCC 12 warns falsely on that, bug 105329)
+std::string FrameName(int i) {
+  std::string name("frame_0000");
+  return name.append(std::to_string(i)).append(".png");
+}
+
+class Flyaround : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test_util::TempDir("flyaround");
+    const auto synth = RunCommand(Vdtm() + " synth " + Quote(Project()) +
+                                  " --photos 8 --size 160x120 --samples 1 --heldout 2");
+    ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path Project() { return dir_->path() / "capture"; }
+  static fs::path Out(const std::string& name) { return dir_->path() / name; }
+  static std::string Fly(const fs::path& video, const std::string& extra) {
+    return Vdtm() + " flyaround " + Quote(Project()) + " -o " + Quote(video) +
+           " --frames 6 --size 96x64 " + extra;
+  }
+  static test_util::TempDir* dir_;
+};
+test_util::TempDir* Flyaround::dir_ = nullptr;
+
+TEST_F(Flyaround, VideoHasTheRequestedFrames) {
+  const fs::path video = Out("full.mp4");
+  const auto run = RunCommand(Fly(video, "--gif"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_TRUE(fs::exists(video));
+  EXPECT_TRUE(fs::exists(Out("full.gif")));
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_TRUE(fs::exists(Out("full_frames") / FrameName(i)));
+  }
+  const auto probe = RunCommand("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                "stream=nb_read_frames,codec_name,pix_fmt -of csv=p=0 " + Quote(video));
+  ASSERT_EQ(probe.exit_code, 0) << probe.err;
+  EXPECT_EQ(probe.out, "h264,yuv420p,6\n");
+  // No temporaries are left behind.
+  for (const auto& entry : fs::directory_iterator(Out("full_frames"))) {
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << entry.path();
+  }
+}
+
+TEST_F(Flyaround, ResumesAnInterruptedRender) {
+  const fs::path whole = Out("whole.mp4");
+  ASSERT_EQ(RunCommand(Fly(whole, "-q")).exit_code, 0);
+  // An interrupted run: only frames 0..2 exist, and a stray temporary from the kill.
+  const fs::path video = Out("resumed.mp4");
+  ASSERT_EQ(RunCommand(Fly(video, "-q --frames-range 0:3")).exit_code, 0);
+  EXPECT_FALSE(fs::exists(video));  // incomplete: not encoded
+  std::ofstream(Out("resumed_frames") / "frame_00003.tmp-999-0.png") << "half a frame";
+  const auto resumed = RunCommand(Fly(video, ""));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("3 frames rendered (3 already there)"), std::string::npos) << resumed.out;
+  EXPECT_TRUE(fs::exists(video));
+  for (int i = 0; i < 6; ++i) {
+    const std::string name = FrameName(i);
+    EXPECT_EQ(ReadText(Out("resumed_frames") / name), ReadText(Out("whole_frames") / name)) << name;
+  }
+}
+
+TEST_F(Flyaround, ShardsMatchASingleProcess) {
+  const fs::path single = Out("single.mp4");
+  ASSERT_EQ(RunCommand(Fly(single, "-q")).exit_code, 0);
+  const fs::path sharded = Out("sharded.mp4");
+  ASSERT_EQ(RunCommand(Fly(sharded, "-q --shard 0/2")).exit_code, 0);
+  EXPECT_FALSE(fs::exists(sharded));
+  ASSERT_EQ(RunCommand(Fly(sharded, "-q --shard 1/2")).exit_code, 0);
+  EXPECT_TRUE(fs::exists(sharded));  // the shard that completes the path encodes it
+  for (int i = 0; i < 6; ++i) {
+    const std::string name = FrameName(i);
+    EXPECT_EQ(ReadText(Out("sharded_frames") / name), ReadText(Out("single_frames") / name)) << name;
+  }
+}
+
+TEST_F(Flyaround, RefusesToMixSettings) {
+  const fs::path video = Out("mixed.mp4");
+  ASSERT_EQ(RunCommand(Fly(video, "-q --frames-range 0:2")).exit_code, 0);
+  const auto other = RunCommand(Fly(video, "-q -k 2"));
+  EXPECT_EQ(other.exit_code, 1);
+  EXPECT_EQ(other.err, "vdtm: error: " + (Out("mixed_frames") / "flyaround.json").string() +
+                           ": the frames in this folder were rendered with other settings; use "
+                           "--overwrite to replace them, or another --frames-dir\n");
+}
+
+TEST_F(Flyaround, BadFlagsAreRefused) {
+  EXPECT_EQ(RunCommand(Fly(Out("x.mp4"), "--shard 2/2")).err,
+            "vdtm: error: --shard: expected I/N with 0 <= I < N, got '2/2'\n");
+  EXPECT_EQ(RunCommand(Fly(Out("x.mp4"), "--frames-range 4:9")).err,
+            "vdtm: error: --frames-range: frame range 4:9 is not inside 0:6\n");
+  EXPECT_EQ(RunCommand(Fly(Out("x.mp4"), "--path spiral")).err,
+            "vdtm: error: --path: expected orbit, photos or a keyframe FILE.json, got 'spiral'\n");
+}
+
+TEST_F(Flyaround, PhotosPathAndKeyframeFile) {
+  ASSERT_EQ(RunCommand(Fly(Out("photos.mp4"), "-q --path photos")).exit_code, 0);
+  EXPECT_TRUE(fs::exists(Out("photos.mp4")));
+  const fs::path keys = Out("keys.json");
+  std::ofstream(keys) << R"({"keyframes": [{"position": [0, -30, 6], "look_at": [0, 0, 3]},
+                                           {"position": [20, -25, 8], "look_at": [0, 0, 3]}]})";
+  const auto run = RunCommand(Fly(Out("keys.mp4"), "-q --path " + Quote(keys)));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(fs::exists(Out("keys.mp4")));
+}
+
+}  // namespace
+}  // namespace vdtm
