@@ -44,7 +44,11 @@ inline CommandResult RunCommand(const std::string& command) {
   return result;
 }
 
-inline std::string Quote(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+// Single-quoted for /bin/sh. (Built by append: GCC 12 warns falsely on "'" + s + "'", bug 105329.)
+inline std::string Quote(const std::filesystem::path& path) {
+  std::string quoted("'");
+  return quoted.append(path.string()).append("'");
+}
 
 inline std::string Vdtm() { return Quote(VDTM_EXE); }
 
