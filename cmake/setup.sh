@@ -9,7 +9,7 @@ packages=(
   libopencv-dev libceres-dev libeigen3-dev
   libopenimageio-dev openimageio-tools
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev
-  colmap ffmpeg
+  colmap ffmpeg parallel bc
 )
 
 missing=()

@@ -122,5 +122,24 @@ TEST_F(Flyaround, PhotosPathAndKeyframeFile) {
   EXPECT_TRUE(fs::exists(Out("keys.mp4")));
 }
 
+TEST_F(Flyaround, ShardedPipelineScriptMatchesASingleProcess) {
+  if (std::system("command -v parallel >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "GNU parallel is not installed (cmake/setup.sh installs it)";
+  }
+  const fs::path single = Out("script_single.mp4");
+  ASSERT_EQ(RunCommand(Fly(single, "-q")).exit_code, 0);
+  const fs::path video = Out("script.mp4");
+  const auto run = RunCommand("VDTM=" + Vdtm() + " bash " +
+                              Quote(fs::path(VDTM_SOURCE_DIR) / "pipelines" / "render_sharded.sh") + " " +
+                              Quote(Project()) + " " + Quote(video) +
+                              " --shards 2 -- --frames 6 --size 96x64");
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("render_sharded: 2 shards rendered"), std::string::npos) << run.out;
+  ASSERT_TRUE(fs::exists(video));
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(ReadText(Out("script_frames") / FrameName(i)), ReadText(Out("script_single_frames") / FrameName(i)));
+  }
+}
+
 }  // namespace
 }  // namespace vdtm

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Photos to fly-around: COLMAP on the CPU (features, matching, mapping), the largest model, a proxy
+# (fitted by `vdtm proxy` unless --mesh is given), and `vdtm flyaround`.
+#
+#   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M] [--sequential]
+#       [--multi-camera] [--camera-model MODEL] [-- FLYAROUND_OPTIONS...]
+#
+# OUT_DIR becomes a COLMAP workspace (database.db, sparse/N, proxy.ply, logs/) that vdtm reads with
+# --images IMAGES_DIR. Every exit code is checked; a failure names its step and leaves the
+# workspace. Re-running reuses the steps that finished (delete OUT_DIR/.state to redo them).
+set -euo pipefail
+SCRIPT_NAME=photos_to_flyaround
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 2 ] || usage
+IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
+OUT=$2
+shift 2
+MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL
+FLY_ARGS=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --mesh) MESH=$(realpath "$2") || die "$2: mesh not found"; shift 2 ;;
+    --sequential) MATCHER=sequential; shift ;;
+    --multi-camera) SINGLE_CAMERA=0; shift ;;
+    --camera-model) CAMERA_MODEL=$2; shift 2 ;;
+    --) shift; FLY_ARGS=("$@"); break ;;
+    -h|--help) usage ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+done
+[ -n "$(ls -A "$IMAGES")" ] || die "$IMAGES: no photographs"
+command -v colmap >/dev/null || die "colmap not found (cmake/setup.sh installs it)"
+VDTM_BIN=$(vdtm_binary)
+
+mkdir -p "$OUT/logs" "$OUT/.state"
+OUT=$(cd "$OUT" && pwd)
+STATE_DIR="$OUT/.state"
+export QT_QPA_PLATFORM=offscreen  # COLMAP without a display
+
+run_step features "$OUT/logs/features.log" \
+  colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" \
+    --ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL" \
+    --SiftExtraction.use_gpu 0
+run_step matching "$OUT/logs/matching.log" \
+  colmap "${MATCHER}_matcher" --database_path "$OUT/database.db" --SiftMatching.use_gpu 0
+mkdir -p "$OUT/sparse"
+run_step mapper "$OUT/logs/mapper.log" \
+  colmap mapper --database_path "$OUT/database.db" --image_path "$IMAGES" --output_path "$OUT/sparse"
+
+# The largest model: the one with the most registered images (images.bin starts with the count).
+best="" best_count=-1
+for model in "$OUT"/sparse/*/; do
+  [ -f "$model/images.bin" ] || continue
+  count=$(od -An -t u8 -N 8 "$model/images.bin" | tr -d ' ')
+  if [ "$count" -gt "$best_count" ]; then best=${model%/}; best_count=$count; fi
+done
+[ -n "$best" ] || die "COLMAP registered no model; see $OUT/logs/mapper.log"
+total=$(find "$IMAGES" -maxdepth 1 -type f | wc -l)
+echo "$SCRIPT_NAME: model $best registers $best_count of $total photos"
+
+if [ -n "$MESH" ]; then
+  PROXY=$MESH
+else
+  PROXY="$OUT/proxy.ply"
+  run_step proxy "$OUT/logs/proxy.log" \
+    "$VDTM_BIN" proxy "$OUT" --images "$IMAGES" --sparse "$best" -o "$PROXY"
+fi
+
+VIDEO="$OUT/flyaround.mp4"
+rm -f "$STATE_DIR/flyaround.done"  # flyaround resumes by itself, frame by frame
+run_step flyaround "$OUT/logs/flyaround.log" \
+  "$VDTM_BIN" flyaround "$OUT" --images "$IMAGES" --sparse "$best" --mesh "$PROXY" -o "$VIDEO" \
+    ${FLY_ARGS[@]+"${FLY_ARGS[@]}"}
+tail -n 1 "$OUT/logs/flyaround.log"
+echo "$SCRIPT_NAME: video $VIDEO"

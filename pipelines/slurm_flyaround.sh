@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# A fly-around on a Slurm cluster: a job array renders the shards, a dependent job encodes.
+#
+#   pipelines/slurm_flyaround.sh PROJECT OUT.mp4 [--shards N] [-- FLYAROUND_OPTIONS...]
+#
+# Submit from a node that sees PROJECT, OUT's folder and vdtm at the same paths as the compute
+# nodes. Extra sbatch options go in $SBATCH_ARGS (e.g. "--partition=cpu --time=02:00:00").
+set -euo pipefail
+SCRIPT_NAME=slurm_flyaround
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+usage() { sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 2 ] || usage
+PROJECT=$(realpath "$1") || die "$1: project not found"
+OUT=$(realpath -m "$2")
+shift 2
+SHARDS=16
+FLY_ARGS=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --shards) SHARDS=$2; shift 2 ;;
+    --) shift; FLY_ARGS=("$@"); break ;;
+    -h|--help) usage ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+done
+command -v sbatch >/dev/null || die "sbatch not found: run this on a Slurm submit node"
+VDTM_BIN=$(realpath "$(vdtm_binary)")
+mkdir -p "$(dirname "$OUT")/slurm_logs"
+quoted_args=$(printf ' %q' ${FLY_ARGS[@]+"${FLY_ARGS[@]}"})
+
+# shellcheck disable=SC2086
+array_job=$(sbatch --parsable ${SBATCH_ARGS:-} --array="0-$((SHARDS - 1))" \
+  --job-name=vdtm-shards --output="$(dirname "$OUT")/slurm_logs/shard_%a.log" \
+  --wrap "$(printf '%q' "$VDTM_BIN") flyaround $(printf '%q' "$PROJECT") -o $(printf '%q' "$OUT") --shard \${SLURM_ARRAY_TASK_ID}/$SHARDS --no-encode -q$quoted_args")
+# shellcheck disable=SC2086
+encode_job=$(sbatch --parsable ${SBATCH_ARGS:-} --dependency="afterok:$array_job" \
+  --job-name=vdtm-encode --output="$(dirname "$OUT")/slurm_logs/encode.log" \
+  --wrap "$(printf '%q' "$VDTM_BIN") flyaround $(printf '%q' "$PROJECT") -o $(printf '%q' "$OUT")$quoted_args")
+echo "$SCRIPT_NAME: submitted shards as job $array_job and the encode as job $encode_job"
