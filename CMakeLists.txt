@@ -51,9 +51,10 @@ vdtm_module(importers DIR importers     DEPS vdtm_colmap vdtm_meshio OpenImageIO
 vdtm_module(render    DIR src/render    DEPS vdtm_importers opencv_core opencv_imgproc opencv_calib3d)
 vdtm_module(synth     DIR src/synth     DEPS vdtm_render)
 vdtm_module(proxy     DIR src/proxy     DEPS vdtm_importers)
+vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
 vdtm_module(video     DIR src/video     DEPS vdtm_importers)
-vdtm_module(cli       DIR src/cli       DEPS vdtm_synth vdtm_proxy vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_synth vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)
