@@ -1,0 +1,175 @@
+#include "proxy/plane_detection.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "proxy/point_grid.h"
+
+namespace vdtm {
+namespace {
+
+// SplitMix64 (Steele, Lea, Flood 2014): the same sequence on every standard library.
+class Random {
+ public:
+  explicit Random(uint64_t seed) : state_(seed) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  size_t Below(size_t n) { return static_cast<size_t>(Next() % n); }
+
+ private:
+  uint64_t state_;
+};
+
+bool NormalAgrees(const PlaneDetectionOptions& options, uint32_t i, const glm::dvec3& normal) {
+  if (options.normals == nullptr) return true;
+  const glm::dvec3& n = (*options.normals)[i];
+  if (n == glm::dvec3(0.0)) return true;
+  return std::abs(glm::dot(n, normal)) >= std::cos(options.max_normal_angle_deg * 3.14159265358979323846 / 180.0);
+}
+
+}  // namespace
+
+std::vector<uint32_t> RefinePlane(const std::vector<glm::dvec3>& positions,
+                                  const std::vector<double>& weights,
+                                  const std::vector<uint32_t>& candidates,
+                                  const PlaneDetectionOptions& options, int rounds, Plane* plane,
+                                  double* support, double* rms) {
+  const double threshold = options.threshold;
+  std::vector<uint32_t> inliers;
+  std::vector<glm::dvec3> points;
+  std::vector<double> point_weights;
+  for (int round = 0; round <= rounds; ++round) {
+    inliers.clear();
+    double total = 0.0;
+    for (uint32_t i : candidates) {
+      if (std::abs(plane->SignedDistance(positions[i])) < threshold && NormalAgrees(options, i, plane->normal)) {
+        inliers.push_back(i);
+        total += weights[i];
+      }
+    }
+    *support = total;
+    if (round == rounds || inliers.size() < 3 || total <= 0.0) break;
+    points.clear();
+    point_weights.clear();
+    for (uint32_t i : inliers) {
+      points.push_back(positions[i]);
+      point_weights.push_back(weights[i]);
+    }
+    const Plane refit = FitPlaneLeastSquares(points, point_weights, rms);
+    // Keep the hypothesis' orientation so callers can rely on a stable sign.
+    *plane = glm::dot(refit.normal, plane->normal) < 0.0 ? Plane{-refit.normal, -refit.offset} : refit;
+  }
+  return inliers;
+}
+
+std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions,
+                                        const std::vector<double>& weights,
+                                        const PlaneDetectionOptions& options) {
+  VDTM_CHECK(positions.size() == weights.size());
+  VDTM_CHECK_MSG(options.threshold > 0.0, "plane detection needs a positive threshold");
+  const double locality = options.locality > 0.0 ? options.locality : 20.0 * options.threshold;
+  const PointGrid grid(positions, locality);
+  Random random(options.seed);
+  std::vector<bool> assigned(positions.size(), false);
+  std::vector<DetectedPlane> planes;
+  std::vector<uint32_t> remaining, sample, neighbours, local;
+  constexpr size_t kScoreSample = 3000;
+  constexpr int kFinalists = 3;
+
+  while (static_cast<int>(planes.size()) < options.max_planes) {
+    remaining.clear();
+    for (uint32_t i = 0; i < positions.size(); ++i)
+      if (!assigned[i] && weights[i] > 0.0) remaining.push_back(i);
+    if (remaining.size() < 3) break;
+    // Hypotheses are scored on a random subset; the finalists on all remaining points.
+    sample.clear();
+    if (remaining.size() <= kScoreSample) {
+      sample = remaining;
+    } else {
+      for (size_t s = 0; s < kScoreSample; ++s) sample.push_back(remaining[random.Below(remaining.size())]);
+    }
+    struct Hypothesis {
+      Plane plane;
+      double score = -1.0;
+    };
+    std::vector<Hypothesis> best(kFinalists);
+    for (int iteration = 0; iteration < options.iterations; ++iteration) {
+      const uint32_t i0 = remaining[random.Below(remaining.size())];
+      grid.InCells(positions[i0], 1, &neighbours);
+      local.clear();
+      for (uint32_t n : neighbours)
+        if (!assigned[n] && n != i0 && weights[n] > 0.0) local.push_back(n);
+      if (local.size() < 2) continue;
+      const uint32_t i1 = local[random.Below(local.size())];
+      const uint32_t i2 = local[random.Below(local.size())];
+      if (i1 == i2) continue;
+      const glm::dvec3 e1 = positions[i1] - positions[i0], e2 = positions[i2] - positions[i0];
+      const glm::dvec3 cross = glm::cross(e1, e2);
+      const double cross_length = glm::length(cross);
+      // Nearly collinear triples give arbitrary normals.
+      if (cross_length <= 0.1 * glm::length(e1) * glm::length(e2)) continue;
+      Hypothesis h;
+      h.plane.normal = cross / cross_length;
+      h.plane.offset = glm::dot(h.plane.normal, positions[i0]);
+      if (!NormalAgrees(options, i0, h.plane.normal) || !NormalAgrees(options, i1, h.plane.normal) ||
+          !NormalAgrees(options, i2, h.plane.normal))
+        continue;
+      h.score = 0.0;
+      for (uint32_t i : sample)
+        if (std::abs(h.plane.SignedDistance(positions[i])) < options.threshold &&
+            NormalAgrees(options, i, h.plane.normal))
+          h.score += weights[i];
+      if (h.score > best.back().score) {
+        best.back() = h;
+        std::sort(best.begin(), best.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
+      }
+    }
+    DetectedPlane winner;
+    winner.support = -1.0;
+    for (Hypothesis& h : best) {
+      if (h.score < 0.0) continue;
+      DetectedPlane candidate;
+      candidate.plane = h.plane;
+      candidate.inliers = RefinePlane(positions, weights, remaining, options, 3,
+                                      &candidate.plane, &candidate.support, &candidate.rms);
+      if (candidate.support > winner.support) winner = std::move(candidate);
+    }
+    if (winner.support < options.min_support || winner.inliers.size() < 3) break;
+    for (uint32_t i : winner.inliers) assigned[i] = true;
+    planes.push_back(std::move(winner));
+  }
+  // Sequential RANSAC lets an early plane keep every point within the threshold, e.g. a strip of
+  // ground along the foot of a wall, which tilts the wall. Give each point to its nearest plane
+  // and refit, twice.
+  for (int round = 0; round < 2 && planes.size() > 1; ++round) {
+    std::vector<std::vector<uint32_t>> members(planes.size());
+    for (uint32_t i = 0; i < positions.size(); ++i) {
+      if (weights[i] <= 0.0) continue;
+      int nearest = -1;
+      double nearest_distance = options.threshold;
+      for (size_t j = 0; j < planes.size(); ++j) {
+        const double d = std::abs(planes[j].plane.SignedDistance(positions[i]));
+        if (d < nearest_distance && NormalAgrees(options, i, planes[j].plane.normal))
+          nearest_distance = d, nearest = static_cast<int>(j);
+      }
+      if (nearest >= 0) members[nearest].push_back(i);
+    }
+    for (size_t j = 0; j < planes.size(); ++j) {
+      if (members[j].size() < 3) continue;
+      DetectedPlane& plane = planes[j];
+      plane.inliers = RefinePlane(positions, weights, members[j], options, 1, &plane.plane,
+                                  &plane.support, &plane.rms);
+    }
+  }
+  std::erase_if(planes, [&](const DetectedPlane& p) { return p.inliers.size() < 3 || p.support < options.min_support; });
+  std::stable_sort(planes.begin(), planes.end(),
+                   [](const DetectedPlane& a, const DetectedPlane& b) { return a.support > b.support; });
+  return planes;
+}
+
+}  // namespace vdtm
