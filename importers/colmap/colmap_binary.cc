@@ -9,8 +9,10 @@
 // The whole stream is read into memory once and parsed with bounds checks, so a count field
 // can never make us allocate more than the file could hold.
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <iterator>
+#include <memory>
 #include <unordered_set>
 
 #include "importers/colmap/colmap_io.h"
@@ -29,31 +31,40 @@ using colmap_detail::CheckFinite;
 using colmap_detail::CheckImageName;
 using colmap_detail::CheckUnique;
 
-std::string Slurp(std::istream& in) {
-  std::string data;
+// The whole stream in one uninitialised buffer (a model file can be hundreds of MB: no zero-fill).
+struct Bytes {
+  std::unique_ptr<char[]> data;
+  size_t size = 0;
+};
+
+Bytes Slurp(std::istream& in) {
+  Bytes bytes;
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
   in.seekg(0, std::ios::beg);
   if (size > 0 && in) {
-    data.resize(static_cast<size_t>(size));
-    in.read(data.data(), size);
-    data.resize(static_cast<size_t>(in.gcount()));
-    return data;
+    bytes.data.reset(new char[static_cast<size_t>(size)]);
+    in.read(bytes.data.get(), size);
+    bytes.size = static_cast<size_t>(in.gcount());
+    return bytes;
   }
   in.clear();
-  data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return data;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  bytes.data.reset(new char[text.size() + 1]);
+  std::memcpy(bytes.data.get(), text.data(), text.size());
+  bytes.size = text.size();
+  return bytes;
 }
 
 class ByteReader {
  public:
-  ByteReader(std::string data, std::string name) : data_(std::move(data)), name_(std::move(name)) {}
+  ByteReader(Bytes bytes, std::string name) : bytes_(std::move(bytes)), name_(std::move(name)) {}
 
   template <typename T>
   T Read(const char* what) {
     Need(sizeof(T), what);
     T value;
-    std::memcpy(&value, data_.data() + offset_, sizeof(T));
+    std::memcpy(&value, bytes_.data.get() + offset_, sizeof(T));
     offset_ += sizeof(T);
     return value;
   }
@@ -61,18 +72,19 @@ class ByteReader {
   double ReadFinite(const char* what) {
     const size_t at = offset_;
     const double value = Read<double>(what);
-    CheckFinite(value, Where(at), what);
+    if (!std::isfinite(value)) colmap_detail::FailNotFinite(value, Where(at), what);
     return value;
   }
 
   std::string ReadNulTerminated(const char* what) {
-    const size_t end = data_.find('\0', offset_);
-    if (end == std::string::npos) {
+    const char* begin = bytes_.data.get() + offset_;
+    const void* nul = std::memchr(begin, '\0', bytes_.size - offset_);
+    if (nul == nullptr) {
       throw InputError(Where(offset_), std::string("file ends inside ") + what +
                                            "; expected a NUL-terminated string");
     }
-    std::string text = data_.substr(offset_, end - offset_);
-    offset_ = end + 1;
+    std::string text(begin, static_cast<const char*>(nul));
+    offset_ += text.size() + 1;
     return text;
   }
 
@@ -80,7 +92,7 @@ class ByteReader {
   uint64_t ReadCount(const char* what, size_t min_record_bytes) {
     const size_t at = offset_;
     const uint64_t count = Read<uint64_t>(what);
-    const uint64_t left = data_.size() - offset_;
+    const uint64_t left = bytes_.size - offset_;
     if (min_record_bytes > 0 && count > left / min_record_bytes) {
       throw InputError(Where(at), std::string(what) + " is " + std::to_string(count) +
                                       ", but only " + std::to_string(left) +
@@ -91,8 +103,8 @@ class ByteReader {
   }
 
   void ExpectEnd() {
-    if (offset_ != data_.size()) {
-      throw InputError(Where(offset_), std::to_string(data_.size() - offset_) +
+    if (offset_ != bytes_.size) {
+      throw InputError(Where(offset_), std::to_string(bytes_.size - offset_) +
                                            " unexpected bytes after the last entry");
     }
   }
@@ -104,14 +116,14 @@ class ByteReader {
 
  private:
   void Need(size_t bytes, const char* what) {
-    if (data_.size() - offset_ < bytes) {
+    if (bytes_.size - offset_ < bytes) {
       throw InputError(Where(offset_), std::string("file ends inside ") + what + "; expected " +
                                            std::to_string(bytes) + " more bytes, " +
-                                           std::to_string(data_.size() - offset_) + " left");
+                                           std::to_string(bytes_.size - offset_) + " left");
     }
   }
 
-  std::string data_;
+  Bytes bytes_;
   std::string name_;
   size_t offset_ = 0;
 };
@@ -224,8 +236,8 @@ std::vector<Point3D> ReadPoints3DBinary(std::istream& in, const std::string& nam
   const uint64_t count = reader.ReadCount("point count", kMinPointBytes);
   std::vector<Point3D> points;
   points.reserve(count);
-  std::unordered_set<uint64_t> seen;
-  seen.reserve(count);
+  std::vector<std::pair<uint64_t, int64_t>> ids;
+  ids.reserve(count);
   for (uint64_t i = 0; i < count; ++i) {
     const size_t start = reader.offset();
     Point3D point;
@@ -243,11 +255,15 @@ std::vector<Point3D> ReadPoints3DBinary(std::istream& in, const std::string& nam
       element.image_id = reader.Read<uint32_t>("track IMAGE_ID");
       element.point2D_idx = reader.Read<uint32_t>("track POINT2D_IDX");
     }
-    CheckUnique(seen, point.point3D_id, reader.Where(start), "point3D");
+    ids.emplace_back(point.point3D_id, static_cast<int64_t>(start));
     if (positions) positions->push_back(static_cast<int64_t>(start));
     points.push_back(std::move(point));
   }
   reader.ExpectEnd();
+  if (const auto repeat = colmap_detail::FirstDuplicate(std::move(ids))) {
+    throw InputError(reader.Where(static_cast<size_t>(repeat->second)),
+                     "duplicate point3D id " + std::to_string(repeat->first));
+  }
   return points;
 }
 

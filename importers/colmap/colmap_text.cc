@@ -213,11 +213,11 @@ std::vector<Image> ReadImagesText(std::istream& in, const std::string& name,
       Point2D point;
       point.xy.x = points.Number<double>("POINTS2D x");
       point.xy.y = points.Number<double>("POINTS2D y");
-      CheckFinite(point.xy.x, lines.Here(), "POINTS2D x");
-      CheckFinite(point.xy.y, lines.Here(), "POINTS2D y");
+      CheckFinite(point.xy.x, points.where(), "POINTS2D x");
+      CheckFinite(point.xy.y, points.where(), "POINTS2D y");
       const int64_t id = points.Number<int64_t>("POINT3D_ID");
       if (id < -1) {
-        throw InputError(lines.Here(),
+        throw InputError(points.where(),
                          "POINT3D_ID " + std::to_string(id) + " is negative; expected -1 or an id");
       }
       point.point3D_id = id == -1 ? kInvalidPoint3DId : static_cast<uint64_t>(id);
@@ -233,7 +233,7 @@ std::vector<Point3D> ReadPoints3DText(std::istream& in, const std::string& name,
                                       EntryPositions* positions) {
   LineReader lines(in, name);
   std::vector<Point3D> points;
-  std::unordered_set<uint64_t> seen;
+  std::vector<std::pair<uint64_t, int64_t>> ids;
   std::string line;
   while (lines.NextDataLine(&line)) {
     const InputLocation where = lines.Here();
@@ -257,9 +257,13 @@ std::vector<Point3D> ReadPoints3DText(std::istream& in, const std::string& name,
       element.point2D_idx = fields.Number<uint32_t>("track POINT2D_IDX");
       point.track.push_back(element);
     }
-    CheckUnique(seen, point.point3D_id, where, "point3D");
+    ids.emplace_back(point.point3D_id, where.line);
     if (positions) positions->push_back(where.line);
     points.push_back(std::move(point));
+  }
+  if (const auto repeat = colmap_detail::FirstDuplicate(std::move(ids))) {
+    throw InputError(InputLocation{name, repeat->second, -1},
+                     "duplicate point3D id " + std::to_string(repeat->first));
   }
   return points;
 }

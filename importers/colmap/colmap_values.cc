@@ -14,10 +14,8 @@ std::string NumberText(double value) {
 }
 }  // namespace
 
-void CheckFinite(double value, const InputLocation& where, const std::string& what) {
-  if (!std::isfinite(value)) {
-    throw InputError(where, what + " is not a finite number (" + NumberText(value) + ")");
-  }
+void FailNotFinite(double value, const InputLocation& where, std::string_view what) {
+  throw InputError(where, std::string(what) + " is not a finite number (" + NumberText(value) + ")");
 }
 
 glm::dquat CheckedQuaternion(double qw, double qx, double qy, double qz,

@@ -1,7 +1,13 @@
 // Checks shared by the text and binary COLMAP readers (internal to importers/colmap).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <string_view>
 #include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <string>
 #include <unordered_set>
 
@@ -11,8 +17,12 @@
 
 namespace vdtm::colmap_detail {
 
-// Throws "<what> is not a finite number (<value>)".
-void CheckFinite(double value, const InputLocation& where, const std::string& what);
+// Throws "<what> is not a finite number (<value>)". Inline fast path: readers call it for every
+// number of a million-point file.
+[[noreturn]] void FailNotFinite(double value, const InputLocation& where, std::string_view what);
+inline void CheckFinite(double value, const InputLocation& where, std::string_view what) {
+  if (!std::isfinite(value)) FailNotFinite(value, where, what);
+}
 
 // Quaternion (qw, qx, qy, qz) as stored by COLMAP, normalised; a zero or non-finite one throws.
 glm::dquat CheckedQuaternion(double qw, double qx, double qy, double qz,
@@ -30,6 +40,18 @@ void CheckUnique(std::unordered_set<Id>& seen, Id id, const InputLocation& where
   if (!seen.insert(id).second) {
     throw InputError(where, std::string("duplicate ") + what + " id " + std::to_string(id));
   }
+}
+
+// For large tables (a million points) a hash set per entry is slow: collect (id, position) pairs
+// and sort once. Returns the repeat that comes first in the file, as (id, its position).
+template <typename Id>
+std::optional<std::pair<Id, int64_t>> FirstDuplicate(std::vector<std::pair<Id, int64_t>> ids) {
+  std::sort(ids.begin(), ids.end());
+  std::optional<std::pair<Id, int64_t>> first;
+  for (size_t i = 1; i < ids.size(); ++i) {
+    if (ids[i].first == ids[i - 1].first && (!first || ids[i].second < first->second)) first = ids[i];
+  }
+  return first;
 }
 
 // Image names are relative paths inside the images folder.

@@ -1,12 +1,20 @@
 # Benchmarks print figures; none is a test. Each tests/bench/*_bench.cc is a Google Benchmark
 # executable linking the whole library. Run them with `cmake --build build --target bench`.
 find_package(benchmark REQUIRED)
+# Benchmarks of one module link just that module; the rest link the whole library.
+set(bench_libs_colmap_io_bench vdtm_colmap)
+set(bench_libs_mesh_io_bench vdtm_meshio)
 file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 set(bench_targets "")
 foreach(bench_source ${benches})
   get_filename_component(bench_name ${bench_source} NAME_WE)
   add_executable(${bench_name} ${bench_source})
-  target_link_libraries(${bench_name} PRIVATE vdtm_cli benchmark::benchmark benchmark::benchmark_main)
+  if(DEFINED bench_libs_${bench_name})
+    set(libs ${bench_libs_${bench_name}})
+  else()
+    set(libs vdtm_cli)
+  endif()
+  target_link_libraries(${bench_name} PRIVATE ${libs} benchmark::benchmark benchmark::benchmark_main)
   target_compile_definitions(${bench_name} PRIVATE VDTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   list(APPEND bench_targets ${bench_name})
 endforeach()
