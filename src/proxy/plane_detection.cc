@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include "core/error.h"
 #include "proxy/point_grid.h"
@@ -65,6 +66,55 @@ std::vector<uint32_t> RefinePlane(const std::vector<glm::dvec3>& positions,
     *plane = glm::dot(refit.normal, plane->normal) < 0.0 ? Plane{-refit.normal, -refit.offset} : refit;
   }
   return inliers;
+}
+
+std::vector<uint32_t> LargestConnectedPatch(const std::vector<glm::dvec3>& positions,
+                                            const std::vector<double>& weights,
+                                            const std::vector<uint32_t>& inliers, const Plane& plane,
+                                            double cell) {
+  if (inliers.empty() || !(cell > 0.0)) return inliers;
+  const glm::dvec3 n = plane.normal;
+  const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+  const glm::dvec3 u = glm::normalize(glm::cross(n, helper)), v = glm::cross(n, u);
+  auto key = [](int64_t a, int64_t b) { return (static_cast<uint64_t>(a) << 32) ^ static_cast<uint64_t>(b & 0xffffffff); };
+  std::unordered_map<uint64_t, std::vector<uint32_t>> cells;  // cell -> positions in `inliers`
+  std::vector<std::pair<int64_t, int64_t>> cell_of(inliers.size());
+  for (uint32_t k = 0; k < inliers.size(); ++k) {
+    const glm::dvec3& p = positions[inliers[k]];
+    const int64_t a = static_cast<int64_t>(std::floor(glm::dot(p, u) / cell));
+    const int64_t b = static_cast<int64_t>(std::floor(glm::dot(p, v) / cell));
+    cell_of[k] = {a, b};
+    cells[key(a, b)].push_back(k);
+  }
+  std::unordered_map<uint64_t, int> label;
+  std::vector<double> component_weight;
+  std::vector<std::pair<int64_t, int64_t>> stack;
+  for (uint32_t k = 0; k < inliers.size(); ++k) {
+    if (label.count(key(cell_of[k].first, cell_of[k].second))) continue;
+    const int id = static_cast<int>(component_weight.size());
+    component_weight.push_back(0.0);
+    stack.push_back(cell_of[k]);
+    label[key(cell_of[k].first, cell_of[k].second)] = id;
+    while (!stack.empty()) {
+      const auto [a, b] = stack.back();
+      stack.pop_back();
+      for (uint32_t m : cells[key(a, b)]) component_weight[id] += weights[inliers[m]];
+      for (int64_t da = -1; da <= 1; ++da) {
+        for (int64_t db = -1; db <= 1; ++db) {
+          const uint64_t neighbour = key(a + da, b + db);
+          if (!cells.count(neighbour) || label.count(neighbour)) continue;
+          label[neighbour] = id;
+          stack.push_back({a + da, b + db});
+        }
+      }
+    }
+  }
+  const int best = static_cast<int>(std::max_element(component_weight.begin(), component_weight.end()) -
+                                    component_weight.begin());
+  std::vector<uint32_t> patch;
+  for (uint32_t k = 0; k < inliers.size(); ++k)
+    if (label[key(cell_of[k].first, cell_of[k].second)] == best) patch.push_back(inliers[k]);
+  return patch;
 }
 
 std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions,
@@ -137,6 +187,14 @@ std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions
       candidate.plane = h.plane;
       candidate.inliers = RefinePlane(positions, weights, remaining, options, 3,
                                       &candidate.plane, &candidate.support, &candidate.rms);
+      if (options.connectivity_cell > 0.0 && candidate.inliers.size() >= 3) {
+        const std::vector<uint32_t> patch = LargestConnectedPatch(
+            positions, weights, candidate.inliers, candidate.plane, options.connectivity_cell);
+        if (patch.size() >= 3) {
+          candidate.inliers = RefinePlane(positions, weights, patch, options, 1, &candidate.plane,
+                                          &candidate.support, &candidate.rms);
+        }
+      }
       if (candidate.support > winner.support) winner = std::move(candidate);
     }
     if (winner.support < options.min_support || winner.inliers.size() < 3) break;
@@ -164,6 +222,12 @@ std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions
       DetectedPlane& plane = planes[j];
       plane.inliers = RefinePlane(positions, weights, members[j], options, 1, &plane.plane,
                                   &plane.support, &plane.rms);
+      if (options.connectivity_cell > 0.0 && plane.inliers.size() >= 3) {
+        plane.inliers = LargestConnectedPatch(positions, weights, plane.inliers, plane.plane,
+                                              options.connectivity_cell);
+        plane.support = 0.0;
+        for (uint32_t i : plane.inliers) plane.support += weights[i];
+      }
     }
   }
   std::erase_if(planes, [&](const DetectedPlane& p) { return p.inliers.size() < 3 || p.support < options.min_support; });

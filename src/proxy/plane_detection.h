@@ -25,6 +25,10 @@ struct PlaneDetectionOptions {
   // max_normal_angle from the plane's is no inlier, so a slab through several walls is no plane.
   const std::vector<glm::dvec3>* normals = nullptr;
   double max_normal_angle_deg = 30.0;
+  // > 0: a plane keeps only the largest connected patch of its inliers (cells of this size in the
+  // plane, 8-connected; Schnabel et al. 2007 §4.4), so one plane does not span a pillar here and
+  // a step there; the rest stay available to other planes.
+  double connectivity_cell = 0.0;
 };
 
 struct DetectedPlane {
@@ -46,5 +50,12 @@ std::vector<uint32_t> RefinePlane(const std::vector<glm::dvec3>& positions,
                                   const std::vector<uint32_t>& candidates,
                                   const PlaneDetectionOptions& options, int rounds, Plane* plane,
                                   double* support, double* rms);
+
+// The inliers (indices into positions) forming the heaviest 8-connected patch of `cell`-sized
+// squares in `plane`.
+std::vector<uint32_t> LargestConnectedPatch(const std::vector<glm::dvec3>& positions,
+                                            const std::vector<double>& weights,
+                                            const std::vector<uint32_t>& inliers, const Plane& plane,
+                                            double cell);
 
 }  // namespace vdtm

@@ -21,12 +21,19 @@ PointGrid::PointGrid(const std::vector<glm::dvec3>& points, double cell_size) : 
   cell_size_ = std::max(cell_size, largest / static_cast<double>(kCellsPerAxis - 2));
   if (!(cell_size_ > 0.0)) cell_size_ = 1.0;
   origin_ = lo;
-  cells_.reserve(points.size());
+  std::vector<std::pair<uint64_t, uint32_t>> cells;
+  cells.reserve(points.size());
   for (uint32_t i = 0; i < points.size(); ++i) {
     const glm::i64vec3 c = CellOf(points[i]);
-    cells_.emplace_back(Key(c.x, c.y, c.z), i);
+    cells.emplace_back(Key(c.x, c.y, c.z), i);
   }
-  std::sort(cells_.begin(), cells_.end());
+  std::sort(cells.begin(), cells.end());
+  order_.resize(cells.size());
+  for (size_t k = 0; k < cells.size(); ++k) {
+    order_[k] = cells[k].second;
+    auto [it, inserted] = ranges_.try_emplace(cells[k].first, static_cast<uint32_t>(k), static_cast<uint32_t>(k + 1));
+    if (!inserted) it->second.second = static_cast<uint32_t>(k + 1);
+  }
 }
 
 glm::i64vec3 PointGrid::CellOf(const glm::dvec3& p) const {
@@ -49,17 +56,19 @@ void PointGrid::InCells(const glm::dvec3& query, int r, std::vector<uint32_t>* o
       for (int64_t dz = -r; dz <= r; ++dz) {
         const uint64_t key = Key(c.x + dx, c.y + dy, c.z + dz);
         if (key == ~uint64_t{0}) continue;
-        auto it = std::lower_bound(cells_.begin(), cells_.end(), std::make_pair(key, uint32_t{0}));
-        for (; it != cells_.end() && it->first == key; ++it) out->push_back(it->second);
+        const auto it = ranges_.find(key);
+        if (it == ranges_.end()) continue;
+        out->insert(out->end(), order_.begin() + it->second.first, order_.begin() + it->second.second);
       }
     }
   }
 }
 
-void PointGrid::KNearest(const glm::dvec3& query, size_t k, std::vector<uint32_t>* out) const {
-  std::vector<uint32_t> candidates;
-  std::vector<std::pair<double, uint32_t>> by_distance;
-  for (int r = 1; r <= 4; ++r) {
+void PointGrid::KNearest(const glm::dvec3& query, size_t k, std::vector<uint32_t>* out, int max_ring) const {
+  // Reused per thread: this runs once per point.
+  thread_local std::vector<uint32_t> candidates;
+  thread_local std::vector<std::pair<double, uint32_t>> by_distance;
+  for (int r = 1; r <= max_ring; ++r) {
     InCells(query, r, &candidates);
     by_distance.clear();
     for (uint32_t i : candidates) by_distance.emplace_back(glm::length(points_[i] - query), i);

@@ -29,8 +29,8 @@ struct LocalPoints {
 // Robust bounds of weighted samples: the 1st and 99th percentiles, widened by the amount uniform
 // samples would fall short of the true ends (each percentile sits 1/98 of their distance inside).
 std::pair<double, double> RobustRange(const std::vector<double>& values, const std::vector<double>& weights) {
-  const double lo = WeightedQuantile(values, weights, 0.01);
-  const double hi = WeightedQuantile(values, weights, 0.99);
+  const std::vector<double> q = WeightedQuantiles(values, weights, {0.01, 0.99});
+  const double lo = q[0], hi = q[1];
   const double widen = (hi - lo) / 98.0;
   return {lo - widen, hi + widen};
 }
@@ -124,8 +124,15 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   VDTM_CHECK_MSG(options.Validate(&why), why);
   const auto start_time = std::chrono::steady_clock::now();
   ProxyFit fit;
+  auto stage_start = start_time;
+  auto end_stage = [&](const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    fit.stage_seconds.emplace_back(name, std::chrono::duration<double>(now - stage_start).count());
+    stage_start = now;
+  };
   fit.scale = MeasureProxyScale(input, options.seed);
   const ProxyScale& scale = fit.scale;
+  end_stage("scale");
   fit.sigma = std::max(scale.noise, options.detail * scale.size);
   fit.threshold = options.inlier_sigmas * fit.sigma;
 
@@ -157,10 +164,15 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   detection.locality = scale.size / 8.0;
   detection.seed = options.seed;
   const std::vector<glm::dvec3> normals = EstimateNormals(
-      points.positions, scale.size * std::sqrt(4.0 / static_cast<double>(points.positions.size())), 10);
+      points.positions, scale.size * std::sqrt(8.0 / static_cast<double>(points.positions.size())), 10);
   detection.normals = &normals;
+  end_stage("normals");
+  // Patches are connected at a few point spacings (sparse points cluster on texture, so gaps of
+  // a couple of spacings are normal), never finer than the inlier slab.
+  detection.connectivity_cell = std::max(4.0 * scale.spacing, 2.0 * fit.threshold);
   std::vector<DetectedPlane> detected = DetectPlanes(points.positions, points.weights, detection);
   for (DetectedPlane& d : detected) OrientTowardCameras(points, d.inliers, &d.plane);
+  end_stage("planes");
 
   // 3a. The ground: a plane horizontal with respect to up (within 25°) with the cameras above it,
   // well supported, and the lowest such.
@@ -308,6 +320,7 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
     }
   }
 
+  end_stage("primitives");
   // 4. Model selection on a seeded subset.
   std::vector<glm::dvec3> subset;
   std::vector<double> subset_weights;
@@ -377,6 +390,7 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
     }
   }
 
+  end_stage("selection");
   // 5 and 6. Join and mesh the winner, then return to world coordinates.
   if (fit.winner >= 0) {
     for (int j : best.members) fit.primitives.push_back(fit.candidates[j]);
@@ -396,6 +410,7 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   };
   for (ProxyPrimitive& c : fit.candidates) to_world(c);
   for (ProxyPrimitive& c : fit.primitives) to_world(c);
+  end_stage("join+mesh");
   fit.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return fit;
 }

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "geometry/mesh.h"
@@ -59,6 +60,7 @@ struct ProxyFit {
   TriangleMesh mesh;
   std::vector<std::string> warnings;
   double seconds = 0.0;
+  std::vector<std::pair<std::string, double>> stage_seconds;  // wall time of each stage
 };
 
 // VDTM_CHECKs options.Validate(). An empty mesh (winner -1) when no primitive pays for itself.

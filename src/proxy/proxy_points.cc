@@ -5,6 +5,9 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "core/error.h"
 #include "proxy/point_grid.h"
 #include "proxy/proxy_geometry.h"
@@ -61,9 +64,12 @@ ProxyInput ProxyInputFromReconstruction(const Reconstruction& model) {
 std::vector<glm::dvec3> EstimateNormals(const std::vector<glm::dvec3>& positions, double cell_size, size_t k) {
   const PointGrid grid(positions, cell_size);
   std::vector<glm::dvec3> normals(positions.size(), glm::dvec3(0.0));
+  // Independent per point, so the parallel result equals the serial one.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, positions.size(), 1024), [&](const tbb::blocked_range<size_t>& range) {
   std::vector<uint32_t> neighbours;
-  for (size_t i = 0; i < positions.size(); ++i) {
-    grid.KNearest(positions[i], k, &neighbours);
+  for (size_t i = range.begin(); i < range.end(); ++i) {
+    // The neighbours of the surrounding cells only: a normal needs a local patch, not the exact k.
+    grid.KNearest(positions[i], k, &neighbours, 1);
     if (neighbours.size() < 3) continue;
     glm::dvec3 mean(0.0);
     for (uint32_t n : neighbours) mean += positions[n];
@@ -75,33 +81,51 @@ std::vector<glm::dvec3> EstimateNormals(const std::vector<glm::dvec3>& positions
     }
     normals[i] = EigenSymmetric3(scatter).eigenvectors[0];
   }
+  });
   return normals;
 }
 
-double WeightedQuantile(std::vector<double> values, std::vector<double> weights, double q) {
+double WeightedQuantile(const std::vector<double>& values, const std::vector<double>& weights, double q) {
+  return WeightedQuantiles(values, weights, {q})[0];
+}
+
+std::vector<double> WeightedQuantiles(const std::vector<double>& values, const std::vector<double>& weights,
+                                      const std::vector<double>& qs) {
   VDTM_CHECK(values.size() == weights.size() && !values.empty());
   std::vector<size_t> order(values.size());
   std::iota(order.begin(), order.end(), size_t{0});
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return values[a] < values[b]; });
   double total = 0.0;
   for (double w : weights) total += w;
-  if (total <= 0.0) return values[order[order.size() / 2]];
-  // Each sample sits at the middle of its weight interval of the CDF.
-  const double target = q * total;
-  double cumulative = 0.0;
-  double previous_mid = -1.0, previous_value = values[order[0]];
-  for (size_t k : order) {
-    const double mid = cumulative + 0.5 * weights[k];
-    if (mid >= target) {
-      if (previous_mid < 0.0) return values[k];
-      const double f = (target - previous_mid) / std::max(mid - previous_mid, 1e-300);
-      return previous_value + f * (values[k] - previous_value);
+  std::vector<double> result;
+  for (double q : qs) {
+    if (total <= 0.0) {
+      result.push_back(values[order[order.size() / 2]]);
+      continue;
     }
-    cumulative += weights[k];
-    previous_mid = mid;
-    previous_value = values[k];
+    // Each sample sits at the middle of its weight interval of the CDF.
+    const double target = q * total;
+    double cumulative = 0.0;
+    double previous_mid = -1.0, previous_value = values[order[0]];
+    double value = values[order.back()];
+    for (size_t k : order) {
+      const double mid = cumulative + 0.5 * weights[k];
+      if (mid >= target) {
+        if (previous_mid < 0.0) {
+          value = values[k];
+        } else {
+          const double f = (target - previous_mid) / std::max(mid - previous_mid, 1e-300);
+          value = previous_value + f * (values[k] - previous_value);
+        }
+        break;
+      }
+      cumulative += weights[k];
+      previous_mid = mid;
+      previous_value = values[k];
+    }
+    result.push_back(value);
   }
-  return values[order.back()];
+  return result;
 }
 
 ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
@@ -131,14 +155,15 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
     std::vector<double> coordinates(positions.size());
     for (size_t k = 0; k < positions.size(); ++k)
       coordinates[k] = glm::dot(positions[k] - scale.center, scale.axes[i]);
-    scale.extent[i] = WeightedQuantile(coordinates, weights, 0.99) - WeightedQuantile(coordinates, weights, 0.01);
+    const std::vector<double> range = WeightedQuantiles(coordinates, weights, {0.01, 0.99});
+    scale.extent[i] = range[1] - range[0];
   }
   scale.size = glm::length(scale.extent);
   VDTM_CHECK_MSG(scale.size > 0.0, "all proxy points coincide");
 
   // Spacing and noise from a sample of points and their neighbours.
-  // Cells holding a few points each, assuming the points lie on surfaces of area ~ size^2.
-  const PointGrid grid(positions, scale.size * std::sqrt(4.0 / static_cast<double>(positions.size())));
+  // Cells holding several points each, assuming the points lie on surfaces of area ~ size^2.
+  const PointGrid grid(positions, scale.size * std::sqrt(8.0 / static_cast<double>(positions.size())));
   const size_t samples = std::min<size_t>(positions.size(), 2000);
   std::vector<double> nn_distances, local_noise;
   uint64_t state = seed * 0x9E3779B97F4A7C15ull + 1;

@@ -61,8 +61,10 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed);
 // happens to cross it. `cell_size`: the neighbour grid's cells, world units.
 std::vector<glm::dvec3> EstimateNormals(const std::vector<glm::dvec3>& positions, double cell_size, size_t k);
 
-// Weighted quantile q in [0, 1] of values (by linear interpolation of the weighted CDF);
-// values and weights are taken by value because they are sorted.
-double WeightedQuantile(std::vector<double> values, std::vector<double> weights, double q);
+// Weighted quantile q in [0, 1] of values (by linear interpolation of the weighted CDF, each
+// sample at the middle of its weight); several at once share one sort.
+double WeightedQuantile(const std::vector<double>& values, const std::vector<double>& weights, double q);
+std::vector<double> WeightedQuantiles(const std::vector<double>& values, const std::vector<double>& weights,
+                                      const std::vector<double>& qs);
 
 }  // namespace vdtm
