@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterSynth(app, &runner);
   vdtm::cli::RegisterRender(app, &runner);
   vdtm::cli::RegisterFlyaround(app, &runner);
+  vdtm::cli::RegisterRefine(app, &runner);
 
   try {
     app.parse(argc, argv);

@@ -15,5 +15,6 @@ void RegisterInfo(CLI::App& app, Runner* runner);
 void RegisterSynth(CLI::App& app, Runner* runner);
 void RegisterRender(CLI::App& app, Runner* runner);
 void RegisterFlyaround(CLI::App& app, Runner* runner);
+void RegisterRefine(CLI::App& app, Runner* runner);
 
 }  // namespace vdtm::cli

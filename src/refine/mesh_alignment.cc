@@ -1,0 +1,161 @@
+#include "refine/mesh_alignment.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
+#include "refine/cost_functions.h"
+
+namespace vdtm {
+
+glm::dvec3 ClosestPointOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b,
+                                  const glm::dvec3& c) {
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  }
+  const double denominator = va + vb + vc;
+  if (!(std::abs(denominator) > 0.0)) return a;  // degenerate triangle
+  const double v = vb / denominator, w = vc / denominator;
+  return a + ab * v + ac * w;
+}
+
+namespace {
+
+struct Nearest {
+  glm::dvec3 point{0.0};
+  size_t face = 0;
+  double distance = std::numeric_limits<double>::infinity();
+};
+
+Nearest NearestOnMesh(const std::vector<glm::dvec3>& vertices,
+                      const std::vector<std::array<uint32_t, 3>>& faces, const glm::dvec3& p) {
+  Nearest best;
+  for (size_t f = 0; f < faces.size(); ++f) {
+    const glm::dvec3 q = ClosestPointOnTriangle(p, vertices[faces[f][0]], vertices[faces[f][1]],
+                                                vertices[faces[f][2]]);
+    const double d = glm::length(q - p);
+    if (d < best.distance) best = {q, f, d};
+  }
+  return best;
+}
+
+}  // namespace
+
+std::vector<double> PointToMeshDistances(const TriangleMesh& mesh,
+                                         const std::vector<glm::dvec3>& points) {
+  std::vector<double> distances(points.size(), std::numeric_limits<double>::infinity());
+  if (mesh.faces.empty()) return distances;
+  tbb::parallel_for(size_t{0}, points.size(), [&](size_t i) {
+    distances[i] = NearestOnMesh(mesh.vertices, mesh.faces, points[i]).distance;
+  });
+  return distances;
+}
+
+MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh, const std::vector<glm::dvec3>& points_in_world,
+                                int max_points) {
+  MeshAlignment result;
+  if (mesh.faces.empty() || points_in_world.size() < 10) return result;
+  const size_t stride = std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
+  // Re-centred on the points' centroid, so the rotation acts about the data, not a far origin.
+  glm::dvec3 centre(0.0);
+  std::vector<glm::dvec3> points;
+  for (size_t i = 0; i < points_in_world.size(); i += stride) points.push_back(points_in_world[i]);
+  for (const glm::dvec3& p : points) centre += p;
+  centre /= static_cast<double>(points.size());
+  for (glm::dvec3& p : points) p -= centre;
+  std::vector<glm::dvec3> vertices(mesh.vertices.size());
+  for (size_t i = 0; i < vertices.size(); ++i) vertices[i] = mesh.vertices[i] - centre;
+  std::vector<glm::dvec3> normals(mesh.faces.size(), glm::dvec3(0.0));
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    const glm::dvec3 n = glm::cross(vertices[face[1]] - vertices[face[0]], vertices[face[2]] - vertices[face[0]]);
+    const double length = glm::length(n);
+    if (length > 0.0) normals[f] = n / length;
+  }
+
+  // Parameters of aligned_from_mesh in the centred frame.
+  double rotation[4] = {1.0, 0.0, 0.0, 0.0};
+  double translation[3] = {0.0, 0.0, 0.0};
+  double log_scale = 0.0;
+  const auto current = [&]() {
+    Similarity3d s;
+    s.scale = std::exp(log_scale);
+    s.rotation = glm::normalize(glm::dquat(rotation[0], rotation[1], rotation[2], rotation[3]));
+    s.translation = glm::dvec3(translation[0], translation[1], translation[2]);
+    return s;
+  };
+  std::vector<Nearest> nearest(points.size());
+  const auto associate = [&](const Similarity3d& aligned_from_mesh) {
+    // Nearest point of the moved mesh = the moved nearest point of the mesh to the point moved
+    // back; distances scale by s.
+    const Similarity3d mesh_from_aligned = aligned_from_mesh.Inverse();
+    tbb::parallel_for(size_t{0}, points.size(), [&](size_t i) {
+      nearest[i] = NearestOnMesh(vertices, mesh.faces, mesh_from_aligned * points[i]);
+      nearest[i].distance *= aligned_from_mesh.scale;
+    });
+    std::vector<double> d(points.size());
+    for (size_t i = 0; i < points.size(); ++i) d[i] = nearest[i].distance;
+    return Median(d);
+  };
+
+  double median = associate(current());
+  result.median_distance_before = median;
+  BoundingBox box = ComputeBoundingBox(mesh);
+  box.min -= centre;
+  box.max -= centre;
+  const double size = std::max(box.Diagonal(), 1e-300);
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    ceres::Problem problem;
+    const double sigma = std::max(median, 1e-6 * size);
+    for (size_t i = 0; i < points.size(); ++i) {
+      const double p[3] = {points[i].x, points[i].y, points[i].z};
+      const double q[3] = {nearest[i].point.x, nearest[i].point.y, nearest[i].point.z};
+      const glm::dvec3& n = normals[nearest[i].face];
+      const double nn[3] = {n.x, n.y, n.z};
+      problem.AddResidualBlock(PointToPlaneCost::Create(p, q, nn, sigma), new ceres::CauchyLoss(1.0),
+                               rotation, translation, &log_scale);
+    }
+    problem.SetManifold(rotation, new ceres::QuaternionManifold);
+    ceres::Solver::Options options;
+    options.max_num_iterations = 20;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    const Similarity3d before = current();
+    ceres::Solve(options, &problem, &summary);
+    const Similarity3d after = current();
+    median = associate(after);
+    result.iterations = iteration + 1;
+    // Stop when the proxy's bounding box moves by less than 1e-6 of its size.
+    const double motion = glm::length(after * box.min - before * box.min) +
+                          glm::length(after * box.max - before * box.max);
+    if (motion < 1e-6 * size) break;
+  }
+  result.median_distance_after = median;
+  // Back to world: aligned(v) = S(v - centre) + centre.
+  Similarity3d local = current();
+  result.aligned_from_mesh = local;
+  result.aligned_from_mesh.translation =
+      local.translation + centre - local.scale * (local.rotation * centre);
+  return result;
+}
+
+}  // namespace vdtm

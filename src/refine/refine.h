@@ -1,0 +1,142 @@
+// Pose refinement (`vdtm refine`): polish the camera poses, and only as much of the intrinsics as
+// the data asks for, so that the photographs agree with each other on the proxy.
+//
+//   1. frame       everything is re-centred on a reference camera's centre (scale-free and exact
+//                  for geo-registered scenes);
+//   2. align mesh  optional (--align-mesh): a similarity moving the proxy onto the sparse points,
+//                  point-to-plane ICP with re-association (Chen & Medioni 1992);
+//   3. samples     proxy points seen by >= 2 photos, on texture (surface_samples.h); a fraction is
+//                  held out of the fit;
+//   4. solve       Ceres, Levenberg-Marquardt with a Schur complement: reprojection residuals of
+//                  the sparse points through the exact camera model (Cauchy loss) plus photometric
+//                  residuals of the samples, each with a free colour (Zhou & Koltun 2014, "Color
+//                  Map Optimization for 3D Reconstruction with Consumer Depth Cameras"), read
+//                  from blurred grey pyramids coarse to fine (image_pyramid.h). Each term is
+//                  divided by its residual count, so `photometric_weight` is the ratio of the two
+//                  terms' totals whatever the number of points, samples or pixels;
+//   5. model       levels of freedom poses < poses + focal < all intrinsics; `auto_freedom` fits
+//                  each in turn and keeps the simplest whose held-out photometric error improves
+//                  on the simpler one's by more than `auto_threshold` (relative).
+//
+// Gauge. The reprojection term alone is blind to a similarity of cameras and points together.
+// With --fix-points the points hold the frame. Otherwise, when photometric samples exist, the
+// fixed proxy holds it (moving every camera rigidly changes where the proxy's samples project).
+// Without either, the reference camera's pose is held and a second camera's centre moves on the
+// sphere (ceres::SphereManifold) around it, fixing the scale. Rotations are unit quaternions on
+// ceres::QuaternionManifold. A photo with too few constraints keeps its pose, with a warning.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "geometry/mesh.h"
+#include "refine/similarity.h"
+#include "scene/reconstruction.h"
+
+namespace vdtm {
+
+enum class RefineFreedom { kPoses = 0, kPosesFocal = 1, kAllIntrinsics = 2 };
+const char* RefineFreedomName(RefineFreedom freedom);  // "poses", "poses+focal", "all-intrinsics"
+
+struct RefineOptions {
+  RefineFreedom freedom = RefineFreedom::kPoses;
+  bool auto_freedom = false;  // try every level, keep the simplest that pays (see above)
+  // Relative improvement of the held-out photometric RMS a richer level must bring.
+  double auto_threshold = 0.03;
+  bool fix_points = false;
+  bool align_mesh = false;
+  // Total photometric cost over total reprojection cost, each per residual; 0 turns it off.
+  double photometric_weight = 1.0;
+  // Scales of the Cauchy losses: pixels for reprojection, grey levels (0..1) for photometry.
+  double reprojection_sigma_pixels = 1.0;
+  double photometric_sigma = 0.02;
+  int pyramid_levels = 3;           // coarse-to-fine levels (1 = full resolution only)
+  double blur_sigma_pixels = 1.0;   // Gaussian blur of the finest level, pixels
+  int max_samples = 20000;          // photometric surface samples (held-out ones included)
+  double heldout_fraction = 0.2;
+  int max_iterations = 50;          // per Ceres solve
+  // A photo needs this many sparse-point observations, or `min_photometric` photometric ones,
+  // for its pose to be freed.
+  int min_observations = 8;
+  int min_photometric = 100;
+  int num_threads = 0;              // 0: all hardware threads
+  uint64_t seed = 1;
+
+  bool Validate(std::string* why) const;
+};
+
+// One registered image's photo (linear RGB at the camera's size) and its validity (1 channel,
+// 1 = usable; null for all-valid). Photos may be absent (null) when the photometric term is off.
+struct RefinePhoto {
+  const FloatImage* linear_rgb = nullptr;
+  const FloatImage* validity = nullptr;
+};
+
+struct RefineResiduals {
+  size_t reprojection_count = 0;
+  double reprojection_rms_pixels = 0.0;
+  double reprojection_median_pixels = 0.0;
+  size_t photometric_count = 0;    // observations of fitted samples
+  double photometric_rms = 0.0;    // grey levels, each sample's colour at its optimum (the mean)
+  size_t heldout_count = 0;
+  double heldout_rms = 0.0;
+};
+
+struct RefineCameraChange {
+  std::string name;
+  uint32_t image_id = 0;
+  bool fixed = false;            // left as it was (too few constraints, or the gauge)
+  std::string fixed_reason;
+  int point_observations = 0;
+  int photometric_observations = 0;
+  double rotation_deg = 0.0;     // change of orientation
+  double centre_shift = 0.0;     // change of the centre, model units
+  double centre_shift_fraction = 0.0;  // ... as a fraction of the scene size
+};
+
+struct RefineStage {
+  std::string label;             // e.g. "poses, level 2 (1/4)"
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  std::string termination;       // Ceres' termination type and message
+  double seconds = 0.0;
+};
+
+struct RefineTrial {
+  RefineFreedom freedom = RefineFreedom::kPoses;
+  double heldout_rms = 0.0;
+  double reprojection_rms_pixels = 0.0;
+  double improvement = 0.0;      // relative to the level kept before it
+  bool kept = false;
+};
+
+struct RefineReport {
+  RefineFreedom freedom = RefineFreedom::kPoses;   // the level whose result was written
+  std::vector<RefineTrial> trials;                 // every level tried (one unless auto)
+  std::vector<std::string> freed_parameters;       // e.g. "camera 1 (PINHOLE): fx fy"
+  std::string gauge;
+  RefineResiduals before, after;
+  std::vector<RefineCameraChange> cameras;
+  std::vector<RefineStage> stages;
+  std::vector<std::string> warnings;
+  size_t samples = 0, heldout_samples = 0;
+  double scene_size = 0.0;
+  bool mesh_aligned = false;
+  Similarity3d aligned_from_mesh;                  // applied to the proxy with --align-mesh
+  double mesh_distance_before = 0.0, mesh_distance_after = 0.0;  // median point-to-proxy
+  double seconds = 0.0;
+};
+
+// Refines `input` against `photos` (one per input.images entry) and `mesh` (may be null: the
+// photometric term is then off). Writes the refined model to *output (same ids, order, tracks)
+// and, with align_mesh, the moved proxy to *aligned_mesh (may be null otherwise). VDTM_CHECKs
+// that the options validate.
+RefineReport RefineReconstruction(const Reconstruction& input, const TriangleMesh* mesh,
+                                  const std::vector<RefinePhoto>& photos,
+                                  const RefineOptions& options, Reconstruction* output,
+                                  TriangleMesh* aligned_mesh);
+
+}  // namespace vdtm

@@ -1,0 +1,49 @@
+// Similarity transforms (scale, rotation, translation) between two frames: the closed-form
+// least-squares fit of corresponding points (Umeyama 1991, "Least-squares estimation of
+// transformation parameters between two point patterns"), and the comparison of two models'
+// poses after such a fit (how refinement is judged against a synthetic capture's truth).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include "scene/reconstruction.h"
+
+namespace vdtm {
+
+// b_from_a(p) = scale * (rotation * p) + translation.
+struct Similarity3d {
+  double scale = 1.0;
+  glm::dquat rotation{1.0, 0.0, 0.0, 0.0};
+  glm::dvec3 translation{0.0};
+
+  glm::dvec3 operator*(const glm::dvec3& p) const { return scale * (rotation * p) + translation; }
+  Similarity3d Inverse() const;
+};
+
+// The similarity minimising sum |b_from_a * from[i] - to[i]|^2. nullopt for fewer than 3 points
+// or (numerically) collinear ones.
+std::optional<Similarity3d> FitSimilarity(const std::vector<glm::dvec3>& from,
+                                          const std::vector<glm::dvec3>& to);
+
+// Angle of the rotation taking a to b, degrees.
+double RotationAngleDegrees(const glm::dquat& a, const glm::dquat& b);
+
+// Pose errors of `estimate` against `truth`, images matched by name, after the similarity that
+// best maps the estimate's camera centres onto the truth's (the gauge of a reconstruction is
+// arbitrary). Centre errors are in the truth's units.
+struct PoseComparison {
+  std::vector<double> rotation_deg;
+  std::vector<double> centre_error;
+  double median_rotation_deg = 0.0;
+  double median_centre_error = 0.0;
+  size_t matched = 0;
+};
+PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction& truth);
+
+double Median(std::vector<double> values);
+
+}  // namespace vdtm

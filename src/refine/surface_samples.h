@@ -1,0 +1,45 @@
+// Surface samples for the photometric term (refine.h): points on the proxy seen by at least two
+// photographs, chosen where the image has texture (a sample on a flat colour constrains
+// nothing), with the photographs that see each one. Visibility uses the renderer's own depth
+// maps ("shadow maps", render/source_view.h) and feather weights, so masks, pure-blue pixels,
+// the frame border and the proxy's silhouettes are avoided exactly as rendering avoids them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/image.h"
+#include "geometry/mesh.h"
+#include "refine/image_pyramid.h"
+#include "scene/reconstruction.h"
+
+namespace vdtm {
+
+struct SurfaceSample {
+  glm::dvec3 point_in_world{0.0};
+  std::vector<uint32_t> photos;  // indices into the model's images, the first being its source
+  bool heldout = false;          // kept out of the fit, scored afterwards (--free auto)
+};
+
+struct SurfaceSampleOptions {
+  int max_samples = 20000;
+  double heldout_fraction = 0.2;
+  // Margin from the frame, full-resolution pixels (the coarsest level's bicubic support).
+  double border_pixels = 8.0;
+  // Least feather weight at a sample's projection for a photo to count as seeing it.
+  float min_feather = 0.5f;
+  uint64_t seed = 1;
+};
+
+// `photos[i]` (linear RGB) and `validity[i]` (may be null) belong to model.images[i];
+// `pyramids[i]` is that photo's grey pyramid (texture is measured on its level 0).
+std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
+                                                const TriangleMesh& mesh,
+                                                const std::vector<const FloatImage*>& photos,
+                                                const std::vector<const FloatImage*>& validity,
+                                                const std::vector<const GreyPyramid*>& pyramids,
+                                                const SurfaceSampleOptions& options);
+
+}  // namespace vdtm
