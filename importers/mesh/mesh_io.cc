@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "importers/mesh/mesh_io_detail.h"
 
 namespace vdtm {
 
@@ -18,6 +19,25 @@ size_t DropDegenerateFaces(TriangleMesh& mesh) {
   mesh.faces.erase(kept_end, mesh.faces.end());
   return dropped;
 }
+
+namespace mesh_detail {
+
+void FinishRead(TriangleMesh& mesh, size_t polygons, const std::string& name,
+                MeshReadReport* report) {
+  const size_t dropped = DropDegenerateFaces(mesh);
+  if (mesh.faces.empty()) {
+    throw InputError(name, dropped == 0 ? std::string("mesh has no faces")
+                                        : "mesh has no faces (all " + std::to_string(dropped) +
+                                              " triangles are degenerate)");
+  }
+  if (report != nullptr) {
+    report->polygons = polygons;
+    report->triangles = mesh.faces.size();
+    report->degenerate_dropped = dropped;
+  }
+}
+
+}  // namespace mesh_detail
 
 TriangleMesh ReadMesh(const std::filesystem::path& path, MeshReadReport* report) {
   std::string extension = path.extension().string();

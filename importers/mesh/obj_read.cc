@@ -5,16 +5,22 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <string_view>
 #include <vector>
 
 #include "core/error.h"
 #include "importers/mesh/mesh_io.h"
+#include "importers/mesh/mesh_io_detail.h"
+#include "importers/mesh/text_scan.h"
 
 namespace vdtm {
 namespace {
+
+using mesh_detail::NextLine;
+using mesh_detail::NextToken;
+using mesh_detail::ParseDouble;
+using mesh_detail::ThrowAtLine;
 
 // Statements of the OBJ specification (and common extensions) that carry nothing for a proxy.
 constexpr std::string_view kIgnoredStatements[] = {
@@ -24,58 +30,13 @@ constexpr std::string_view kIgnoredStatements[] = {
     "maplib", "shadow_obj", "trace_obj", "ctech", "stech", "bevel", "c_interp", "d_interp",
 };
 
-std::string ReadAll(std::istream& in) {
-  std::string data;
-  std::streambuf* buffer = in.rdbuf();
-  if (buffer == nullptr) return data;
-  const std::streampos start = buffer->pubseekoff(0, std::ios::cur, std::ios::in);
-  const std::streampos end = buffer->pubseekoff(0, std::ios::end, std::ios::in);
-  if (start != std::streampos(-1) && end != std::streampos(-1) && end >= start) {
-    buffer->pubseekpos(start, std::ios::in);
-    data.resize(static_cast<size_t>(end - start));
-    data.resize(static_cast<size_t>(buffer->sgetn(data.data(), static_cast<std::streamsize>(data.size()))));
-  }
-  char chunk[1 << 16];
-  for (std::streamsize n; (n = buffer->sgetn(chunk, sizeof chunk)) > 0;) data.append(chunk, n);
-  return data;
-}
-
-bool IsBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
-std::string_view NextToken(std::string_view& rest) {
-  size_t begin = 0;
-  while (begin < rest.size() && IsBlank(rest[begin])) ++begin;
-  size_t end = begin;
-  while (end < rest.size() && !IsBlank(rest[end])) ++end;
-  const std::string_view token = rest.substr(begin, end - begin);
-  rest.remove_prefix(end);
-  return token;
-}
-
-bool ParseDouble(std::string_view token, double* value) {
-  if (token.size() > 1 && token[0] == '+' && token[1] != '-') token.remove_prefix(1);
-  const char* end = token.data() + token.size();
-  const auto [ptr, ec] = std::from_chars(token.data(), end, *value);
-  if (ptr != end) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // Overflow becomes ±inf (rejected as non-finite), underflow a denormal or zero.
-    *value = std::strtod(std::string(token).c_str(), nullptr);
-    return true;
-  }
-  return ec == std::errc();
-}
-
 // Splits the data into lines (without '\n'; a '\r' before it is a blank to the tokeniser) and
 // calls visit(line number, line) for each.
 template <typename Visit>
 void ForEachLine(std::string_view data, Visit&& visit) {
   int64_t line_number = 0;
-  for (size_t pos = 0; pos < data.size();) {
-    size_t end = data.find('\n', pos);
-    if (end == std::string_view::npos) end = data.size();
-    visit(++line_number, data.substr(pos, end - pos));
-    pos = end + 1;
-  }
+  size_t pos = 0;
+  for (std::string_view line; NextLine(data, pos, line);) visit(++line_number, line);
 }
 
 std::string_view StripComment(std::string_view line) {
@@ -83,14 +44,10 @@ std::string_view StripComment(std::string_view line) {
   return hash == std::string_view::npos ? line : line.substr(0, hash);
 }
 
-[[noreturn]] void ThrowAtLine(const std::string& name, int64_t line, const std::string& message) {
-  throw InputError(InputLocation{name, line, -1}, message);
-}
-
 }  // namespace
 
 TriangleMesh ReadObj(std::istream& in, const std::string& name, MeshReadReport* report) {
-  const std::string data = ReadAll(in);
+  const std::string data = mesh_detail::ReadAll(in);
 
   // Positive indices may name vertices defined further down, so count them all first.
   uint64_t total_vertices = 0;
@@ -187,17 +144,7 @@ TriangleMesh ReadObj(std::istream& in, const std::string& name, MeshReadReport* 
     }
   });
 
-  const size_t dropped = DropDegenerateFaces(mesh);
-  if (mesh.faces.empty()) {
-    throw InputError(name, dropped == 0 ? std::string("mesh has no faces")
-                                        : "mesh has no faces (all " + std::to_string(dropped) +
-                                              " triangles are degenerate)");
-  }
-  if (report != nullptr) {
-    report->polygons = polygons;
-    report->triangles = mesh.faces.size();
-    report->degenerate_dropped = dropped;
-  }
+  mesh_detail::FinishRead(mesh, polygons, name, report);
   return mesh;
 }
 
