@@ -105,7 +105,7 @@ Camera MakeSynthCamera(CameraModelId model, int width, int height) {
   camera.model = model;
   camera.width = static_cast<uint64_t>(width);
   camera.height = static_cast<uint64_t>(height);
-  const double f = 0.85 * width;
+  const double f = 0.95 * width;
   const double cx = 0.5 * width, cy = 0.5 * height;
   switch (model) {
     case CameraModelId::kPinhole:
@@ -178,7 +178,16 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
             surface->material == SynthMaterial::kGlass) {
           continue;  // sky, the tree (masked), reflective panes: nothing a matcher keeps
         }
-        const glm::dvec3 p(surface->point);
+        // The float hit, refined in double on the face's plane, so the point lies on the true
+        // surface to double precision (the ground's points have z = 0 exactly).
+        const auto& face = scene.mesh.faces[surface->face];
+        const glm::dvec3 v0 = scene.mesh.vertices[face[0]];
+        const glm::dvec3 plane_normal = glm::normalize(glm::cross(
+            scene.mesh.vertices[face[1]] - v0, scene.mesh.vertices[face[2]] - v0));
+        const double denominator = glm::dot(plane_normal, dir);
+        if (std::abs(denominator) < 1e-9 * glm::length(dir)) continue;
+        glm::dvec3 p = view.centre + dir * (glm::dot(plane_normal, v0 - view.centre) / denominator);
+        if (surface->material == SynthMaterial::kGround) p.z = 0.0;
         if (surface->material == SynthMaterial::kGround &&
             glm::length(glm::dvec2(p - centre)) > options.ground_radius) {
           continue;

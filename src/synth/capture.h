@@ -34,7 +34,7 @@ struct SynthHeldoutView {
 // (closer, farther, higher, lower), never inside the building or the tree.
 std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num_photos, int count);
 
-// The synthetic camera (PINHOLE, SIMPLE_RADIAL or OPENCV) with a ~61 degree horizontal field of
+// The synthetic camera (PINHOLE, SIMPLE_RADIAL or OPENCV) with a ~56 degree horizontal field of
 // view and, for the distorted models, mild barrel distortion. VDTM_CHECKs the model is supported.
 Camera MakeSynthCamera(CameraModelId model, int width, int height);
 

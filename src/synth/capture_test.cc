@@ -182,6 +182,45 @@ TEST(RenderSynthView, SameSeedSameBytesWhateverTheThreads) {
   EXPECT_GT(tree, 0.0f);
 }
 
+// The rendered pixels and the model's projection agree: the tree's crown centre projects into
+// pixels fully covered by the tree, for distorted cameras too, and the first hit through a
+// projected observation is the point itself.
+TEST(RenderSynthView, RenderingAgreesWithTheCameraModel) {
+  const SynthScene scene = BuildSynthScene();
+  const SynthShader shader(scene);
+  for (CameraModelId id : {CameraModelId::kPinhole, CameraModelId::kOpenCV}) {
+    const Camera camera = MakeSynthCamera(id, 160, 120);
+    const SynthRayGrid grid = MakeSynthRayGrid(camera);
+    const Rigid3d pose = SynthPhotoPoses(scene, 24)[0];
+    const SynthViewImages view = RenderSynthView(shader, grid, pose, 2, 1);
+    const auto crown = camera.ImageFromCam(pose * scene.tree_crown_center);
+    ASSERT_TRUE(crown.has_value());
+    EXPECT_EQ(view.occluder.at(static_cast<int>(crown->x), static_cast<int>(crown->y)), 1.0f);
+    // A point just beside the crown's rim (seen from the camera) is not the tree.
+    const glm::dvec3 centre = pose.Inverse().translation;
+    const glm::dvec3 side = glm::normalize(glm::cross(scene.tree_crown_center - centre, glm::dvec3(0, 0, 1)));
+    const auto beside = camera.ImageFromCam(pose * (scene.tree_crown_center + 2.6 * side));
+    ASSERT_TRUE(beside.has_value());
+    EXPECT_EQ(view.occluder.at(static_cast<int>(beside->x), static_cast<int>(beside->y)), 0.0f);
+  }
+  Fixture f(CameraModelId::kOpenCV);
+  int checked = 0;
+  for (const Point3D& point : f.model.points3D) {
+    for (const TrackElement& el : point.track) {
+      const Image& image = *f.model.FindImage(el.image_id);
+      const auto ray = f.model.CameraOf(image).CamFromImage(image.points2D[el.point2D_idx].xy);
+      ASSERT_TRUE(ray.has_value());
+      const Rigid3d world_from_cam = image.cam_from_world.Inverse();
+      const auto hit = f.shader.Trace({glm::vec3(world_from_cam.translation),
+                                       glm::vec3(world_from_cam.rotation * *ray)});
+      ASSERT_TRUE(hit.has_value());
+      EXPECT_LT(glm::length(glm::dvec3(hit->point) - point.xyz), 2e-3);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500);
+}
+
 TEST(SynthShader, GlassIsViewDependentAndBrickIsNot) {
   const SynthScene scene = BuildSynthScene();
   const SynthShader shader(scene);

@@ -311,7 +311,9 @@ SynthScene BuildSynthScene() {
   MeshBuilder proxy(nullptr, &scene.proxy);
   proxy.Box({-6, -4, 0}, {6, 4, kMainHeight}, SynthMaterial::kBrick);
   proxy.Box({6, -3, 0}, {10, 2, kAnnexHeight}, SynthMaterial::kAnnexStone, {{-1, 0, 0}});
-  ground(proxy, kGroundHalf);
+  // The proxy's ground covers the camera rings and a margin, not the far field: a proxy that
+  // reaches the horizon would make its bounding box meaningless as the scene's extent.
+  ground(proxy, 1.6 * scene.size);
   return scene;
 }
 

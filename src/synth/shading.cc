@@ -49,6 +49,14 @@ float Fbm(const glm::vec3& p, int octaves, uint32_t salt) {
   return sum / norm;
 }
 
+// Weathering blotches a few decimetres to metres across, with real contrast: the unique,
+// non-repeating detail that feature matchers lock onto between views (bricks alone repeat).
+float Stain(const glm::vec3& p, float frequency, uint32_t salt) {
+  const float f = Fbm(p * frequency, 3, salt);
+  const float x = std::clamp((f - 0.3f) / 0.4f, 0.0f, 1.0f);
+  return 0.62f + 0.7f * x * x * (3.0f - 2.0f * x);
+}
+
 float CellRandom(int a, int b, uint32_t salt) { return Lattice(a, b, 0x51ED, salt); }
 
 // Running-bond blocks in a plane (s along, t up): the pattern of bricks and ashlar alike.
@@ -87,7 +95,7 @@ glm::vec3 Ashlar(const glm::vec2& st, const glm::vec3& p, float length, float he
 glm::vec3 BrickAlbedo(const glm::vec3& p, const glm::vec3& n) {
   const glm::vec2 st = FaceCoords(p, n);
   // Large-scale weathering: darker low on the wall and in blotches a few metres wide.
-  const float grime = (0.8f + 0.25f * Fbm(p * 0.45f, 3, 11)) * (0.85f + 0.15f * std::min(1.0f, p.z / 2.0f));
+  const float grime = Stain(p, 1.1f, 11) * (0.85f + 0.15f * std::min(1.0f, p.z / 2.0f));
   if (p.z < 0.8f) {
     return grime * Ashlar(st, p, 0.6f, 0.4f, 0.02f, {0.55f, 0.52f, 0.46f}, {0.3f, 0.29f, 0.27f}, 21);
   }
@@ -107,11 +115,11 @@ glm::vec3 BrickAlbedo(const glm::vec3& p, const glm::vec3& n) {
 glm::vec3 StoneAlbedo(const glm::vec3& p, const glm::vec3& n) {
   const glm::vec3 base(0.72f, 0.68f, 0.6f);
   if (std::abs(n.z) > 0.5f) return base * (0.8f + 0.35f * Fbm(p * 3.0f, 2, 31));
-  return Ashlar(FaceCoords(p, n), p, 0.5f, 0.35f, 0.012f, base, {0.45f, 0.43f, 0.4f}, 33);
+  return (0.3f + 0.7f * Stain(p, 1.3f, 35)) * Ashlar(FaceCoords(p, n), p, 0.5f, 0.35f, 0.012f, base, {0.45f, 0.43f, 0.4f}, 33);
 }
 
 glm::vec3 AnnexAlbedo(const glm::vec3& p, const glm::vec3& n) {
-  const float grime = 0.8f + 0.25f * Fbm(p * 0.6f, 2, 41);
+  const float grime = Stain(p, 1.0f, 41);
   return grime * Ashlar(FaceCoords(p, n), p, 0.9f, 0.45f, 0.03f, {0.6f, 0.58f, 0.54f},
                         {0.22f, 0.21f, 0.2f}, 43);
 }
@@ -122,15 +130,21 @@ glm::vec3 GroundAlbedo(const glm::vec3& p, const glm::vec3& centre) {
     // Grass: only coarse variation, so distant ground neither aliases nor bloats the PNGs.
     return glm::vec3(0.17f, 0.27f, 0.09f) * (0.7f + 0.6f * Fbm(p * 0.35f, 3, 51));
   }
-  int row = 0, col = 0;
+  // Rows of flagstones of random length with random offsets: a regular grid would repeat
+  // every 0.6 m and invite false matches between views.
+  const float y = p.y + 100.0f;
+  const int row = static_cast<int>(std::floor(y / 0.6f));
+  const float length = 0.45f + 0.5f * CellRandom(row, 0, 54);
+  const float x = p.x + 100.0f + 7.3f * CellRandom(row, 1, 54);
+  const int col = static_cast<int>(std::floor(x / length));
   const float speckle = 0.9f + 0.2f * ValueNoise(p * 2.0f, 53);
-  if (Blocks(p.x + 100.0f, p.y + 100.0f, 0.6f, 0.6f, 0.025f, &row, &col)) {
+  if (x - col * length < 0.025f || y - row * 0.6f < 0.025f) {
     return glm::vec3(0.2f, 0.19f, 0.17f) * speckle;
   }
   const float v = CellRandom(row, col, 55);
   const float warm = CellRandom(row, col, 57);
   return glm::mix(glm::vec3(0.5f, 0.48f, 0.44f), glm::vec3(0.56f, 0.47f, 0.38f), warm) *
-         (0.75f + 0.45f * v) * speckle * (0.85f + 0.2f * Fbm(p * 0.3f, 2, 59));
+         (0.75f + 0.45f * v) * speckle * Stain(p, 0.7f, 59);
 }
 
 std::vector<uint32_t> NonGroundFaces(const SynthScene& scene) {
@@ -173,7 +187,7 @@ SynthShader::SynthShader(const SynthScene& scene)
   const float azimuth = glm::radians(-120.0f), elevation = glm::radians(35.0f);
   sun_direction_ = {std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
                     std::sin(elevation)};
-  sun_irradiance_ = {1.5f, 1.42f, 1.3f};
+  sun_irradiance_ = {1.25f, 1.18f, 1.08f};
   building_centre_ = glm::vec3(0.5 * (scene.building_min + scene.building_max));
 }
 
@@ -217,7 +231,7 @@ glm::vec3 SynthShader::Sky(const glm::vec3& direction) const {
 
 glm::vec3 SynthShader::Irradiance(const SynthSurface& surface) const {
   // Sky dome (brighter for up-facing surfaces) plus light bounced off the ground.
-  const glm::vec3 ambient = glm::vec3(0.36f, 0.4f, 0.48f) * (0.78f + 0.22f * surface.normal.z);
+  const glm::vec3 ambient = glm::vec3(0.5f, 0.55f, 0.64f) * (0.78f + 0.22f * surface.normal.z);
   const float cos_sun = glm::dot(surface.normal, sun_direction_);
   if (cos_sun <= 0.0f) return ambient;
   const SynthRay shadow{surface.point + kRayOffset * surface.normal, sun_direction_};
@@ -248,7 +262,7 @@ glm::vec3 SynthShader::Albedo(const SynthSurface& surface) const {
     case SynthMaterial::kStone: return StoneAlbedo(p, n);
     case SynthMaterial::kAnnexStone: return AnnexAlbedo(p, n);
     case SynthMaterial::kRoof:
-      return glm::vec3(0.3f, 0.29f, 0.28f) * (0.65f + 0.5f * Fbm(p * 4.0f, 2, 61));
+      return glm::vec3(0.3f, 0.29f, 0.28f) * Stain(p, 1.5f, 61);
     case SynthMaterial::kGlass:
       if (IsPane(surface)) return glm::vec3(0.02f, 0.025f, 0.03f);
       return glm::vec3(0.85f, 0.85f, 0.8f) * (0.9f + 0.1f * ValueNoise(p * 6.0f, 63));

@@ -141,7 +141,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
     truth.images.push_back(std::move(image));
   }
   SynthPointOptions point_options;
-  point_options.stride = std::max(8, options.width / 16);
+  point_options.stride = std::max(8, options.width / 14);
   point_options.seed = SynthHash(options.seed, kPoints);
   AddSynthPoints(shader, scene, point_options, &truth);
 
