@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterInfo(app, &runner);
   vdtm::cli::RegisterSynth(app, &runner);
   vdtm::cli::RegisterRender(app, &runner);
+  vdtm::cli::RegisterProxy(app, &runner);
   vdtm::cli::RegisterFlyaround(app, &runner);
   vdtm::cli::RegisterRefine(app, &runner);
 

@@ -14,6 +14,7 @@ using Runner = std::function<int()>;
 void RegisterInfo(CLI::App& app, Runner* runner);
 void RegisterSynth(CLI::App& app, Runner* runner);
 void RegisterRender(CLI::App& app, Runner* runner);
+void RegisterProxy(CLI::App& app, Runner* runner);
 void RegisterFlyaround(CLI::App& app, Runner* runner);
 void RegisterRefine(CLI::App& app, Runner* runner);
 
