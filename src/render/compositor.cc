@@ -4,7 +4,11 @@
 #include <cmath>
 #include <limits>
 
-#include <tbb/blocked_range.h>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
+#include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
@@ -16,12 +20,14 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 // tan(incidence) is clamped: beyond ~87 degrees the bias would swallow any occluder.
 constexpr float kMaxTanIncidence = 20.0f;
+constexpr int kTile = 16;
 
-// What the candidate loop leaves for one candidate at one pixel.
+// A candidate that passed the frame and side tests at one pixel.
 struct Probe {
-  float penalty;  // +inf: outside the frame, behind the camera or seeing the other side
+  int32_t candidate;
+  float penalty;
   float u, v, z;
-  float tan_incidence;
+  float d2, n_dot_d;  // |p - c|^2 and n . (p - c), for the incidence angle if it is tested
 };
 
 struct Sample {
@@ -29,6 +35,150 @@ struct Sample {
   float penalty;
   float u, v;
 };
+
+// The kept candidates of one tile as structure-of-arrays, so that the per-pixel projection and
+// fitness loop runs branch-free over contiguous floats (vectorised by the compiler).
+struct TileCandidates {
+  int count = 0;
+  std::vector<int32_t> index;
+  std::vector<float> r0x, r0y, r0z, r0w, r1x, r1y, r1z, r1w, r2x, r2y, r2z, r2w;
+  std::vector<float> cx, cy, cz, width, height;
+  // Per pixel results.
+  std::vector<float> hx, hy, hz, d2, n_dot_d, penalty;
+
+  explicit TileCandidates(int candidates) {
+    const int n = (candidates + 3) / 4 * 4;
+    for (std::vector<float>* v : {&r0x, &r0y, &r0z, &r0w, &r1x, &r1y, &r1z, &r1w, &r2x, &r2y,
+                                  &r2z, &r2w, &cx, &cy, &cz, &width, &height, &hx, &hy, &hz,
+                                  &d2, &n_dot_d, &penalty}) {
+      v->resize(n);
+    }
+    index.resize(n);
+  }
+  // Pads to a multiple of 4 with entries that fail the frame test (negative width).
+  void Pad() {
+    for (int q = count; q % 4 != 0; ++q) {
+      r0x[q] = r0y[q] = r0z[q] = r1x[q] = r1y[q] = r1z[q] = r2x[q] = r2y[q] = r2z[q] = 0.0f;
+      r0w[q] = r1w[q] = 0.0f;
+      r2w[q] = 1.0f;
+      cx[q] = cy[q] = cz[q] = 0.0f;
+      width[q] = height[q] = -1.0f;
+      index[q] = -1;
+    }
+  }
+  void Set(int q, int32_t j, const Candidate& c) {
+    index[q] = j;
+    r0x[q] = c.rows[0].x; r0y[q] = c.rows[0].y; r0z[q] = c.rows[0].z; r0w[q] = c.rows[0].w;
+    r1x[q] = c.rows[1].x; r1y[q] = c.rows[1].y; r1z[q] = c.rows[1].z; r1w[q] = c.rows[1].w;
+    r2x[q] = c.rows[2].x; r2y[q] = c.rows[2].y; r2z[q] = c.rows[2].z; r2w[q] = c.rows[2].w;
+    cx[q] = c.center.x; cy[q] = c.center.y; cz[q] = c.center.z;
+    width[q] = c.width;
+    height[q] = c.height;
+  }
+};
+
+// Projects the surface point p (normal n, unit virtual ray vr) into every tile candidate and
+// scores the thesis penalty (fitness.h: |d x vr| / |n . d|, continued by 2|d| - |d x vr| past
+// 90 degrees); +inf marks candidates outside their frame, behind, or seeing the other side of
+// the surface. Four candidates at a time with SSE2 (the arrays are padded to a multiple of 4
+// with candidates that always fail), the same IEEE operations as the scalar version.
+void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const glm::vec3& vr,
+              bool thesis) {
+  const float n_dot_v = glm::dot(n, vr);
+  const int m = t.count;
+#if defined(__SSE2__)
+  const __m128 px = _mm_set1_ps(p.x), py = _mm_set1_ps(p.y), pz = _mm_set1_ps(p.z);
+  const __m128 nx = _mm_set1_ps(n.x), ny = _mm_set1_ps(n.y), nz = _mm_set1_ps(n.z);
+  const __m128 vx = _mm_set1_ps(vr.x), vy = _mm_set1_ps(vr.y), vz = _mm_set1_ps(vr.z);
+  const __m128 ndv = _mm_set1_ps(n_dot_v), zero = _mm_setzero_ps(), two = _mm_set1_ps(2.0f);
+  const __m128 inf = _mm_set1_ps(kInf), sign = _mm_set1_ps(-0.0f);
+  const __m128 use_penalty = _mm_castsi128_ps(_mm_set1_epi32(thesis ? -1 : 0));
+  for (int q = 0; q < m; q += 4) {
+    const auto dot4 = [&](const std::vector<float>& a, const std::vector<float>& b,
+                          const std::vector<float>& c, const std::vector<float>& w) {
+      return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(&a[q]), px),
+                                              _mm_mul_ps(_mm_loadu_ps(&b[q]), py)),
+                                   _mm_mul_ps(_mm_loadu_ps(&c[q]), pz)),
+                        _mm_loadu_ps(&w[q]));
+    };
+    const __m128 hx = dot4(t.r0x, t.r0y, t.r0z, t.r0w);
+    const __m128 hy = dot4(t.r1x, t.r1y, t.r1z, t.r1w);
+    const __m128 hz = dot4(t.r2x, t.r2y, t.r2z, t.r2w);
+    const __m128 dx = _mm_sub_ps(px, _mm_loadu_ps(&t.cx[q]));
+    const __m128 dy = _mm_sub_ps(py, _mm_loadu_ps(&t.cy[q]));
+    const __m128 dz = _mm_sub_ps(pz, _mm_loadu_ps(&t.cz[q]));
+    const __m128 nd = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, dx), _mm_mul_ps(ny, dy)), _mm_mul_ps(nz, dz));
+    const __m128 crx = _mm_sub_ps(_mm_mul_ps(dy, vz), _mm_mul_ps(dz, vy));
+    const __m128 cry = _mm_sub_ps(_mm_mul_ps(dz, vx), _mm_mul_ps(dx, vz));
+    const __m128 crz = _mm_sub_ps(_mm_mul_ps(dx, vy), _mm_mul_ps(dy, vx));
+    const __m128 sin_len = _mm_sqrt_ps(
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(crx, crx), _mm_mul_ps(cry, cry)), _mm_mul_ps(crz, crz)));
+    const __m128 cos_len = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, vx), _mm_mul_ps(dy, vy)), _mm_mul_ps(dz, vz));
+    const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+    const __m128 backward = _mm_sub_ps(_mm_mul_ps(two, _mm_sqrt_ps(d2)), sin_len);
+    const __m128 forward_mask = _mm_cmpge_ps(cos_len, zero);
+    const __m128 numerator =
+        _mm_or_ps(_mm_and_ps(forward_mask, sin_len), _mm_andnot_ps(forward_mask, backward));
+    const __m128 penalty = _mm_div_ps(numerator, _mm_andnot_ps(sign, nd));
+    __m128 ok = _mm_cmpgt_ps(hz, zero);
+    ok = _mm_and_ps(ok, _mm_cmpge_ps(hx, zero));
+    ok = _mm_and_ps(ok, _mm_cmpge_ps(hy, zero));
+    ok = _mm_and_ps(ok, _mm_cmple_ps(hx, _mm_mul_ps(_mm_loadu_ps(&t.width[q]), hz)));
+    ok = _mm_and_ps(ok, _mm_cmple_ps(hy, _mm_mul_ps(_mm_loadu_ps(&t.height[q]), hz)));
+    ok = _mm_and_ps(ok, _mm_cmpgt_ps(_mm_mul_ps(nd, ndv), zero));
+    const __m128 score = _mm_or_ps(_mm_and_ps(use_penalty, penalty), _mm_andnot_ps(use_penalty, zero));
+    _mm_storeu_ps(&t.hx[q], hx);
+    _mm_storeu_ps(&t.hy[q], hy);
+    _mm_storeu_ps(&t.hz[q], hz);
+    _mm_storeu_ps(&t.d2[q], d2);
+    _mm_storeu_ps(&t.n_dot_d[q], nd);
+    _mm_storeu_ps(&t.penalty[q], _mm_or_ps(_mm_and_ps(ok, score), _mm_andnot_ps(ok, inf)));
+  }
+#else
+  for (int q = 0; q < m; ++q) {
+    const float hx = t.r0x[q] * p.x + t.r0y[q] * p.y + t.r0z[q] * p.z + t.r0w[q];
+    const float hy = t.r1x[q] * p.x + t.r1y[q] * p.y + t.r1z[q] * p.z + t.r1w[q];
+    const float hz = t.r2x[q] * p.x + t.r2y[q] * p.y + t.r2z[q] * p.z + t.r2w[q];
+    const glm::vec3 d(p.x - t.cx[q], p.y - t.cy[q], p.z - t.cz[q]);
+    const float nd = glm::dot(n, d);
+    const bool ok = hz > 0.0f && hx >= 0.0f && hy >= 0.0f && hx <= t.width[q] * hz &&
+                    hy <= t.height[q] * hz && nd * n_dot_v > 0.0f;
+    t.hx[q] = hx;
+    t.hy[q] = hy;
+    t.hz[q] = hz;
+    t.d2[q] = glm::dot(d, d);
+    t.n_dot_d[q] = nd;
+    t.penalty[q] = ok ? (thesis ? FitnessPenalty(FitnessMetric::kThesis, d, vr, n) : 0.0f) : kInf;
+  }
+#endif
+}
+
+// The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,
+// y >= 0, x <= W z, y <= H z, z >= 0, from the rows of P.
+struct Frustum {
+  glm::vec4 planes[5];
+};
+
+Frustum FrustumOf(const Candidate& c) {
+  Frustum f;
+  f.planes[0] = c.rows[0];
+  f.planes[1] = c.rows[1];
+  f.planes[2] = c.width * c.rows[2] - c.rows[0];
+  f.planes[3] = c.height * c.rows[2] - c.rows[1];
+  f.planes[4] = c.rows[2];
+  return f;
+}
+
+// False only when the whole box lies outside one half-space: then no point in it projects into
+// the candidate's frame (an exact, conservative cull).
+bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi) {
+  for (const glm::vec4& plane : f.planes) {
+    float best = plane.w;
+    for (int a = 0; a < 3; ++a) best += plane[a] * (plane[a] > 0.0f ? hi[a] : lo[a]);
+    if (best < 0.0f) return false;
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -59,12 +209,15 @@ bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, floa
   return std::abs(c.view->depth[i] - z) <= tolerance;
 }
 
-void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
-               const glm::vec3& virtual_center, const RenderOptions& options,
+void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
+               const GBuffer& g, const glm::vec3& virtual_center, const RenderOptions& options,
                const std::vector<int32_t>& face_rank, RenderResult* out) {
   const int w = g.width, h = g.height;
   const size_t pixels = static_cast<size_t>(w) * h;
-  out->color = FloatImage(w, h, 4, 0.0f);
+  out->color.width = w;
+  out->color.height = h;
+  out->color.channels = 4;
+  out->color.data.assign(pixels * 4, 0.0f);
   out->state.assign(pixels, PixelState::kEmpty);
   out->total_weight.assign(pixels, 0.0f);
   out->top_source.assign(pixels, -1);
@@ -72,121 +225,173 @@ void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
   const int n = static_cast<int>(candidates.size());
   const int k = std::max(1, options.k);
   const BlendMode mode = options.blend;
+  std::vector<Frustum> frusta;
+  for (const Candidate& c : candidates) frusta.push_back(FrustumOf(c));
 
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
-    std::vector<Probe> probes(n);
-    std::vector<Sample> chosen;
-    chosen.reserve(n);
-    for (int y = rows.begin(); y != rows.end(); ++y) {
-      for (int x = 0; x < w; ++x) {
-        const size_t i = g.Index(x, y);
-        const int32_t face = g.face_id[i];
-        if (face == kNoFace) continue;
-        const glm::vec3 p = g.position[i];
-        const glm::vec3 normal = g.normal[i];
-        const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
-        const float n_dot_v = glm::dot(normal, virtual_ray);
+  // Which side of each face each candidate sees, against the virtual camera's side: a planar
+  // face is seen from one side by all its pixels, so this per-pixel test is per face.
+  const int faces = static_cast<int>(mesh.faces.size());
+  std::vector<uint8_t> same_side(static_cast<size_t>(faces) * n, 0);
+  for (int f = 0; f < faces; ++f) {
+    const glm::vec3 normal = mesh.face_normals[f];
+    const float offset = glm::dot(normal, mesh.vertices[mesh.faces[f][0]]);
+    const float side_v = glm::dot(normal, virtual_center) - offset;
+    for (int j = 0; j < n; ++j) {
+      const float side_r = glm::dot(normal, candidates[j].center) - offset;
+      same_side[static_cast<size_t>(f) * n + j] = side_v * side_r > 0.0f;
+    }
+  }
 
-        // 1. Project into every candidate; reject cheaply (frame, side); score fitness. The
-        // per-face baseline ranks by its view-independent face order instead.
-        const int32_t* rank_row =
-            mode == BlendMode::kBestPerFace ? &face_rank[static_cast<size_t>(face) * n] : nullptr;
-        for (int j = 0; j < n; ++j) {
-          Probe& pr = probes[j];
-          pr.penalty = kInf;
-          const Candidate& c = candidates[j];
-          const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
-          if (!(hz > 0.0f)) continue;
-          const float hx = glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w;
-          const float hy = glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w;
-          if (hx < 0.0f || hy < 0.0f || hx > c.width * hz || hy > c.height * hz) continue;
-          const glm::vec3 d = p - c.center;
-          const float n_dot_d = glm::dot(normal, d);
-          if (!(n_dot_d * n_dot_v > 0.0f)) continue;  // the photo sees the other side
-          pr.penalty = rank_row != nullptr
-                           ? static_cast<float>(rank_row[j])
-                           : FitnessPenalty(options.fitness, d, virtual_ray, normal);
-          const float inv_z = 1.0f / hz;
-          pr.u = hx * inv_z;
-          pr.v = hy * inv_z;
-          pr.z = hz;
-          const float d2 = glm::dot(d, d);
-          pr.tan_incidence = std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-        }
+  const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
+  tbb::parallel_for(
+      tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4),
+      [&](const tbb::blocked_range2d<int>& range) {
+        std::vector<Probe> probes(n);
+        TileCandidates tile(n);
+        std::vector<int32_t> tile_faces;
+        std::vector<Sample> chosen;
+        chosen.reserve(n);
+        for (int ty = range.rows().begin(); ty != range.rows().end(); ++ty) {
+          for (int tx = range.cols().begin(); tx != range.cols().end(); ++tx) {
+            const int x0 = tx * kTile, y0 = ty * kTile;
+            const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+            // The tile's surface: bounding box and faces; then the candidates that may see any
+            // of it (exact culls only: frame and side).
+            glm::vec3 lo(kInf), hi(-kInf);
+            tile_faces.clear();
+            for (int y = y0; y < y1; ++y) {
+              for (int x = x0; x < x1; ++x) {
+                const size_t i = g.Index(x, y);
+                const int32_t f = g.face_id[i];
+                if (f == kNoFace) continue;
+                lo = glm::min(lo, g.position[i]);
+                hi = glm::max(hi, g.position[i]);
+                if (std::find(tile_faces.begin(), tile_faces.end(), f) == tile_faces.end()) {
+                  tile_faces.push_back(f);
+                }
+              }
+            }
+            if (tile_faces.empty()) continue;
+            tile.count = 0;
+            for (int j = 0; j < n; ++j) {
+              bool any_side = false;
+              for (int32_t f : tile_faces) any_side |= same_side[static_cast<size_t>(f) * n + j] != 0;
+              if (any_side && BoxMayBeInside(frusta[j], lo, hi)) tile.Set(tile.count++, j, candidates[j]);
+            }
+            tile.Pad();
 
-        // 2. Walk candidates by increasing penalty; keep the first k+1 visible ones (the k to
-        // blend and the threshold of ULR's falloff). Ties go to the lower index.
-        chosen.clear();
-        const int wanted = mode == BlendMode::kViewDependent ? k + 1
-                           : mode == BlendMode::kAverage     ? n
-                                                             : 1;
-        while (static_cast<int>(chosen.size()) < wanted) {
-          int best = -1;
-          float best_penalty = kInf;
-          for (int j = 0; j < n; ++j) {
-            if (probes[j].penalty < best_penalty) {
-              best_penalty = probes[j].penalty;
-              best = j;
+            for (int y = y0; y < y1; ++y) {
+              for (int x = x0; x < x1; ++x) {
+                const size_t i = g.Index(x, y);
+                const int32_t face = g.face_id[i];
+                if (face == kNoFace) continue;
+                const glm::vec3 p = g.position[i];
+                const glm::vec3 normal = g.normal[i];
+                const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
+                const int32_t* rank_row = mode == BlendMode::kBestPerFace
+                                              ? &face_rank[static_cast<size_t>(face) * n]
+                                              : nullptr;
+
+                // 1. Project into every kept candidate; reject cheaply (side, frame); score.
+                // Survivors go into a dense list, sorted by penalty (insertion: a handful).
+                ProbeAll(tile, p, normal, virtual_ray, options.fitness == FitnessMetric::kThesis);
+                int valid = 0;
+                for (int q = 0; q < tile.count; ++q) {
+                  if (tile.penalty[q] == kInf) continue;
+                  const int32_t j = tile.index[q];
+                  Probe pr;
+                  pr.candidate = j;
+                  if (rank_row != nullptr) {
+                    pr.penalty = static_cast<float>(rank_row[j]);
+                  } else if (options.fitness != FitnessMetric::kThesis) {
+                    const glm::vec3 d = p - candidates[j].center;
+                    pr.penalty = FitnessPenalty(options.fitness, d, virtual_ray, normal);
+                  } else {
+                    pr.penalty = tile.penalty[q];
+                  }
+                  const float inv_z = 1.0f / tile.hz[q];
+                  pr.u = tile.hx[q] * inv_z;
+                  pr.v = tile.hy[q] * inv_z;
+                  pr.z = tile.hz[q];
+                  pr.d2 = tile.d2[q];
+                  pr.n_dot_d = tile.n_dot_d[q];
+                  // Insertion keeps ties in candidate order (stable): deterministic.
+                  int at = valid++;
+                  while (at > 0 && probes[at - 1].penalty > pr.penalty) {
+                    probes[at] = probes[at - 1];
+                    --at;
+                  }
+                  probes[at] = pr;
+                }
+
+                // 2. Walk candidates by increasing penalty; keep the first k+1 visible ones
+                // (the k to blend and the threshold of ULR's falloff).
+                chosen.clear();
+                const int wanted = mode == BlendMode::kViewDependent ? k + 1
+                                   : mode == BlendMode::kAverage     ? n
+                                                                     : 1;
+                for (int q = 0; q < valid && static_cast<int>(chosen.size()) < wanted; ++q) {
+                  const Probe& pr = probes[q];
+                  const float tan_incidence =
+                      std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
+                      std::abs(pr.n_dot_d);
+                  if (VisibleIn(candidates[pr.candidate], pr.u, pr.v, pr.z, face, tan_incidence)) {
+                    chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v});
+                  }
+                }
+
+                // 3. Weights: ULR falloff x feather (or the baselines' flat weights).
+                int blend_count = static_cast<int>(chosen.size());
+                float thresh = kInf;
+                if (mode == BlendMode::kViewDependent && blend_count == k + 1) {
+                  thresh = chosen[k].penalty;
+                  blend_count = k;
+                }
+                glm::vec3 sum(0.0f);
+                float total = 0.0f, top_weight = 0.0f;
+                int32_t top = -1;
+                uint8_t count = 0;
+                for (int s = 0; s < blend_count; ++s) {
+                  const Sample& sample = chosen[s];
+                  const Candidate& c = candidates[sample.candidate];
+                  const glm::vec4 texel = SampleBilinear(*c.view, sample.u, sample.v);
+                  const float feather = texel.w;
+                  if (!(feather > 0.0f)) continue;
+                  float weight = feather;
+                  if (mode == BlendMode::kViewDependent) {
+                    weight *= UlrWeight(sample.penalty, thresh, options.epsilon);
+                  } else if (mode == BlendMode::kAverage) {
+                    weight = 1.0f;
+                  }
+                  if (!(weight > 0.0f)) continue;
+                  // The texel is premultiplied by its feather: divide it out for the colour.
+                  sum += (weight / feather) * glm::vec3(texel);
+                  total += weight;
+                  if (count < 255) ++count;
+                  if (weight > top_weight) {
+                    top_weight = weight;
+                    top = c.source;
+                  }
+                }
+                float* rgba = &out->color.data[4 * i];
+                if (total > 0.0f) {
+                  const glm::vec3 colour = sum / total;
+                  rgba[0] = colour.r;
+                  rgba[1] = colour.g;
+                  rgba[2] = colour.b;
+                  rgba[3] = 1.0f;
+                  out->state[i] = PixelState::kColoured;
+                } else {
+                  out->state[i] = PixelState::kHole;
+                }
+                out->total_weight[i] = total;
+                out->top_source[i] = top;
+                out->contributors[i] = count;
+              }
             }
           }
-          if (best < 0) break;
-          Probe& pr = probes[best];
-          if (VisibleIn(candidates[best], pr.u, pr.v, pr.z, face, pr.tan_incidence)) {
-            chosen.push_back({best, pr.penalty, pr.u, pr.v});
-          }
-          pr.penalty = kInf;
         }
-
-        // 3. Weights: ULR falloff x feather (or the baselines' flat weights); normalise.
-        int blend_count = static_cast<int>(chosen.size());
-        float thresh = kInf;
-        if (mode == BlendMode::kViewDependent && blend_count == k + 1) {
-          thresh = chosen[k].penalty;
-          blend_count = k;
-        }
-        glm::vec3 sum(0.0f);
-        float total = 0.0f, top_weight = 0.0f;
-        int32_t top = -1;
-        uint8_t count = 0;
-        for (int s = 0; s < blend_count; ++s) {
-          const Sample& sample = chosen[s];
-          const Candidate& c = candidates[sample.candidate];
-          const glm::vec4 texel = SampleBilinear(*c.view, sample.u, sample.v);
-          const float feather = texel.w;
-          if (!(feather > 0.0f)) continue;
-          float weight = feather;
-          if (mode == BlendMode::kViewDependent) {
-            weight *= UlrWeight(sample.penalty, thresh, options.epsilon);
-          } else if (mode == BlendMode::kAverage) {
-            weight = 1.0f;
-          }
-          if (!(weight > 0.0f)) continue;
-          // The texel is premultiplied by its feather: divide it out for the colour.
-          sum += (weight / feather) * glm::vec3(texel);
-          total += weight;
-          if (count < 255) ++count;
-          if (weight > top_weight) {
-            top_weight = weight;
-            top = c.source;
-          }
-        }
-        float* rgba = out->color.pixel(x, y);
-        if (total > 0.0f) {
-          const glm::vec3 colour = sum / total;
-          rgba[0] = colour.r;
-          rgba[1] = colour.g;
-          rgba[2] = colour.b;
-          rgba[3] = 1.0f;
-          out->state[i] = PixelState::kColoured;
-        } else {
-          out->state[i] = PixelState::kHole;
-        }
-        out->total_weight[i] = total;
-        out->top_source[i] = top;
-        out->contributors[i] = count;
-      }
-    }
-  });
+      });
 }
 
 }  // namespace vdtm

@@ -33,11 +33,13 @@ Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOpti
 // silhouettes, so a far surface never borrows a near one's depth.
 bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence);
 
-// Blends every covered pixel of `g` into `out` (colour, state, layers), rows in parallel.
+// Blends every covered pixel of `g` (rasterised from `mesh`) into `out` (colour, state, layers),
+// 16x16 tiles in parallel; per tile only the candidates that may see it (frame and side culls,
+// both exact) enter the per-pixel loop. `out`'s memory is reused.
 // `face_rank` (kBestPerFace only): faces x candidates, the rank of each candidate for the face
 // (0 = best); each pixel takes the best-ranked candidate that sees it.
-void Composite(const std::vector<Candidate>& candidates, const GBuffer& g,
-               const glm::vec3& virtual_center, const RenderOptions& options,
+void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
+               const GBuffer& g, const glm::vec3& virtual_center, const RenderOptions& options,
                const std::vector<int32_t>& face_rank, RenderResult* out);
 
 }  // namespace vdtm

@@ -22,11 +22,11 @@ enum class FitnessMetric { kThesis, kAngle };
 inline float FitnessPenalty(FitnessMetric metric, const glm::vec3& to_point_from_source,
                             const glm::vec3& virtual_ray, const glm::vec3& normal) {
   const glm::vec3& d = to_point_from_source;
-  const float length = std::sqrt(glm::dot(d, d));
   const float sin_len = glm::length(glm::cross(d, virtual_ray));  // |d| sin
   const float cos_len = glm::dot(d, virtual_ray);                 // |d| cos
   if (metric == FitnessMetric::kAngle) return std::atan2(sin_len, cos_len);
-  const float numerator = cos_len >= 0.0f ? sin_len : 2.0f * length - sin_len;
+  const float numerator =
+      cos_len >= 0.0f ? sin_len : 2.0f * std::sqrt(glm::dot(d, d)) - sin_len;
   const float n_dot = std::abs(glm::dot(normal, d));  // |d| |cos(angle(u_r, n))|
   return n_dot > 0.0f ? numerator / n_dot : INFINITY;
 }

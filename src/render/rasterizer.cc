@@ -110,21 +110,35 @@ void ScanPolygon(const ScreenPolygon& poly, int row_begin, int row_end, GBuffer*
     ec[i] = dy * poly.x[i] - dx * poly.y[i];
     include[i] = IncludesEdge(dx, dy);
   }
+  const auto inside = [&](double px, double py) {
+    for (int i = 0; i < poly.count; ++i) {
+      const double e = ea[i] * px + eb[i] * py + ec[i];
+      if (!(e > 0.0 || (e == 0.0 && include[i]))) return false;
+    }
+    return true;
+  };
   const int y_begin = std::max(poly.y0, row_begin);
   const int y_end = std::min(poly.y1 + 1, row_end);
   for (int y = y_begin; y < y_end; ++y) {
     const double py = y + 0.5;
+    // The row's span from the edges, widened by a pixel against rounding; its ends are then
+    // found with the exact test. Between two inside pixels every pixel is inside (the polygon
+    // is convex), so the interior needs no test.
+    double lo = poly.x0, hi = poly.x1 + 1.0;
+    for (int i = 0; i < poly.count; ++i) {
+      const double rest = eb[i] * py + ec[i];
+      if (ea[i] > 0.0) lo = std::max(lo, -rest / ea[i]);
+      if (ea[i] < 0.0) hi = std::min(hi, -rest / ea[i]);
+    }
+    int x_first = std::max(poly.x0, static_cast<int>(std::floor(lo - 0.5)) - 1);
+    int x_last = std::min(poly.x1, static_cast<int>(std::ceil(hi - 0.5)) + 1);
+    while (x_first <= x_last && !inside(x_first + 0.5, py)) ++x_first;
+    while (x_last >= x_first && !inside(x_last + 0.5, py)) --x_last;
     float* depth_row = &g->depth[static_cast<size_t>(y) * g->width];
     int32_t* face_row = &g->face_id[static_cast<size_t>(y) * g->width];
-    for (int x = poly.x0; x <= poly.x1; ++x) {
-      const double px = x + 0.5;
-      bool inside = true;
-      for (int i = 0; i < poly.count && inside; ++i) {
-        const double e = ea[i] * px + eb[i] * py + ec[i];
-        inside = e > 0.0 || (e == 0.0 && include[i]);
-      }
-      if (!inside) continue;
-      const double inv_z = poly.inv_z_a * px + poly.inv_z_b * py + poly.inv_z_c;
+    const double inv_z_row = poly.inv_z_b * py + poly.inv_z_c;
+    for (int x = x_first; x <= x_last; ++x) {
+      const double inv_z = poly.inv_z_a * (x + 0.5) + inv_z_row;
       if (!(inv_z > 0.0)) continue;
       const float z = static_cast<float>(1.0 / inv_z);
       if (z < depth_row[x] || (z == depth_row[x] && poly.face < face_row[x])) {
@@ -176,9 +190,16 @@ size_t GBuffer::CoveredCount() const {
 }
 
 GBuffer Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferContents contents) {
+  GBuffer g;
+  Rasterize(mesh, camera, contents, &g);
+  return g;
+}
+
+void Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferContents contents,
+               GBuffer* out) {
   const PinholeIntrinsics& k = camera.intrinsics;
   VDTM_CHECK(k.width > 0 && k.height > 0);
-  GBuffer g;
+  GBuffer& g = *out;
   g.width = k.width;
   g.height = k.height;
   const size_t pixels = static_cast<size_t>(k.width) * k.height;
@@ -227,15 +248,18 @@ GBuffer Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferConten
   }
 
   if (contents == GBufferContents::kFull) {
-    g.position.assign(pixels, glm::vec3(0.0f));
-    g.normal.assign(pixels, glm::vec3(0.0f));
+    g.position.resize(pixels);
+    g.normal.resize(pixels);
     const float inv_fx = static_cast<float>(1.0 / k.fx), inv_fy = static_cast<float>(1.0 / k.fy);
     const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
     tbb::parallel_for(tbb::blocked_range<int>(0, k.height), [&](const tbb::blocked_range<int>& rr) {
       for (int y = rr.begin(); y != rr.end(); ++y) {
         for (int x = 0; x < k.width; ++x) {
           const size_t i = g.Index(x, y);
-          if (g.face_id[i] == kNoFace) continue;
+          if (g.face_id[i] == kNoFace) {
+            g.position[i] = g.normal[i] = glm::vec3(0.0f);
+            continue;
+          }
           const float z = g.depth[i];
           const glm::vec3 p_cam(((x + 0.5f) - cx) * inv_fx * z, ((y + 0.5f) - cy) * inv_fy * z, z);
           g.position[i] = camera.LocalFromCam(p_cam);
@@ -244,7 +268,6 @@ GBuffer Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferConten
       }
     });
   }
-  return g;
 }
 
 }  // namespace vdtm

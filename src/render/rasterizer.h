@@ -62,5 +62,9 @@ enum class GBufferContents { kDepthAndFace, kFull };
 // Rasterises `mesh` as seen by `camera` at the camera's intrinsic resolution. The near plane is
 // scale-free: 1e-5 of the largest camera depth among the mesh's vertices.
 GBuffer Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferContents contents);
+// The same into `out`, reusing its memory (steady-state frames allocate nothing). In depth-only
+// mode `out`'s position and normal are left as they were.
+void Rasterize(const LocalMesh& mesh, const ViewCamera& camera, GBufferContents contents,
+               GBuffer* out);
 
 }  // namespace vdtm

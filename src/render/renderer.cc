@@ -116,6 +116,13 @@ void Renderer::AddSources(const std::vector<SourceInput>& inputs) {
 
 RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                               const std::vector<bool>& enabled) const {
+  RenderResult result;
+  Render(intrinsics, cam_from_world, enabled, &result);
+  return result;
+}
+
+void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                      const std::vector<bool>& enabled, RenderResult* out) const {
   VDTM_CHECK(enabled.empty() || enabled.size() == sources_.size());
   const ViewCamera virtual_camera = ViewCamera::Make(intrinsics, cam_from_world, frame_);
 
@@ -140,16 +147,15 @@ RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d
   std::vector<int32_t> face_rank;
   if (options_.blend == BlendMode::kBestPerFace) face_rank = RankPhotosPerFace(mesh_, candidates);
 
-  RenderResult result;
-  result.gbuffer = Rasterize(mesh_, virtual_camera, GBufferContents::kFull);
-  Composite(candidates, result.gbuffer, virtual_camera.center, options_, face_rank, &result);
+  RenderResult& result = *out;
+  Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
+  Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, options_, face_rank, &result);
   if (options_.fill_holes) {
     FillHoles(result.gbuffer.face_id, &result.color, &result.state);
     for (size_t i = 0; i < result.state.size(); ++i) {
       if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
     }
   }
-  return result;
 }
 
 }  // namespace vdtm

@@ -62,6 +62,10 @@ class Renderer {
   // all) selects the sources, e.g. to leave a photo out.
   RenderResult Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                       const std::vector<bool>& enabled = {}) const;
+  // The same into `out`, reusing its memory: a sequence of frames allocates nothing after the
+  // first (fresh pages cost more than the blending itself on some machines).
+  void Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+              const std::vector<bool>& enabled, RenderResult* out) const;
 
  private:
   const UndistortionMap* MapFor(const Camera& camera);
