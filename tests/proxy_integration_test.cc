@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
 #include "test_util.h"
@@ -114,6 +115,85 @@ TEST(ProxyCommand, NeverOverwritesAMeshUnlessTold) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("detail"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(dir.path() / "x.ply"));
+}
+
+// The planes of a mesh: triangles grouped by (normal, offset), with their area and centroid.
+struct MeshPlane {
+  glm::dvec3 normal{0.0};
+  double offset = 0.0;
+  double area = 0.0;
+  glm::dvec3 centroid{0.0};
+  BoundingBox box;
+};
+std::vector<MeshPlane> MeshPlanes(const TriangleMesh& mesh, double offset_tolerance) {
+  std::vector<MeshPlane> planes;
+  for (const auto& f : mesh.faces) {
+    const glm::dvec3 a = mesh.vertices[f[0]], b = mesh.vertices[f[1]], c = mesh.vertices[f[2]];
+    const glm::dvec3 cross = glm::cross(b - a, c - a);
+    const double area = 0.5 * glm::length(cross);
+    if (area <= 0.0) continue;
+    const glm::dvec3 n = cross / (2.0 * area);
+    const double offset = glm::dot(n, a);
+    MeshPlane* found = nullptr;
+    for (MeshPlane& p : planes)
+      if (glm::dot(p.normal, n) > std::cos(0.5 * 3.14159265 / 180) && std::abs(p.offset - offset) < offset_tolerance) found = &p;
+    if (!found) {
+      planes.push_back({n, offset, 0.0, glm::dvec3(0.0), {}});
+      found = &planes.back();
+    }
+    found->centroid = (found->centroid * found->area + area * (a + b + c) / 3.0) / (found->area + area);
+    found->area += area;
+    for (const glm::dvec3& v : {a, b, c}) found->box.Extend(v);
+  }
+  return planes;
+}
+
+TEST(ProxyCommand, SyntheticCaptureFacesWithinTwoPercentAndTwoDegrees) {
+  // sample_project: the synthetic building (recessed windows, pilasters, cornices, a tree) whose
+  // sparse points lie on the detailed geometry; its own proxy.ply holds the true blocks.
+  const fs::path sample = fs::path(VDTM_SOURCE_DIR) / "sample_project";
+  if (!fs::exists(sample / "proxy.ply")) GTEST_SKIP() << "no sample_project";
+  const test_util::TempDir dir("proxy_synth");
+  const fs::path fitted_path = dir.path() / "fitted.ply";
+  const auto run = RunCommand(Vdtm() + " proxy --json " + Quote(sample) + " -o " + Quote(fitted_path));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto report = nlohmann::json::parse(run.out);
+  std::printf("sample_project: %d planes; %s\n", report["planes"].get<int>(), report["reason"].get<std::string>().c_str());
+  constexpr double kSceneSize = 18.6;  // the building's horizontal diagonal (sample_project/README.md)
+  const std::vector<MeshPlane> truth = MeshPlanes(ReadMesh(sample / "proxy.ply"), 1e-3 * kSceneSize);
+  const std::vector<MeshPlane> fitted = MeshPlanes(ReadMesh(fitted_path), 1e-3 * kSceneSize);
+  const Reconstruction model = ReadReconstruction(sample / "sparse" / "0");
+  int compared = 0;
+  for (const MeshPlane& t : truth) {
+    // The faces the photographs saw: at least 20 sparse points inside them, away from their edges
+    // (not the bottoms, not the annex face inside the main block, not the main roof, which the
+    // cameras only graze: its few points are on the cornice along its edges).
+    int on_face = 0;
+    glm::dvec3 margin = 0.15 * (t.box.max - t.box.min);
+    for (int k = 0; k < 3; ++k)
+      if (t.box.max[k] - t.box.min[k] < 0.01 * kSceneSize) margin[k] = -0.1;  // the face's thin axis
+    for (const Point3D& p : model.points3D) {
+      const bool inside = glm::all(glm::greaterThanEqual(p.xyz, t.box.min + margin)) &&
+                          glm::all(glm::lessThanEqual(p.xyz, t.box.max - margin));
+      on_face += inside && std::abs(glm::dot(t.normal, p.xyz) - t.offset) < 0.01 * kSceneSize;
+    }
+    if (on_face < 20) continue;
+    ++compared;
+    double best_angle = 180.0, best_offset = 1e300;
+    for (const MeshPlane& f : fitted) {
+      const double angle = std::acos(std::clamp(glm::dot(f.normal, t.normal), -1.0, 1.0)) * 180.0 / 3.14159265358979;
+      if (angle > 10.0) continue;
+      const double offset = std::abs(glm::dot(f.normal, t.centroid) - f.offset);
+      if (offset < best_offset) best_offset = offset, best_angle = angle;
+    }
+    std::printf("  true face n [%.2f %.2f %.2f] d %.2f (%d points): normal %.2f deg, offset %.2f%% of the size\n",
+                t.normal.x, t.normal.y, t.normal.z, t.offset, on_face, best_angle, 100.0 * best_offset / kSceneSize);
+    EXPECT_LT(best_angle, 2.0);
+    EXPECT_LT(best_offset, 0.02 * kSceneSize);
+  }
+  EXPECT_GE(compared, 8);  // ground, four main walls (one behind the annex), three annex walls, annex roof
+  // Nothing for the window and door recesses: at most one plane per true face seen.
+  EXPECT_LE(report["planes"].get<int>(), compared + 1);
 }
 
 // 8-bit RGBA of a PNG, through OpenImageIO.

@@ -209,6 +209,32 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   }
   fit.up = up;
 
+  // Façade's constraints (Debevec 1996 §5.1: blocks have vertical walls and level roofs): with a
+  // ground to define up, a plane within 5° of vertical or level is made exactly so, its offset the
+  // weighted mean over its inliers. Relief (sills, cornices) and few points otherwise tilt walls.
+  if (ground >= 0) {
+    for (size_t j = 0; j < detected.size(); ++j) {
+      if (static_cast<int>(j) == ground) continue;
+      DetectedPlane& d = detected[j];
+      const double along_up = glm::dot(d.plane.normal, up);
+      glm::dvec3 normal;
+      if (std::abs(along_up) < std::sin(5.0 * kDegree)) {
+        normal = glm::normalize(ProjectOnto(d.plane.normal, up));
+      } else if (std::abs(along_up) > std::cos(5.0 * kDegree)) {
+        normal = along_up > 0 ? up : -up;
+      } else {
+        continue;
+      }
+      double offset = 0.0, total = 0.0;
+      for (uint32_t i : d.inliers) {
+        offset += points.weights[i] * glm::dot(normal, points.positions[i]);
+        total += points.weights[i];
+      }
+      if (total <= 0.0) continue;
+      d.plane = {normal, offset / total};
+    }
+  }
+
   // The dominant wall direction: horizontal normal of the best-supported vertical plane.
   auto is_vertical = [&](const Plane& p) { return std::abs(glm::dot(p.normal, up)) < std::sin(15.0 * kDegree); };
   glm::dvec3 wall_axis(0.0);

@@ -95,6 +95,9 @@ void JoinPrimitives(const JoinOptions& options, const std::vector<glm::dvec3>& c
                           [](const glm::dvec3&) { return true; }, &rect);
           continue;
         }
+        // Convex corners only: the other surface must lie behind this one. Where it stands in
+        // front (an annex against a long wall, a T-junction) the long wall runs on past it.
+        if (glm::dot(rect.Normal(), surface.center - rect.center) >= 0.0) continue;
         SnapEdgeToPlane(plane, gap, false,
                         [&](const glm::dvec3& q) { return surface.Distance(q) < gap; }, &rect);
       }

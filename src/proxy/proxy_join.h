@@ -1,6 +1,7 @@
 // Joining the kept primitives into a closed-looking block (Debevec 1996 §5: Façade's blocks share
-// their edges): a wall that stops short of a neighbouring plane, or pokes through it by a little,
-// has that edge moved onto the planes' intersection line; walls reach down to the ground; the
+// their edges): a wall that stops short of a neighbouring plane behind it (a convex corner), or
+// pokes through it by a little, has that edge moved onto the planes' intersection line; walls
+// reach down to the ground; the
 // ground is extended under the cameras so that views from them have ground below.
 #pragma once
 
