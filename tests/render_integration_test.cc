@@ -18,6 +18,7 @@
 #include "render/rasterizer.h"
 #include "synth/scene.h"
 #include "synth/synth.h"
+#include "test_util.h"
 
 namespace vdtm {
 namespace {
@@ -172,6 +173,214 @@ TEST(RenderIntegration, HeldOutViewsBeatTheBaselines) {
     std::printf("vdtm vs %s: %+.2f dB PSNR, %+.4f SSIM\n", labels[m], mean[0].psnr - mean[m].psnr,
                 mean[0].ssim - mean[m].ssim);
   }
+}
+
+// A plane through the sparse points (PCA, then refitted to the points within 2.5 median
+// residuals), as a quad spanning the inliers' extent plus 15%: a hand-made proxy for a wall.
+TriangleMesh FitPlaneProxy(const Reconstruction& model) {
+  std::vector<glm::dvec3> points;
+  for (const Point3D& p : model.points3D) points.push_back(p.xyz);
+  glm::dvec3 centre(0.0), normal(0.0), axis_u(0.0), axis_v(0.0);
+  for (int round = 0; round < 3; ++round) {
+    centre = glm::dvec3(0.0);
+    for (const glm::dvec3& p : points) centre += p / static_cast<double>(points.size());
+    cv::Mat cov(3, 3, CV_64F, cv::Scalar(0));
+    for (const glm::dvec3& p : points) {
+      const glm::dvec3 d = p - centre;
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) cov.at<double>(a, b) += d[a] * d[b];
+      }
+    }
+    cv::Mat values, vectors;
+    cv::eigen(cov, values, vectors);  // descending eigenvalues, rows are eigenvectors
+    axis_u = {vectors.at<double>(0, 0), vectors.at<double>(0, 1), vectors.at<double>(0, 2)};
+    axis_v = {vectors.at<double>(1, 0), vectors.at<double>(1, 1), vectors.at<double>(1, 2)};
+    normal = {vectors.at<double>(2, 0), vectors.at<double>(2, 1), vectors.at<double>(2, 2)};
+    std::vector<double> residuals;
+    for (const glm::dvec3& p : points) residuals.push_back(std::abs(glm::dot(p - centre, normal)));
+    std::vector<double> sorted = residuals;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit = 2.5 * sorted[sorted.size() / 2];
+    std::vector<glm::dvec3> inliers;
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (residuals[i] <= limit) inliers.push_back(points[i]);
+    }
+    points.swap(inliers);
+  }
+  double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300;
+  for (const glm::dvec3& p : points) {
+    lo_u = std::min(lo_u, glm::dot(p - centre, axis_u));
+    hi_u = std::max(hi_u, glm::dot(p - centre, axis_u));
+    lo_v = std::min(lo_v, glm::dot(p - centre, axis_v));
+    hi_v = std::max(hi_v, glm::dot(p - centre, axis_v));
+  }
+  const double mu = 0.15 * (hi_u - lo_u), mv = 0.15 * (hi_v - lo_v);
+  lo_u -= mu, hi_u += mu, lo_v -= mv, hi_v += mv;
+  TriangleMesh mesh;
+  mesh.vertices = {centre + lo_u * axis_u + lo_v * axis_v, centre + hi_u * axis_u + lo_v * axis_v,
+                   centre + hi_u * axis_u + hi_v * axis_v, centre + lo_u * axis_u + hi_v * axis_v};
+  mesh.faces = {{0, 1, 2}, {0, 2, 3}};
+  return mesh;
+}
+
+FloatImage ResizeLinear(const FloatImage& image, int width, int height) {
+  FloatImage out(width, height, image.channels);
+  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
+                    const_cast<float*>(image.data.data()));
+  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
+  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+TEST(RenderIntegration, LundDoorLeaveOneOutOnAFittedPlane) {
+  const fs::path dataset = fs::path(VDTM_SOURCE_DIR) / "../shared/datasets/lund_door";
+  if (!fs::exists(dataset)) GTEST_SKIP() << "dataset missing";
+  ProjectOptions options;
+  options.project_dir = dataset;
+  const Project project = LoadProject(options);
+  const TriangleMesh plane = FitPlaneProxy(project.model);
+  Renderer renderer(plane, RenderOptions{});
+  const std::vector<std::string> names = AddProjectSources(project, {}, &renderer);
+  ASSERT_EQ(names.size(), project.model.images.size());
+  double mean_psnr = 0.0, mean_ssim = 0.0;
+  int scored = 0;
+  for (size_t i = 0; i < project.model.images.size(); ++i) {
+    const Image& image = project.model.images[i];
+    const Camera& camera = project.model.CameraOf(image);
+    std::vector<bool> enabled(names.size(), true);
+    enabled[i] = false;  // leave this photo out
+    const int w = static_cast<int>(camera.width) / 4, h = static_cast<int>(camera.height) / 4;
+    const ViewRender view = RenderCameraView(renderer, camera, image.cam_from_world, w, h, enabled);
+    const FloatImage photo = ResizeLinear(ReadImageLinear(project.ImagePath(image)), w, h);
+    cv::Mat use(h, w, CV_8U, cv::Scalar(0));
+    size_t covered = 0;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const bool c = view.rgba.at(x, y, 3) > 0.999f;  // fully covered (not the resampled rim)
+        use.at<uint8_t>(y, x) = c;
+        covered += c;
+      }
+    }
+    const Score s = Compare(view.rgba, photo, use);
+    std::printf("lund_door leave-one-out %s: PSNR %.2f dB, SSIM %.4f over %.1f%% of the frame\n",
+                image.name.c_str(), s.psnr, s.ssim, 100.0 * covered / (w * h));
+    if (covered > static_cast<size_t>(w * h) / 10) {
+      mean_psnr += s.psnr;
+      mean_ssim += s.ssim;
+      ++scored;
+    }
+  }
+  ASSERT_GT(scored, 0);
+  mean_psnr /= scored;
+  mean_ssim /= scored;
+  std::printf("lund_door leave-one-out mean over %d photos: PSNR %.2f dB, SSIM %.4f\n", scored,
+              mean_psnr, mean_ssim);
+  EXPECT_GT(mean_psnr, 18.0);
+}
+
+TEST(RenderIntegration, MasksKeepTheTreeOffTheFacade) {
+  // Surface points that the tree hides in some photos: with masks (and pure blue) they take the
+  // façade's colours from the other photos; without masks, the tree's colours leak onto the
+  // façade. Scored on held-out views where those points are not hidden from the viewer.
+  const Project project = LoadProject(CaptureProject());
+  const SynthScene scene = BuildSynthScene();
+  const glm::dvec3 crown = scene.tree_crown_center;
+  const double radius = scene.tree_crown_radius * 1.15;
+  const auto segment_hits_crown = [&](const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 d = b - a;
+    const double t = std::clamp(glm::dot(crown - a, d) / glm::dot(d, d), 0.0, 1.0);
+    return glm::length(a + t * d - crown) < radius;
+  };
+  Reconstruction heldout = ReadReconstruction(CaptureDir() / "truth/heldout/sparse/0");
+  heldout.RebuildIndex();
+
+  // Sources with masks, and with every mask file ignored and the blue paint left as colour.
+  Renderer masked(*project.mesh, RenderOptions{});
+  AddProjectSources(project, {}, &masked);
+  Renderer unmasked(*project.mesh, RenderOptions{});
+  {
+    std::vector<FloatImage> photos;
+    for (const Image& image : project.model.images) photos.push_back(ReadImageLinear(project.ImagePath(image)));
+    std::vector<Renderer::SourceInput> inputs;
+    for (size_t i = 0; i < photos.size(); ++i) {
+      const Image& image = project.model.images[i];
+      inputs.push_back({image.name, &project.model.CameraOf(image), image.cam_from_world, &photos[i], nullptr});
+    }
+    unmasked.AddSources(inputs);
+  }
+  double sq_masked = 0.0, sq_unmasked = 0.0;
+  size_t n = 0;
+  for (const Image& view : heldout.images) {
+    const FloatImage truth = ReadImageLinear(CaptureDir() / "truth/heldout/images" / view.name);
+    const Camera& camera = heldout.CameraOf(view);
+    const ViewRender a = RenderCameraView(masked, camera, view.cam_from_world, 0, 0);
+    const ViewRender b = RenderCameraView(unmasked, camera, view.cam_from_world, 0, 0);
+    const GBuffer& g = a.result.gbuffer;
+    const glm::dvec3 viewer = view.CenterInWorld();
+    for (int y = 0; y < g.height; ++y) {
+      for (int x = 0; x < g.width; ++x) {
+        const size_t i = g.Index(x, y);
+        if (!g.Covered(i)) continue;
+        const glm::dvec3 p = glm::dvec3(g.position[i]) + masked.frame().origin;
+        if (segment_hits_crown(viewer, p)) continue;  // the viewer sees the tree here
+        bool hidden_somewhere = false;
+        for (const Image& photo : project.model.images) {
+          hidden_somewhere |= segment_hits_crown(photo.CenterInWorld(), p);
+        }
+        if (!hidden_somewhere) continue;
+        for (int c = 0; c < 3; ++c) {
+          const double t = LinearToSrgb(std::clamp(truth.at(x, y, c), 0.0f, 1.0f));
+          const double da = LinearToSrgb(std::clamp(a.rgba.at(x, y, c), 0.0f, 1.0f)) - t;
+          const double db = LinearToSrgb(std::clamp(b.rgba.at(x, y, c), 0.0f, 1.0f)) - t;
+          sq_masked += da * da;
+          sq_unmasked += db * db;
+        }
+        ++n;
+      }
+    }
+  }
+  ASSERT_GT(n, 1000u) << "the held-out views should see façade points the tree hides elsewhere";
+  const double psnr_masked = 10.0 * std::log10(3.0 * n / sq_masked);
+  const double psnr_unmasked = 10.0 * std::log10(3.0 * n / sq_unmasked);
+  std::printf("behind-the-tree region (%zu px): with masks %.2f dB, without masks %.2f dB\n", n,
+              psnr_masked, psnr_unmasked);
+  EXPECT_GT(psnr_masked, psnr_unmasked + 1.0);
+}
+
+TEST(RenderCommand, WritesPngAndExrWithLayers) {
+  const fs::path out = fs::temp_directory_path() / ("vdtm_render_cli_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string base = std::string(VDTM_EXE) + " render " + CaptureDir().string() +
+                           " --view heldout_00_ring.png --views " +
+                           (CaptureDir() / "truth/heldout/sparse/0").string();
+  auto r = test_util::RunCommand(base + " -o " + (out / "a.png").string() + " --layers " +
+                                 (out / "layers").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const FloatImage png = ReadImageLinear(out / "a.png");
+  EXPECT_EQ(png.width, 320);
+  EXPECT_EQ(png.height, 240);
+  for (const char* layer : {"total_weight.exr", "total_weight.png", "top_photo.png",
+                            "top_photo_legend.png", "top_photo_legend.txt", "contributors.png",
+                            "holes.png"}) {
+    EXPECT_TRUE(fs::exists(out / "layers" / layer)) << layer;
+  }
+  r = test_util::RunCommand(base + " -o " + (out / "b.exr").string() + " --size 160x120 --no-fill");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadImageHeader(out / "b.exr").channels, 4);  // RGB + alpha
+  EXPECT_EQ(ReadImageHeader(out / "b.exr").width, 160);
+  // Leave-one-out of a source photo, and the errors a user can make.
+  r = test_util::RunCommand(std::string(VDTM_EXE) + " render " + CaptureDir().string() +
+                            " --view photo_03.png --leave-out -o " + (out / "c.png").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = test_util::RunCommand(base.substr(0, base.find(" --view")) + " --view nope.png -o " +
+                            (out / "d.png").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("nope.png"), std::string::npos) << r.err;
+  r = test_util::RunCommand(base + " --size 12by3 -o " + (out / "e.png").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(fs::exists(out / "e.png"));
+  fs::remove_all(out);
 }
 
 }  // namespace

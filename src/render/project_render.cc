@@ -1,6 +1,7 @@
 #include "render/project_render.h"
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 
 #include <opencv2/imgproc.hpp>
@@ -72,7 +73,28 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
     out.rgba = out.result.color;
     return out;
   }
-  const DistortedOutputPlan plan = PlanDistortedOutput(camera);
+  // A distorted camera at another size: its focal length(s) and principal point scale with the
+  // image, the distortion (defined on normalised coordinates) stays, so the resampling is exact
+  // at the output size. Unequal x/y scales are taken by the focal lengths of two-focal models;
+  // single-focal models are rendered at the camera's size and resized.
+  Camera sized = camera;
+  const double sx = static_cast<double>(width) / k.width, sy = static_cast<double>(height) / k.height;
+  const bool single_focal = CameraModelHasSingleFocal(camera.model);
+  if (!single_focal || std::abs(sx - sy) < 1e-9) {
+    if (single_focal) {
+      sized.params[0] *= sx;
+      sized.params[1] *= sx;
+      sized.params[2] *= sy;
+    } else {
+      sized.params[0] *= sx;
+      sized.params[1] *= sy;
+      sized.params[2] *= sx;
+      sized.params[3] *= sy;
+    }
+    sized.width = static_cast<uint64_t>(width);
+    sized.height = static_cast<uint64_t>(height);
+  }
+  const DistortedOutputPlan plan = PlanDistortedOutput(sized);
   out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
   out.rgba = ResampleToCamera(out.result.color, plan);
   if (width != plan.width || height != plan.height) {
