@@ -1,5 +1,6 @@
 // `vdtm info` on the real capture (text model, no mesh), on COLMAP's own binary conversion of it,
 // and on broken projects.
+#include <algorithm>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -54,10 +55,14 @@ TEST(InfoCommand, LundDoorBinaryFromColmapAgreesWithText) {
   EXPECT_EQ(from_bin["paths"]["format"], "binary");
   EXPECT_EQ(from_bin["cameras"], from_text["cameras"]);
   EXPECT_EQ(from_bin["points3D"]["count"], from_text["points3D"]["count"]);
-  for (size_t i = 0; i < 12; ++i) {
+  // COLMAP's writer may order the images differently: match them by name.
+  ASSERT_EQ(from_bin["photos"].size(), 12u);
+  for (const auto& photo : from_bin["photos"]) {
+    const auto match = std::find_if(from_text["photos"].begin(), from_text["photos"].end(),
+                                    [&](const auto& p) { return p["name"] == photo["name"]; });
+    ASSERT_NE(match, from_text["photos"].end()) << photo["name"];
     for (size_t k = 0; k < 3; ++k) {
-      EXPECT_NEAR(from_bin["photos"][i]["centre"][k].get<double>(),
-                  from_text["photos"][i]["centre"][k].get<double>(), 1e-9);
+      EXPECT_NEAR(photo["centre"][k].get<double>(), (*match)["centre"][k].get<double>(), 1e-9);
     }
   }
 }
