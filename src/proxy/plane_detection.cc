@@ -30,7 +30,13 @@ bool NormalAgrees(const PlaneDetectionOptions& options, uint32_t i, const glm::d
   if (options.normals == nullptr) return true;
   const glm::dvec3& n = (*options.normals)[i];
   if (n == glm::dvec3(0.0)) return true;
-  return std::abs(glm::dot(n, normal)) >= std::cos(options.max_normal_angle_deg * 3.14159265358979323846 / 180.0);
+  // Cached: this runs for every point of every hypothesis.
+  thread_local double cached_angle = -1.0, cached_cos = 0.0;
+  if (options.max_normal_angle_deg != cached_angle) {
+    cached_angle = options.max_normal_angle_deg;
+    cached_cos = std::cos(cached_angle * 3.14159265358979323846 / 180.0);
+  }
+  return std::abs(glm::dot(n, normal)) >= cached_cos;
 }
 
 }  // namespace

@@ -164,7 +164,7 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   detection.locality = scale.size / 8.0;
   detection.seed = options.seed;
   const std::vector<glm::dvec3> normals = EstimateNormals(
-      points.positions, scale.size * std::sqrt(8.0 / static_cast<double>(points.positions.size())), 10);
+      points.positions, scale.size * std::sqrt(4.0 / static_cast<double>(points.positions.size())), 10);
   detection.normals = &normals;
   end_stage("normals");
   // Patches are connected at a few point spacings (sparse points cluster on texture, so gaps of
