@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include "render/camera_warp.h"
 #include "render/fitness.h"
+#include "render/project_render.h"
 #include "render/render_test_util.h"
 
 namespace vdtm {
@@ -230,6 +232,42 @@ TEST(Renderer, GeoRegisteredSceneRendersLikeTheOriginal) {
               return a.color.at(x, y, 3) > 0.0f && b.color.at(x, y, 3) > 0.0f;
             }),
             50.0);
+}
+
+TEST(Renderer, DistortedPhotosAreResampledThroughTheirModel) {
+  // SIMPLE_RADIAL photos (barrel distortion, ~6 px at the corners): made by rendering the ideal
+  // pinhole canvas and resampling it into the camera. Rendering at a source camera must give
+  // the distorted photo back, two bilinear resamplings apart (undistortion through
+  // Camera::ImageFromCam, output through Camera::CamFromImage).
+  const BoxScene scene;
+  Camera radial = scene.camera;
+  radial.model = CameraModelId::kSimpleRadial;
+  radial.params = {150.0, kW / 2.0, kH / 2.0, -0.08};
+  const DistortedOutputPlan plan = PlanDistortedOutput(radial);
+  std::vector<FloatImage> photos;
+  Renderer renderer(scene.mesh, RenderOptions{});
+  for (const Rigid3d& pose : scene.poses) {
+    const FloatImage canvas = RenderPhoto(scene.mesh, plan.canvas, pose, kTextureScale);
+    photos.push_back(ResampleToCamera(canvas, plan));
+  }
+  for (size_t i = 0; i < scene.poses.size(); ++i) {
+    renderer.AddSource("p", radial, scene.poses[i], photos[i], nullptr);
+  }
+  for (size_t i = 0; i < scene.poses.size(); i += 5) {
+    const ViewRender view = RenderCameraView(renderer, radial, scene.poses[i], 0, 0);
+    ASSERT_EQ(view.rgba.width, kW);
+    // Compare away from the silhouette, where both images are fully covered.
+    const double psnr = PsnrSrgb(view.rgba, photos[i], [&](int x, int y) {
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int xx = std::clamp(x + dx, 0, kW - 1), yy = std::clamp(y + dy, 0, kH - 1);
+          if (view.rgba.at(xx, yy, 3) < 1.0f) return false;
+        }
+      }
+      return true;
+    });
+    EXPECT_GE(psnr, 38.0) << "photo " << i;
+  }
 }
 
 TEST(HoleFill, FillsFromTheSameFaceFirst) {

@@ -98,37 +98,30 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
     });
   } else {
     VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
-    cv::Mat color(h, w, CV_32FC3);
-    ParallelRows(h, [&](int y) {
-      float* out = color.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
+    // One 4-channel remap, colour + binary validity, straight into the texels: a pinhole pixel
+    // is valid only if every tap it blends is inside the photo and unmasked.
+    cv::Mat src(photo_linear.height, photo_linear.width, CV_32FC4);
+    ParallelRows(photo_linear.height, [&](int y) {
+      float* out = src.ptr<float>(y);
+      for (int x = 0; x < photo_linear.width; ++x) {
         const float* rgb = photo_linear.pixel(x, y);
-        out[3 * x] = rgb[0];
-        out[3 * x + 1] = rgb[1];
-        out[3 * x + 2] = rgb[2];
+        out[4 * x] = rgb[0];
+        out[4 * x + 1] = rgb[1];
+        out[4 * x + 2] = rgb[2];
+        out[4 * x + 3] = (validity == nullptr || validity->at(x, y) >= 0.5f) ? 1.0f : 0.0f;
       }
     });
-    cv::Mat ones(h, w, CV_32F, cv::Scalar(1.0f));
-    const cv::Mat src_valid =
-        validity != nullptr
-            ? cv::Mat(h, w, CV_32F, const_cast<float*>(validity->data.data()))
-            : ones;
     const cv::Mat map_x(h, w, CV_32F, const_cast<float*>(undistortion->map_x.data()));
     const cv::Mat map_y(h, w, CV_32F, const_cast<float*>(undistortion->map_y.data()));
-    cv::Mat color_out, valid_out;
-    cv::remap(color, color_out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar());
-    // A pinhole pixel is valid only if every tap it blends is inside the photo and unmasked.
-    cv::Mat binary_valid;
-    cv::threshold(src_valid, binary_valid, 0.5, 1.0, cv::THRESH_BINARY);
-    cv::remap(binary_valid, valid_out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-              cv::Scalar(0.0));
+    cv::Mat dst(h, w, CV_32FC4, view.texels.data());
+    cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    VDTM_CHECK(dst.data == reinterpret_cast<uchar*>(view.texels.data()));
     ParallelRows(h, [&](int y) {
-      const float* c = color_out.ptr<float>(y);
-      const float* v = valid_out.ptr<float>(y);
       uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+      glm::vec4* texel = &view.texels[static_cast<size_t>(y) * w];
       for (int x = 0; x < w; ++x) {
-        view.texels[static_cast<size_t>(y) * w + x] = glm::vec4(c[3 * x], c[3 * x + 1], c[3 * x + 2], 0.0f);
-        valid_row[x] = v[x] >= 0.999f ? 1 : 0;
+        valid_row[x] = texel[x].w >= 0.999f ? 1 : 0;
+        texel[x].w = 0.0f;
       }
     });
   }
