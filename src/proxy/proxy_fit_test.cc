@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -212,6 +213,39 @@ INSTANTIATE_TEST_SUITE_P(Similarities, ProxyFitOnSyntheticBuilding,
                          ::testing::Values(SceneCase{1, 1.0, 0.0}, SceneCase{2, 0.013, 3.0},
                                            SceneCase{3, 250.0, 1e5}, SceneCase{4, 3.7, -40.0},
                                            SceneCase{5, 0.5, 7.0, 0.3}));
+
+// With few points the box's 10 parameters beat five free planes' 40 (its faces share one density
+// and the points cannot tell them apart); with many, the free planes' small gain per point wins.
+TEST(ProxyFit, ASparselySampledBuildingComesOutAsABox) {
+  std::mt19937_64 rng(11);
+  proxy_test::SceneOptions options;
+  options.seed = 11;
+  options.target_points = 2000;
+  options.rotation = proxy_test::RandomRotation(rng);
+  options.scale = 7.0;
+  const proxy_test::Scene scene = proxy_test::MakeScene(options);
+  const ProxyFit fit = FitProxy(scene.input, ProxyOptions{});
+  ASSERT_GE(fit.winner, 0);
+  EXPECT_EQ(fit.models[fit.winner].family, "box") << fit.reason;
+  bool has_box = false;
+  for (const ProxyPrimitive& p : fit.primitives) has_box |= p.kind == PrimitiveKind::kBox;
+  EXPECT_TRUE(has_box);
+  for (size_t k = 0; k < scene.true_faces.size(); ++k) {
+    const FaceMatch m = MatchFace(scene.true_faces[k], fit.primitives);
+    EXPECT_LT(m.angle_deg, 2.0) << k;
+    EXPECT_LT(m.offset, 0.02 * scene.building_size) << k;
+  }
+  // The box's mesh is closed: every edge is shared by exactly two triangles.
+  TriangleMesh box_mesh;
+  for (const ProxyPrimitive& p : fit.primitives) {
+    if (p.kind == PrimitiveKind::kBox) box_mesh = MeshPrimitives({p}, 0.05 * scene.building_size);
+  }
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
+  for (const auto& f : box_mesh.faces)
+    for (int e = 0; e < 3; ++e) ++edges[std::minmax(f[e], f[(e + 1) % 3])];
+  for (const auto& [edge, count] : edges) EXPECT_EQ(count, 2);
+  std::printf("%s\n", fit.reason.c_str());
+}
 
 // Model selection in isolation: a wall, and a recess behind it holding some points.
 struct RecessScene {
