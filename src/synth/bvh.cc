@@ -20,25 +20,6 @@ glm::vec3 SafeInverse(const glm::vec3& d) {
 
 }  // namespace
 
-bool IntersectRayBox(const glm::vec3& origin, const glm::vec3& inv_direction,
-                     const glm::vec3& box_min, const glm::vec3& box_max, float t_min, float t_max,
-                     float* t_enter) {
-  for (int axis = 0; axis < 3; ++axis) {
-    float t0 = (box_min[axis] - origin[axis]) * inv_direction[axis];
-    float t1 = (box_max[axis] - origin[axis]) * inv_direction[axis];
-    // A zero direction component with the origin on a slab plane gives 0 * inf = NaN; such a ray
-    // runs inside the plane, which we count as inside the slab.
-    if (t0 != t0) t0 = -std::numeric_limits<float>::infinity();
-    if (t1 != t1) t1 = std::numeric_limits<float>::infinity();
-    if (t0 > t1) std::swap(t0, t1);
-    t_min = std::max(t_min, t0);
-    t_max = std::min(t_max, t1);
-    if (t_min > t_max) return false;
-  }
-  if (t_enter != nullptr) *t_enter = t_min;
-  return true;
-}
-
 std::optional<float> IntersectRayTriangle(const SynthRay& ray, const glm::vec3& v0,
                                           const glm::vec3& v1, const glm::vec3& v2, float t_min,
                                           float t_max) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -22,9 +23,25 @@ struct SynthRay {
 // Slab test (Kay & Kajiya 1986, "Ray tracing complex scenes"): whether the ray meets the box
 // within [t_min, t_max]; *t_enter gets the entry parameter (clamped to t_min). `inv_direction` is
 // 1/d per component (infinite for zero components).
-bool IntersectRayBox(const glm::vec3& origin, const glm::vec3& inv_direction,
-                     const glm::vec3& box_min, const glm::vec3& box_max, float t_min, float t_max,
-                     float* t_enter);
+inline bool IntersectRayBox(const glm::vec3& origin, const glm::vec3& inv_direction,
+                            const glm::vec3& box_min, const glm::vec3& box_max, float t_min,
+                            float t_max, float* t_enter) {
+  for (int axis = 0; axis < 3; ++axis) {
+    float t0 = (box_min[axis] - origin[axis]) * inv_direction[axis];
+    float t1 = (box_max[axis] - origin[axis]) * inv_direction[axis];
+    // A zero direction component with the origin on a slab plane gives 0 * inf = NaN; such a ray
+    // runs inside the plane, which counts as inside the slab.
+    if (t0 != t0) t0 = -std::numeric_limits<float>::infinity();
+    if (t1 != t1) t1 = std::numeric_limits<float>::infinity();
+    const float near = t0 < t1 ? t0 : t1;
+    const float far = t0 < t1 ? t1 : t0;
+    t_min = near > t_min ? near : t_min;
+    t_max = far < t_max ? far : t_max;
+    if (t_min > t_max) return false;
+  }
+  if (t_enter != nullptr) *t_enter = t_min;
+  return true;
+}
 
 // Möller & Trumbore 1997, "Fast, minimum storage ray-triangle intersection"; two-sided.
 // Returns t when it lies in (t_min, t_max).
