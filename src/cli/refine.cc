@@ -46,7 +46,8 @@ nlohmann::json ResidualsJson(const RefineResiduals& r) {
           {"photometric_count", r.photometric_count},
           {"photometric_rms", r.photometric_rms},
           {"heldout_count", r.heldout_count},
-          {"heldout_rms", r.heldout_rms}};
+          {"heldout_rms", r.heldout_rms},
+          {"heldout_robust", r.heldout_robust}};
 }
 
 nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
@@ -66,6 +67,7 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
   for (const RefineTrial& t : report.trials) {
     trials.push_back({{"freedom", RefineFreedomName(t.freedom)},
                       {"heldout_rms", t.heldout_rms},
+                      {"heldout_robust", t.heldout_robust},
                       {"reprojection_rms_px", t.reprojection_rms_pixels},
                       {"improvement", t.improvement},
                       {"kept", t.kept}});
@@ -77,6 +79,9 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
                       {"initial_cost", s.initial_cost},
                       {"final_cost", s.final_cost},
                       {"termination", s.termination},
+                      {"residual_blocks", s.residual_blocks},
+                      {"jacobian_seconds", s.jacobian_seconds},
+                      {"linear_solver_seconds", s.linear_solver_seconds},
                       {"seconds", s.seconds}});
   }
   nlohmann::json json = {{"output", output.string()},
@@ -108,8 +113,9 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
 void PrintReport(const RefineReport& report, const fs::path& output) {
   std::printf("refined   %s (%s freed)\n", output.string().c_str(), RefineFreedomName(report.freedom));
   for (const RefineTrial& t : report.trials) {
-    std::printf("  level %-14s held-out photometric RMS %.5f, reprojection RMS %.3f px",
-                RefineFreedomName(t.freedom), t.heldout_rms, t.reprojection_rms_pixels);
+    std::printf("  level %-14s held-out photometric robust %.4e (RMS %.5f), reprojection RMS %.3f px",
+                RefineFreedomName(t.freedom), t.heldout_robust, t.heldout_rms,
+                t.reprojection_rms_pixels);
     if (&t != &report.trials.front()) std::printf(", improvement %+.1f%%", 100.0 * t.improvement);
     std::printf("%s\n", t.kept ? "  (kept)" : "");
   }
@@ -136,8 +142,10 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
                 c.fixed ? ("  fixed: " + c.fixed_reason).c_str() : "");
   }
   for (const RefineStage& s : report.stages) {
-    std::printf("solve     %-40s %3d iterations, cost %.4g -> %.4g, %.2f s\n", s.label.c_str(),
-                s.iterations, s.initial_cost, s.final_cost, s.seconds);
+    std::printf("solve     %-34s %3d iterations, cost %.4g -> %.4g, %d residual blocks, %.2f s "
+                "(Jacobians %.2f s, linear solver %.2f s)\n",
+                s.label.c_str(), s.iterations, s.initial_cost, s.final_cost, s.residual_blocks,
+                s.seconds, s.jacobian_seconds, s.linear_solver_seconds);
   }
   for (const std::string& w : report.warnings) std::printf("warning   %s\n", w.c_str());
   std::printf("time      %.2f s\n", report.seconds);

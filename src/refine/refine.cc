@@ -37,6 +37,7 @@ struct State {
   std::vector<Pose> poses;                       // per model image
   std::vector<std::vector<double>> cameras;      // per model camera
   std::vector<std::array<double, 3>> points;     // per model point
+  glm::dvec3 origin{0.0};                        // world position of the frame's origin
 };
 
 struct PointObservation {
@@ -97,7 +98,12 @@ class Refiner {
   // One Ceres solve; `level` < 0 leaves the photometric term out.
   RefineStage Solve(State* state, RefineFreedom freedom, int level) const;
   // The coarse-to-fine sequence of solves for one level of freedom.
-  void SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineReport* report) const;
+  void SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineReport* report);
+  // The inner-constraint datum: moves cameras and points together by the similarity that best
+  // maps the camera centres back onto the input's, then re-centres the frame on the reference.
+  void RestoreDatum(State* state) const;
+  // The samples in the state's frame.
+  std::vector<std::array<double, 3>> SamplesIn(const State& state) const;
   RefineResiduals Evaluate(const State& state) const;
   void WriteOutput(const State& state, Reconstruction* output) const;
 
@@ -124,6 +130,7 @@ class Refiner {
   std::vector<std::unique_ptr<GreyPyramid>> pyramids_;
   std::vector<Sample> samples_;
   std::vector<bool> fixed_;
+  int reference_image_ = -1;
   int sphere_image_ = -1;  // the image whose centre keeps its distance to the reference's
   bool photometric_ = false;
   int threads_ = 1;
@@ -244,9 +251,8 @@ void Refiner::ChooseFixedAndGauge(RefineReport* report) {
   if (reference >= 0) origin_ = input_.images[reference].CenterInWorld();
   if (options_.fix_points) {
     report->gauge = "the sparse points are held fixed and define the frame";
-  } else if (photometric_) {
-    report->gauge = "the proxy (fixed) defines the frame through the photometric samples";
-  } else if (reference >= 0) {
+  }
+  if (!options_.fix_points && reference >= 0) {
     double farthest = 0.0;
     for (size_t i = 0; i < n; ++i) {
       if (fixed_[i] || static_cast<int>(i) == reference) continue;
@@ -256,20 +262,32 @@ void Refiner::ChooseFixedAndGauge(RefineReport* report) {
         sphere_image_ = static_cast<int>(i);
       }
     }
-    fixed_[reference] = true;
-    report->gauge = input_.images[reference].name + " holds its pose";
+    reference_image_ = reference;
+    report->gauge = "sparse-point solves: " + input_.images[reference].name + " holds its pose";
     if (sphere_image_ >= 0) {
-      report->gauge += "; " + input_.images[sphere_image_].name +
-                       " keeps its distance to it (the scale)";
+      report->gauge += " and " + input_.images[sphere_image_].name +
+                       " its distance to it (the scale), then cameras and points move together "
+                       "by the similarity that best restores the input's camera centres";
     }
+    if (photometric_) report->gauge += "; photometric solves: the fixed proxy holds the frame";
   }
   for (Sample& s : samples_) {
     for (int a = 0; a < 3; ++a) s.point[a] -= origin_[a];
   }
 }
 
+std::vector<std::array<double, 3>> Refiner::SamplesIn(const State& state) const {
+  const glm::dvec3 shift = origin_ - state.origin;
+  std::vector<std::array<double, 3>> points(samples_.size());
+  for (size_t s = 0; s < samples_.size(); ++s) {
+    for (int a = 0; a < 3; ++a) points[s][a] = samples_[s].point[a] + shift[a];
+  }
+  return points;
+}
+
 State Refiner::InitialState() const {
   State state;
+  state.origin = origin_;
   for (const Image& image : input_.images) {
     State::Pose pose;
     const glm::dquat& q = image.cam_from_world.rotation;
@@ -322,17 +340,20 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   }
 
   std::vector<double> colours;
+  std::vector<std::array<double, 3>> sample_points;
   size_t photo_added = 0;
   if (photo_blocks > 0) {
     colours.assign(samples_.size(), 0.0);
+    sample_points = SamplesIn(*state);
     for (size_t s = 0; s < samples_.size(); ++s) {
       const Sample& sample = samples_[s];
+      const double* point = sample_points[s].data();
       if (sample.heldout) continue;
       // The colour starts at its optimum for the current poses: the mean intensity.
       double sum = 0.0;
       int count = 0;
       for (uint32_t j : sample.photos) {
-        const auto pixel = Project(*state, j, sample.point.data());
+        const auto pixel = Project(*state, j, point);
         if (!pixel) continue;
         sum += pyramids_[j]->Sample(level, pixel->x, pixel->y);
         ++count;
@@ -340,10 +361,10 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
       if (count < 2) continue;
       colours[s] = sum / count;
       for (uint32_t j : sample.photos) {
-        if (!Project(*state, j, sample.point.data())) continue;
+        if (!Project(*state, j, point)) continue;
         const size_t c = camera_of_image_[j];
         problem.AddResidualBlock(
-            PhotometricCost::Create(input_.cameras[c].model, sample.point.data(),
+            PhotometricCost::Create(input_.cameras[c].model, point,
                                     &pyramids_[j]->level(level), options_.photometric_sigma),
             photo_loss, state->poses[j].rotation.data(), state->poses[j].centre.data(),
             state->cameras[c].data(), &colours[s]);
@@ -366,7 +387,15 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
       continue;
     }
     camera_free[camera_of_image_[i]] = true;
-    if (static_cast<int>(i) == sphere_image_) problem.SetManifold(centre, new ceres::SphereManifold<3>);
+    // Without photometric residuals nothing else holds the similarity gauge (see refine.h).
+    if (!photometric && !options_.fix_points) {
+      if (static_cast<int>(i) == reference_image_) {
+        problem.SetParameterBlockConstant(rotation);
+        problem.SetParameterBlockConstant(centre);
+      } else if (static_cast<int>(i) == sphere_image_) {
+        problem.SetManifold(centre, new ceres::SphereManifold<3>);
+      }
+    }
   }
   for (size_t c = 0; c < input_.cameras.size(); ++c) {
     double* params = state->cameras[c].data();
@@ -395,10 +424,11 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   solver.linear_solver_type = n <= 400 ? ceres::DENSE_SCHUR : ceres::ITERATIVE_SCHUR;
   solver.preconditioner_type = ceres::SCHUR_JACOBI;
   solver.num_threads = threads_;
-  solver.max_num_iterations = options_.max_iterations;
-  solver.function_tolerance = 1e-8;
-  solver.gradient_tolerance = 1e-12;
-  solver.parameter_tolerance = 1e-10;
+  // The coarse levels only bring the poses into the finer levels' basin.
+  solver.max_num_iterations = level > 0 ? std::min(options_.max_iterations, 10) : options_.max_iterations;
+  solver.function_tolerance = 1e-5;
+  solver.gradient_tolerance = 1e-10;
+  solver.parameter_tolerance = 1e-8;
   solver.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   RefineStage stage;
@@ -411,6 +441,9 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
     stage.final_cost = summary.final_cost;
     stage.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) +
                         ": " + summary.message;
+    stage.jacobian_seconds = summary.jacobian_evaluation_time_in_seconds;
+    stage.linear_solver_seconds = summary.linear_solver_time_in_seconds;
+    stage.residual_blocks = problem.NumResidualBlocks();
   } else {
     stage.termination = "nothing to solve";
   }
@@ -424,11 +457,45 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   return stage;
 }
 
-void Refiner::SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineReport* report) const {
-  if (!photometric_) {
-    report->stages.push_back(Solve(state, freedom, -1));
-    return;
+void Refiner::RestoreDatum(State* state) const {
+  if (options_.fix_points || reference_image_ < 0) return;
+  std::vector<glm::dvec3> from, to;
+  for (size_t i = 0; i < input_.images.size(); ++i) {
+    const auto& c = state->poses[i].centre;
+    from.push_back(state->origin + glm::dvec3(c[0], c[1], c[2]));
+    to.push_back(input_.images[i].CenterInWorld());
   }
+  // In the refinement frame: x' = S(x + origin) - origin', with origin' the reference's new centre.
+  const std::optional<Similarity3d> input_from_refined = FitSimilarity(from, to);
+  if (!input_from_refined) return;
+  const Similarity3d& s = *input_from_refined;
+  const glm::dvec3 new_origin = s * from[static_cast<size_t>(reference_image_)];
+  const auto move = [&](double* x) {
+    const glm::dvec3 moved = s * (state->origin + glm::dvec3(x[0], x[1], x[2])) - new_origin;
+    x[0] = moved.x;
+    x[1] = moved.y;
+    x[2] = moved.z;
+  };
+  const glm::dquat inverse = glm::conjugate(s.rotation);
+  for (State::Pose& pose : state->poses) {
+    move(pose.centre.data());
+    // cam_from_input = cam_from_refined * refined_from_input.
+    const glm::dquat q = glm::normalize(
+        glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]) * inverse);
+    pose.rotation = {q.w, q.x, q.y, q.z};
+  }
+  for (auto& p : state->points) move(p.data());
+  state->origin = new_origin;
+}
+
+void Refiner::SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineReport* report) {
+  // The sparse points first (cheap, and it brings the poses into the photometric basin), then the
+  // datum is restored so that the proxy and the cameras agree before the photometric solves.
+  if (!observations_.empty()) {
+    report->stages.push_back(Solve(state, freedom, -1));
+    RestoreDatum(state);
+  }
+  if (!photometric_) return;
   int levels = options_.pyramid_levels;
   for (const auto& pyramid : pyramids_) levels = std::min(levels, pyramid->levels());
   for (int level = levels - 1; level >= 0; --level) {
@@ -453,22 +520,29 @@ RefineResiduals Refiner::Evaluate(const State& state) const {
     r.reprojection_median_pixels = Median(errors);
   }
   if (pyramids_.empty()) return r;
-  double fit_sum = 0.0, heldout_sum = 0.0;
+  double fit_sum = 0.0, heldout_sum = 0.0, heldout_robust = 0.0;
   std::vector<double> values;
-  for (const Sample& sample : samples_) {
+  const std::vector<std::array<double, 3>> sample_points = SamplesIn(state);
+  for (size_t s = 0; s < samples_.size(); ++s) {
+    const Sample& sample = samples_[s];
     values.clear();
     for (uint32_t j : sample.photos) {
-      const auto pixel = Project(state, j, sample.point.data());
+      const auto pixel = Project(state, j, sample_points[s].data());
       if (pixel) values.push_back(pyramids_[j]->Sample(0, pixel->x, pixel->y));
     }
     if (values.size() < 2) continue;
     double mean = 0.0;
     for (double v : values) mean += v;
     mean /= values.size();
-    double squares = 0.0;
-    for (double v : values) squares += (v - mean) * (v - mean);
+    double squares = 0.0, robust = 0.0;
+    for (double v : values) {
+      const double d = (v - mean) / options_.photometric_sigma;
+      squares += (v - mean) * (v - mean);
+      robust += std::log1p(d * d);
+    }
     if (sample.heldout) {
       heldout_sum += squares;
+      heldout_robust += robust;
       r.heldout_count += values.size();
     } else {
       fit_sum += squares;
@@ -476,7 +550,11 @@ RefineResiduals Refiner::Evaluate(const State& state) const {
     }
   }
   if (r.photometric_count > 0) r.photometric_rms = std::sqrt(fit_sum / r.photometric_count);
-  if (r.heldout_count > 0) r.heldout_rms = std::sqrt(heldout_sum / r.heldout_count);
+  if (r.heldout_count > 0) {
+    r.heldout_rms = std::sqrt(heldout_sum / r.heldout_count);
+    r.heldout_robust = options_.photometric_sigma * options_.photometric_sigma * heldout_robust /
+                       r.heldout_count;
+  }
   return r;
 }
 
@@ -487,7 +565,7 @@ void Refiner::WriteOutput(const State& state, Reconstruction* output) const {
     Rigid3d& cam_from_world = output->images[i].cam_from_world;
     cam_from_world.rotation = glm::normalize(
         glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]));
-    const glm::dvec3 centre = origin_ + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]);
+    const glm::dvec3 centre = state.origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]);
     cam_from_world.translation = -(cam_from_world.rotation * centre);
   }
   for (size_t c = 0; c < output->cameras.size(); ++c) output->cameras[c].params = state.cameras[c];
@@ -502,7 +580,7 @@ void Refiner::WriteOutput(const State& state, Reconstruction* output) const {
   for (size_t k = 0; k < output->points3D.size(); ++k) {
     Point3D& point = output->points3D[k];
     if (!options_.fix_points) {
-      point.xyz = origin_ + glm::dvec3(state.points[k][0], state.points[k][1], state.points[k][2]);
+      point.xyz = state.origin + glm::dvec3(state.points[k][0], state.points[k][1], state.points[k][2]);
     }
     if (error_count[k] > 0) point.error = error_sum[k] / error_count[k];
   }
@@ -568,16 +646,17 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     RefineTrial trial;
     trial.freedom = levels[t];
     trial.heldout_rms = residuals.heldout_rms;
+    trial.heldout_robust = residuals.heldout_robust;
     trial.reprojection_rms_pixels = residuals.reprojection_rms_pixels;
     if (t == 0) {
       trial.kept = true;
     } else {
-      trial.improvement = kept_error > 0.0 ? (kept_error - residuals.heldout_rms) / kept_error : 0.0;
+      trial.improvement = kept_error > 0.0 ? (kept_error - residuals.heldout_robust) / kept_error : 0.0;
       trial.kept = trial.improvement > options_.auto_threshold;
     }
     if (trial.kept) {
       kept = std::move(state);
-      kept_error = residuals.heldout_rms;
+      kept_error = residuals.heldout_robust;
       report.freedom = levels[t];
     }
     report.trials.push_back(trial);
@@ -607,7 +686,7 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     if (fixed_[i]) {
       const bool too_few = point_count_[i] < options_.min_observations &&
                            photometric_count_[i] < options_.min_photometric;
-      change.fixed_reason = too_few ? "too few constraints" : "gauge reference";
+      change.fixed_reason = too_few ? "too few constraints" : "";
     }
     change.point_observations = point_count_[i];
     change.photometric_observations = photometric_count_[i];

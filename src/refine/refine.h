@@ -44,19 +44,19 @@ struct RefineOptions {
   RefineFreedom freedom = RefineFreedom::kPoses;
   bool auto_freedom = false;  // try every level, keep the simplest that pays (see above)
   // Relative improvement of the held-out photometric RMS a richer level must bring.
-  double auto_threshold = 0.03;
+  double auto_threshold = 0.01;
   bool fix_points = false;
   bool align_mesh = false;
   // Total photometric cost over total reprojection cost, each per residual; 0 turns it off.
-  double photometric_weight = 1.0;
+  double photometric_weight = 0.02;
   // Scales of the Cauchy losses: pixels for reprojection, grey levels (0..1) for photometry.
   double reprojection_sigma_pixels = 1.0;
   double photometric_sigma = 0.02;
   int pyramid_levels = 3;           // coarse-to-fine levels (1 = full resolution only)
   double blur_sigma_pixels = 1.0;   // Gaussian blur of the finest level, pixels
-  int max_samples = 20000;          // photometric surface samples (held-out ones included)
+  int max_samples = 10000;          // photometric surface samples (held-out ones included)
   double heldout_fraction = 0.2;
-  int max_iterations = 50;          // per Ceres solve
+  int max_iterations = 25;          // per Ceres solve (10 on the coarse levels)
   // A photo needs this many sparse-point observations, or `min_photometric` photometric ones,
   // for its pose to be freed.
   int min_observations = 8;
@@ -82,6 +82,10 @@ struct RefineResiduals {
   double photometric_rms = 0.0;    // grey levels, each sample's colour at its optimum (the mean)
   size_t heldout_count = 0;
   double heldout_rms = 0.0;
+  // Robust held-out score: the mean Cauchy cost sigma^2 log(1 + (d / sigma)^2) of the deviations
+  // d from each sample's mean, sigma = photometric_sigma; relief the proxy lacks, occluders and
+  // highlights give large d whatever the poses, and this score is not dominated by them.
+  double heldout_robust = 0.0;
 };
 
 struct RefineCameraChange {
@@ -102,14 +106,17 @@ struct RefineStage {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   std::string termination;       // Ceres' termination type and message
+  int residual_blocks = 0;
   double seconds = 0.0;
+  double jacobian_seconds = 0.0, linear_solver_seconds = 0.0;  // Ceres' own split
 };
 
 struct RefineTrial {
   RefineFreedom freedom = RefineFreedom::kPoses;
   double heldout_rms = 0.0;
+  double heldout_robust = 0.0;   // the score that decides (RefineResiduals::heldout_robust)
   double reprojection_rms_pixels = 0.0;
-  double improvement = 0.0;      // relative to the level kept before it
+  double improvement = 0.0;      // of heldout_robust, relative to the level kept before it
   bool kept = false;
 };
 
