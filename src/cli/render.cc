@@ -29,6 +29,7 @@ struct RenderCommandOptions {
   std::string fitness = "thesis";
   std::string blend = "vdtm";
   bool no_fill = false;
+  bool no_mipmaps = false;
   RenderOptions render;
 };
 
@@ -44,6 +45,7 @@ int RunRender(RenderCommandOptions options) {
       {"face", BlendMode::kBestPerFace}, {"average", BlendMode::kAverage}};
   options.render.blend = kBlends.at(options.blend);
   options.render.fill_holes = !options.no_fill;
+  options.render.source.mipmaps = !options.no_mipmaps;
   std::string why;
   if (!options.render.Validate(&why)) throw InputError("options", why);
 
@@ -165,6 +167,8 @@ void RegisterRender(CLI::App& app, Runner* runner) {
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
   command->add_flag("--no-fill", options->no_fill, "Leave holes transparent (no hole filling)");
+  command->add_flag("--no-mipmaps", options->no_mipmaps,
+                    "Sample photos bilinearly at full resolution even where they are minified");
   command->add_option("--layers", options->layers_dir,
                       "Also write diagnostic layers (weights, top photo + legend, photo count, "
                       "holes) into this folder");

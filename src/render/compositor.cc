@@ -34,7 +34,12 @@ struct Sample {
   int32_t candidate;
   float penalty;
   float u, v;
+  float footprint;  // source pixels per output pixel
 };
+
+// The foreshortening ratio in the footprint is capped: at grazing virtual rays it would pick
+// needlessly blurry levels.
+constexpr float kMaxFootprintCosRatio = 4.0f;
 
 // The kept candidates of one tile as structure-of-arrays, so that the per-pixel projection and
 // fitness loop runs branch-free over contiguous floats (vectorised by the compiler).
@@ -196,6 +201,7 @@ Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOpti
   c.depth_sx = static_cast<float>(dk.width) / view.width();
   c.depth_sy = static_cast<float>(dk.height) / view.height();
   c.bias_per_depth = static_cast<float>(options.depth_bias_pixels / std::min(dk.fx, dk.fy));
+  c.focal = static_cast<float>(std::sqrt(view.camera.intrinsics.fx * view.camera.intrinsics.fy));
   return c;
 }
 
@@ -210,7 +216,8 @@ bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, floa
 }
 
 void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
-               const GBuffer& g, const glm::vec3& virtual_center, const RenderOptions& options,
+               const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
+               const RenderOptions& options,
                const std::vector<int32_t>& face_rank, RenderResult* out) {
   const int w = g.width, h = g.height;
   const size_t pixels = static_cast<size_t>(w) * h;
@@ -243,6 +250,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
   }
 
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
+  const float inv_focal = 1.0f / virtual_focal;
   tbb::parallel_for(
       tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4),
       [&](const tbb::blocked_range2d<int>& range) {
@@ -288,6 +296,8 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 const glm::vec3 p = g.position[i];
                 const glm::vec3 normal = g.normal[i];
                 const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
+                const float cos_v = std::max(std::abs(glm::dot(normal, virtual_ray)), 1e-3f);
+                const float pixel_footprint = g.depth[i] * inv_focal;  // z_v / f_v
                 const int32_t* rank_row = mode == BlendMode::kBestPerFace
                                               ? &face_rank[static_cast<size_t>(face) * n]
                                               : nullptr;
@@ -336,7 +346,13 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                       std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
                       std::abs(pr.n_dot_d);
                   if (VisibleIn(candidates[pr.candidate], pr.u, pr.v, pr.z, face, tan_incidence)) {
-                    chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v});
+                    // Source pixels per output pixel: the surface patch one output pixel
+                    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
+                    const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
+                    const float footprint =
+                        pixel_footprint * candidates[pr.candidate].focal / pr.z *
+                        std::min(cos_r / cos_v, kMaxFootprintCosRatio);
+                    chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v, footprint});
                   }
                 }
 
@@ -354,7 +370,8 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 for (int s = 0; s < blend_count; ++s) {
                   const Sample& sample = chosen[s];
                   const Candidate& c = candidates[sample.candidate];
-                  const glm::vec4 texel = SampleBilinear(*c.view, sample.u, sample.v);
+                  const glm::vec4 texel =
+                      SampleFiltered(*c.view, sample.u, sample.v, sample.footprint);
                   const float feather = texel.w;
                   if (!(feather > 0.0f)) continue;
                   float weight = feather;

@@ -23,6 +23,7 @@ struct Candidate {
   float depth_sx = 1.0f, depth_sy = 1.0f;  // prepared-image pixel -> depth-map pixel
   int depth_w = 0, depth_h = 0;
   float bias_per_depth = 0.0f;  // depth_bias_pixels / depth-map focal length
+  float focal = 1.0f;           // the prepared image's focal length, pixels (geometric mean)
 };
 
 Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options);
@@ -39,7 +40,8 @@ bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, floa
 // `face_rank` (kBestPerFace only): faces x candidates, the rank of each candidate for the face
 // (0 = best); each pixel takes the best-ranked candidate that sees it.
 void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
-               const GBuffer& g, const glm::vec3& virtual_center, const RenderOptions& options,
+               const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
+               const RenderOptions& options,
                const std::vector<int32_t>& face_rank, RenderResult* out);
 
 }  // namespace vdtm

@@ -149,7 +149,9 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
-  Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, options_, face_rank, &result);
+  Composite(candidates, mesh_, result.gbuffer, virtual_camera.center,
+            static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy)), options_, face_rank,
+            &result);
   if (options_.fill_holes) {
     FillHoles(result.gbuffer.face_id, &result.color, &result.state);
     for (size_t i = 0; i < result.state.size(); ++i) {

@@ -92,8 +92,12 @@ TEST(Renderer, EpipoleConsistencyReproducesEachPhoto) {
 }
 
 TEST(Renderer, NovelViewBetweenPhotosMatchesTheTruth) {
+  // The truth here is point-sampled (aliased), so compare with point-like bilinear sampling;
+  // the mip pyramid is scored against supersampled truth in tests/render_integration_test.cc.
   const BoxScene scene;
-  const Renderer renderer = scene.MakeRenderer();
+  RenderOptions options;
+  options.source.mipmaps = false;
+  const Renderer renderer = scene.MakeRenderer(options);
   const std::vector<Rigid3d> novel = RingOfCameras(5, 4.5, -1.0, 0.21);
   for (const Rigid3d& pose : novel) {
     const FloatImage truth = RenderPhoto(scene.mesh, scene.k, pose, kTextureScale);

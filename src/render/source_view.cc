@@ -196,6 +196,31 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
 
   view.depth = std::move(depth.depth);
   view.depth_face = std::move(depth.face_id);
+
+  // 5. Mip pyramid of the premultiplied texels (premultiplied averages stay correct colours).
+  if (options.mipmaps) {
+    const glm::vec4* prev = view.texels.data();
+    int pw = w, ph = h;
+    while (pw > 1 || ph > 1) {
+      SourceView::Level level;
+      level.width = (pw + 1) / 2;
+      level.height = (ph + 1) / 2;
+      level.texels.resize(static_cast<size_t>(level.width) * level.height);
+      ParallelRows(level.height, [&](int y) {
+        const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
+        for (int x = 0; x < level.width; ++x) {
+          const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
+          level.texels[static_cast<size_t>(y) * level.width + x] =
+              0.25f * (prev[static_cast<size_t>(y0) * pw + x0] + prev[static_cast<size_t>(y0) * pw + x1] +
+                       prev[static_cast<size_t>(y1) * pw + x0] + prev[static_cast<size_t>(y1) * pw + x1]);
+        }
+      });
+      view.pyramid.push_back(std::move(level));
+      prev = view.pyramid.back().texels.data();
+      pw = view.pyramid.back().width;
+      ph = view.pyramid.back().height;
+    }
+  }
   return view;
 }
 
