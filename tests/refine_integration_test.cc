@@ -122,6 +122,35 @@ TEST(RefineIntegration, SparsePointsOnlyRecoverExactPoses) {
   }
 }
 
+TEST(RefineIntegration, UnderconstrainedPhotosStayFixedWithAWarning) {
+  // Demanding 300 sparse observations per photo (and an impossible photometric count) fixes the
+  // photos with fewer, by name; the others still move.
+  const TempDir dir("refine_fixed");
+  const fs::path project = dir.path() / "capture";
+  GenerateSyntheticCapture(SmallCapture(0.5, 0.01), project);
+  const fs::path out = dir.path() / "refined";
+  const fs::path json = dir.path() / "report.json";
+  const auto result = RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) +
+                                 " --min-points 300 --min-photometric 100000000 --json " + Quote(json));
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const nlohmann::json report = ReadJson(json);
+  int fixed = 0, moved = 0;
+  for (const auto& camera : report["cameras"]) {
+    const std::string name = camera["name"];
+    if (camera["point_observations"].get<int>() < 300) {
+      EXPECT_TRUE(camera["fixed"].get<bool>()) << name;
+      EXPECT_LT(camera["rotation_change_deg"].get<double>(), 1e-6) << name;
+      EXPECT_NE(result.out.find("warning   " + name), std::string::npos) << result.out;
+      ++fixed;
+    } else {
+      EXPECT_GT(camera["rotation_change_deg"].get<double>(), 0.0) << name;
+      ++moved;
+    }
+  }
+  EXPECT_GT(fixed, 0);
+  EXPECT_GT(moved, 1);
+}
+
 TEST(RefineIntegration, RefusesToWriteOverItsInput) {
   const TempDir dir("refine_refuse");
   const fs::path project = dir.path() / "capture";

@@ -425,7 +425,7 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   solver.preconditioner_type = ceres::SCHUR_JACOBI;
   solver.num_threads = threads_;
   // The coarse levels only bring the poses into the finer levels' basin.
-  solver.max_num_iterations = level > 0 ? std::min(options_.max_iterations, 10) : options_.max_iterations;
+  solver.max_num_iterations = level > 0 ? std::min(options_.max_iterations, 5) : options_.max_iterations;
   solver.function_tolerance = 1e-5;
   solver.gradient_tolerance = 1e-10;
   solver.parameter_tolerance = 1e-8;
@@ -459,8 +459,10 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
 
 void Refiner::RestoreDatum(State* state) const {
   if (options_.fix_points || reference_image_ < 0) return;
+  // Over the free photos only: the fixed ones keep their poses.
   std::vector<glm::dvec3> from, to;
   for (size_t i = 0; i < input_.images.size(); ++i) {
+    if (fixed_[i]) continue;
     const auto& c = state->poses[i].centre;
     from.push_back(state->origin + glm::dvec3(c[0], c[1], c[2]));
     to.push_back(input_.images[i].CenterInWorld());
@@ -469,7 +471,8 @@ void Refiner::RestoreDatum(State* state) const {
   const std::optional<Similarity3d> input_from_refined = FitSimilarity(from, to);
   if (!input_from_refined) return;
   const Similarity3d& s = *input_from_refined;
-  const glm::dvec3 new_origin = s * from[static_cast<size_t>(reference_image_)];
+  const auto& rc = state->poses[static_cast<size_t>(reference_image_)].centre;
+  const glm::dvec3 new_origin = s * (state->origin + glm::dvec3(rc[0], rc[1], rc[2]));
   const auto move = [&](double* x) {
     const glm::dvec3 moved = s * (state->origin + glm::dvec3(x[0], x[1], x[2])) - new_origin;
     x[0] = moved.x;
@@ -477,7 +480,14 @@ void Refiner::RestoreDatum(State* state) const {
     x[2] = moved.z;
   };
   const glm::dquat inverse = glm::conjugate(s.rotation);
-  for (State::Pose& pose : state->poses) {
+  for (size_t i = 0; i < state->poses.size(); ++i) {
+    State::Pose& pose = state->poses[i];
+    if (fixed_[i]) {
+      // Unmoved in the world: only re-expressed in the new frame.
+      const glm::dvec3 c = state->origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]) - new_origin;
+      pose.centre = {c.x, c.y, c.z};
+      continue;
+    }
     move(pose.centre.data());
     // cam_from_input = cam_from_refined * refined_from_input.
     const glm::dquat q = glm::normalize(
@@ -498,8 +508,11 @@ void Refiner::SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineRep
   if (!photometric_) return;
   int levels = options_.pyramid_levels;
   for (const auto& pyramid : pyramids_) levels = std::min(levels, pyramid->levels());
+  // The proxy holds the frame only weakly (a rough proxy pulls the whole rig a little): the
+  // datum is restored after each level too.
   for (int level = levels - 1; level >= 0; --level) {
     report->stages.push_back(Solve(state, freedom, level));
+    RestoreDatum(state);
   }
 }
 

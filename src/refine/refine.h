@@ -1,29 +1,39 @@
 // Pose refinement (`vdtm refine`): polish the camera poses, and only as much of the intrinsics as
 // the data asks for, so that the photographs agree with each other on the proxy.
 //
-//   1. frame       everything is re-centred on a reference camera's centre (scale-free and exact
-//                  for geo-registered scenes);
+//   1. frame       everything is re-centred on a reference camera's centre (exact for
+//                  geo-registered scenes; every tolerance is relative, so scale-free);
 //   2. align mesh  optional (--align-mesh): a similarity moving the proxy onto the sparse points,
 //                  point-to-plane ICP with re-association (Chen & Medioni 1992);
 //   3. samples     proxy points seen by >= 2 photos, on texture (surface_samples.h); a fraction is
 //                  held out of the fit;
-//   4. solve       Ceres, Levenberg-Marquardt with a Schur complement: reprojection residuals of
-//                  the sparse points through the exact camera model (Cauchy loss) plus photometric
+//   4. solve       Ceres, Levenberg-Marquardt with a Schur complement: first the sparse points
+//                  alone, then reprojection residuals of the sparse points through the exact
+//                  camera model (Cauchy loss) plus photometric
 //                  residuals of the samples, each with a free colour (Zhou & Koltun 2014, "Color
 //                  Map Optimization for 3D Reconstruction with Consumer Depth Cameras"), read
 //                  from blurred grey pyramids coarse to fine (image_pyramid.h). Each term is
 //                  divided by its residual count, so `photometric_weight` is the ratio of the two
-//                  terms' totals whatever the number of points, samples or pixels;
+//                  terms' totals whatever the number of points, samples or pixels. The default,
+//                  0.02, lets the photometric term decide what the sparse points leave open
+//                  (photos with few points, weak geometry) without pulling well-observed cameras
+//                  towards the proxy's missing relief (on the synthetic capture, whose sparse
+//                  observations are exact, weight 0.1 already costs a factor 4 in accuracy);
 //   5. model       levels of freedom poses < poses + focal < all intrinsics; `auto_freedom` fits
 //                  each in turn and keeps the simplest whose held-out photometric error improves
 //                  on the simpler one's by more than `auto_threshold` (relative).
 //
 // Gauge. The reprojection term alone is blind to a similarity of cameras and points together.
-// With --fix-points the points hold the frame. Otherwise, when photometric samples exist, the
-// fixed proxy holds it (moving every camera rigidly changes where the proxy's samples project).
-// Without either, the reference camera's pose is held and a second camera's centre moves on the
-// sphere (ceres::SphereManifold) around it, fixing the scale. Rotations are unit quaternions on
-// ceres::QuaternionManifold. A photo with too few constraints keeps its pose, with a warning.
+// With --fix-points the points hold the frame. Otherwise every level of freedom starts with a
+// sparse-points-only solve in which the reference camera's pose is held and a second camera's
+// centre moves on the sphere around it (ceres::SphereManifold), fixing the scale; then cameras and
+// points move together by the similarity that best maps the camera centres back onto the input's
+// (an inner-constraint datum: the model as a whole stays where the input put it, so a proxy built
+// in the input's frame still fits). The photometric solves that follow need no held camera: the
+// proxy, fixed, holds the frame (moving every camera rigidly changes where its samples project),
+// but only weakly, so the datum is restored after each of them too.
+// Rotations are unit quaternions on ceres::QuaternionManifold. A photo with too few constraints
+// keeps its pose, with a warning naming it.
 #pragma once
 
 #include <cstdint>
@@ -56,7 +66,7 @@ struct RefineOptions {
   double blur_sigma_pixels = 1.0;   // Gaussian blur of the finest level, pixels
   int max_samples = 10000;          // photometric surface samples (held-out ones included)
   double heldout_fraction = 0.2;
-  int max_iterations = 25;          // per Ceres solve (10 on the coarse levels)
+  int max_iterations = 15;          // per Ceres solve (5 on the coarse levels)
   // A photo needs this many sparse-point observations, or `min_photometric` photometric ones,
   // for its pose to be freed.
   int min_observations = 8;

@@ -1,0 +1,85 @@
+// Refinement speed (issue 5): 24 photos of ~1 MP (1152 x 864) from the synthetic capture with
+// pose noise 0.5 deg / 1 % of the scene size, poses only, default options; target <= 20 s. The
+// capture is generated once (cached under the system temporary folder); the photos are loaded
+// before timing, as `vdtm refine` loads them before refining. Counters report the median
+// rotation and centre errors against the truth (after a similarity alignment) before and after.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <tbb/parallel_for.h>
+
+#include "importers/image_io.h"
+#include "importers/project.h"
+#include "refine/refine.h"
+#include "refine/similarity.h"
+#include "synth/synth.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BenchCapture {
+  Project project;
+  Reconstruction truth;
+  std::vector<FloatImage> rgb, validity;
+  std::vector<RefinePhoto> photos;
+
+  BenchCapture() {
+    const fs::path dir = fs::temp_directory_path() / "vdtm_refine_bench_capture";
+    if (!fs::exists(dir / "done")) {
+      fs::remove_all(dir);
+      SynthOptions options;
+      options.num_photos = 24;
+      options.width = 1152;
+      options.height = 864;
+      options.samples = 1;
+      options.num_heldout = 1;
+      options.pose_noise_deg = 0.5;
+      options.pose_noise_frac = 0.01;
+      GenerateSyntheticCapture(options, dir);
+      std::ofstream(dir / "done") << "ok\n";
+    }
+    ProjectOptions project_options;
+    project_options.project_dir = dir;
+    project = LoadProject(project_options);
+    truth = ReadReconstruction(dir / "truth" / "sparse" / "0");
+    const size_t n = project.model.images.size();
+    rgb.resize(n);
+    validity.resize(n);
+    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+      rgb[i] = ReadImageLinear(project.ImagePath(project.model.images[i]));
+      validity[i] = LoadValidity(project, project.model.images[i], rgb[i]);
+    });
+    for (size_t i = 0; i < n; ++i) photos.push_back({&rgb[i], &validity[i]});
+  }
+};
+
+const BenchCapture& Capture() {
+  static const BenchCapture capture;
+  return capture;
+}
+
+void BM_Refine24Photos1MP(benchmark::State& state) {
+  const BenchCapture& c = Capture();
+  Reconstruction refined;
+  RefineReport report;
+  for (auto _ : state) {
+    report = RefineReconstruction(c.project.model, &*c.project.mesh, c.photos, RefineOptions{},
+                                  &refined, nullptr);
+  }
+  const PoseComparison before = ComparePoses(c.project.model, c.truth);
+  const PoseComparison after = ComparePoses(refined, c.truth);
+  state.counters["rot_before_deg"] = before.median_rotation_deg;
+  state.counters["rot_after_deg"] = after.median_rotation_deg;
+  state.counters["centre_before"] = before.median_centre_error;
+  state.counters["centre_after"] = after.median_centre_error;
+  state.counters["samples"] = static_cast<double>(report.samples);
+  state.counters["seconds"] = report.seconds;
+}
+BENCHMARK(BM_Refine24Photos1MP)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+}  // namespace vdtm
