@@ -3,7 +3,12 @@
 # (fitted by `vdtm proxy` unless --mesh is given), and `vdtm flyaround`.
 #
 #   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M] [--sequential]
-#       [--multi-camera] [--camera-model MODEL] [-- FLYAROUND_OPTIONS...]
+#       [--multi-camera] [--camera-model MODEL] [--camera-params P] [--plain-sift]
+#       [-- FLYAROUND_OPTIONS...]
+#
+# Features use COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided
+# matching) unless --plain-sift; --camera-params passes known intrinsics ("f,cx,cy,k" for
+# SIMPLE_RADIAL) to COLMAP instead of guessing them from EXIF.
 #
 # OUT_DIR becomes a COLMAP workspace (database.db, sparse/N, proxy.ply, logs/) that vdtm reads with
 # --images IMAGES_DIR. Every exit code is checked; a failure names its step and leaves the
@@ -12,12 +17,12 @@ set -euo pipefail
 SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
 shift 2
-MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL
+MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS="" ROBUST=1
 FLY_ARGS=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -25,6 +30,8 @@ while [ $# -gt 0 ]; do
     --sequential) MATCHER=sequential; shift ;;
     --multi-camera) SINGLE_CAMERA=0; shift ;;
     --camera-model) CAMERA_MODEL=$2; shift 2 ;;
+    --camera-params) CAMERA_PARAMS=$2; shift 2 ;;
+    --plain-sift) ROBUST=0; shift ;;
     --) shift; FLY_ARGS=("$@"); break ;;
     -h|--help) usage ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -39,12 +46,18 @@ OUT=$(cd "$OUT" && pwd)
 STATE_DIR="$OUT/.state"
 export QT_QPA_PLATFORM=offscreen  # COLMAP without a display
 
+feature_args=(--ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL"
+              --SiftExtraction.use_gpu 0)
+match_args=(--SiftMatching.use_gpu 0)
+[ -n "$CAMERA_PARAMS" ] && feature_args+=(--ImageReader.camera_params "$CAMERA_PARAMS")
+if [ "$ROBUST" = 1 ]; then
+  feature_args+=(--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1)
+  match_args+=(--SiftMatching.guided_matching 1)
+fi
 run_step features "$OUT/logs/features.log" \
-  colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" \
-    --ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL" \
-    --SiftExtraction.use_gpu 0
+  colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" "${feature_args[@]}"
 run_step matching "$OUT/logs/matching.log" \
-  colmap "${MATCHER}_matcher" --database_path "$OUT/database.db" --SiftMatching.use_gpu 0
+  colmap "${MATCHER}_matcher" --database_path "$OUT/database.db" "${match_args[@]}"
 mkdir -p "$OUT/sparse"
 run_step mapper "$OUT/logs/mapper.log" \
   colmap mapper --database_path "$OUT/database.db" --image_path "$IMAGES" --output_path "$OUT/sparse"
