@@ -508,11 +508,9 @@ void Refiner::SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineRep
   if (!photometric_) return;
   int levels = options_.pyramid_levels;
   for (const auto& pyramid : pyramids_) levels = std::min(levels, pyramid->levels());
-  // The proxy holds the frame only weakly (a rough proxy pulls the whole rig a little): the
-  // datum is restored after each level too.
+  // The proxy holds the frame during these; the caller restores the datum afterwards.
   for (int level = levels - 1; level >= 0; --level) {
     report->stages.push_back(Solve(state, freedom, level));
-    RestoreDatum(state);
   }
 }
 
@@ -655,7 +653,10 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
   for (size_t t = 0; t < levels.size(); ++t) {
     State state = kept;
     SolveLevelOfFreedom(&state, levels[t], &report);
+    // Scored in the frame the proxy held; then the datum is restored (a rough proxy pulls the
+    // whole rig a little, which the datum undoes and the scores must not see).
     const RefineResiduals residuals = Evaluate(state);
+    RestoreDatum(&state);
     RefineTrial trial;
     trial.freedom = levels[t];
     trial.heldout_rms = residuals.heldout_rms;

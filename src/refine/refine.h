@@ -31,7 +31,8 @@
 // (an inner-constraint datum: the model as a whole stays where the input put it, so a proxy built
 // in the input's frame still fits). The photometric solves that follow need no held camera: the
 // proxy, fixed, holds the frame (moving every camera rigidly changes where its samples project),
-// but only weakly, so the datum is restored after each of them too.
+// but only weakly (its missing relief pulls the whole rig a little), so the datum is restored once
+// more after them; `auto_freedom` scores each level before that last restoration.
 // Rotations are unit quaternions on ceres::QuaternionManifold. A photo with too few constraints
 // keeps its pose, with a warning naming it.
 #pragma once
@@ -54,7 +55,7 @@ struct RefineOptions {
   RefineFreedom freedom = RefineFreedom::kPoses;
   bool auto_freedom = false;  // try every level, keep the simplest that pays (see above)
   // Relative improvement of the held-out photometric RMS a richer level must bring.
-  double auto_threshold = 0.01;
+  double auto_threshold = 0.005;
   bool fix_points = false;
   bool align_mesh = false;
   // Total photometric cost over total reprojection cost, each per residual; 0 turns it off.
