@@ -35,10 +35,18 @@ SynthOptions CaptureOptions() {
   return options;
 }
 
+// Regenerated when missing or older than any synth source file (the generator changed).
 const fs::path& CaptureDir() {
   static const fs::path dir = [] {
     const fs::path d = fs::path(VDTM_BINARY_DIR) / "render_integration_capture";
-    if (!fs::exists(d / "done")) {
+    bool stale = !fs::exists(d / "done");
+    if (!stale) {
+      const auto made = fs::last_write_time(d / "done");
+      for (const auto& entry : fs::directory_iterator(fs::path(VDTM_SOURCE_DIR) / "src/synth")) {
+        stale |= entry.last_write_time() > made;
+      }
+    }
+    if (stale) {
       fs::remove_all(d);
       GenerateSyntheticCapture(CaptureOptions(), d);
       std::ofstream(d / "done") << "ok\n";
