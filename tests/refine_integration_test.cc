@@ -1,13 +1,13 @@
 // `vdtm refine` on small synthetic captures (`vdtm synth` with pose noise 0.5 deg / 1 % of the
 // scene size): errors against the truth after a similarity alignment, a noise-free capture
 // staying put, the report, and the refusal to write over the input.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "importers/colmap/colmap_io.h"
 #include "refine/similarity.h"
@@ -71,7 +71,8 @@ TEST(RefineIntegration, NoisyPosesErrorsDropTenfold) {
   EXPECT_EQ(report["cameras"].size(), 12u);
   EXPECT_LT(report["after"]["reprojection_rms_px"].get<double>(),
             0.1 * report["before"]["reprojection_rms_px"].get<double>());
-  EXPECT_LT(report["after"]["heldout_rms"].get<double>(), report["before"]["heldout_rms"].get<double>());
+  EXPECT_LT(report["after"]["heldout_rms"].get<double>(),
+            report["before"]["heldout_rms"].get<double>());
   EXPECT_GT(report["samples"].get<int>(), 1000);
   EXPECT_FALSE(report["stages"].empty());
 }
@@ -93,9 +94,9 @@ TEST(RefineIntegration, NoiseFreeInputStaysPut) {
   // pulls a little).
   double worst_rotation = 0.0, worst_shift = 0.0;
   for (size_t i = 0; i < input.images.size(); ++i) {
-    worst_rotation = std::max(worst_rotation,
-                              RotationAngleDegrees(input.images[i].cam_from_world.rotation,
-                                                   refined.images[i].cam_from_world.rotation));
+    worst_rotation =
+        std::max(worst_rotation, RotationAngleDegrees(input.images[i].cam_from_world.rotation,
+                                                      refined.images[i].cam_from_world.rotation));
     worst_shift = std::max(worst_shift, glm::length(input.images[i].CenterInWorld() -
                                                     refined.images[i].CenterInWorld()));
   }
@@ -112,7 +113,8 @@ TEST(RefineIntegration, SparsePointsOnlyRecoverExactPoses) {
   const fs::path project = dir.path() / "capture";
   GenerateSyntheticCapture(SmallCapture(0.5, 0.01), project);
   const Reconstruction truth = ReadReconstruction(project / "truth" / "sparse" / "0");
-  for (const std::string flags : {"--photometric-weight 0", "--photometric-weight 0 --fix-points"}) {
+  for (const std::string flags :
+       {"--photometric-weight 0", "--photometric-weight 0 --fix-points"}) {
     const fs::path out = dir.path() / ("refined" + std::to_string(flags.size()));
     const auto result =
         RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) + " -q " + flags);
@@ -130,8 +132,9 @@ TEST(RefineIntegration, UnderconstrainedPhotosStayFixedWithAWarning) {
   GenerateSyntheticCapture(SmallCapture(0.5, 0.01), project);
   const fs::path out = dir.path() / "refined";
   const fs::path json = dir.path() / "report.json";
-  const auto result = RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) +
-                                 " --min-points 300 --min-photometric 100000000 --json " + Quote(json));
+  const auto result =
+      RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) +
+                 " --min-points 300 --min-photometric 100000000 --json " + Quote(json));
   ASSERT_EQ(result.exit_code, 0) << result.err;
   const nlohmann::json report = ReadJson(json);
   int fixed = 0, moved = 0;
@@ -155,12 +158,13 @@ TEST(RefineIntegration, RefusesToWriteOverItsInput) {
   const TempDir dir("refine_refuse");
   const fs::path project = dir.path() / "capture";
   GenerateSyntheticCapture(SmallCapture(0.0, 0.0), project);
-  const auto result = RunCommand(Vdtm() + " refine " + Quote(project) + " -o " +
-                                 Quote(project / "sparse" / "0"));
+  const auto result =
+      RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "sparse" / "0"));
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_NE(result.err.find("never over its input"), std::string::npos) << result.err;
   // A non-empty folder is refused too.
-  const auto again = RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "images"));
+  const auto again =
+      RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "images"));
   EXPECT_EQ(again.exit_code, 1);
   EXPECT_NE(again.err.find("not an empty folder"), std::string::npos) << again.err;
 }

@@ -1,13 +1,13 @@
 // `vdtm refine --free auto` (model selection by held-out photometric error) and the held-out-view
 // PSNR of `vdtm render` before and after refinement, on synthetic captures. Each refinement of
 // three levels takes some 20 s, hence the slow label.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "eval/metrics.h"
 #include "importers/colmap/colmap_io.h"
@@ -62,7 +62,8 @@ TEST(RefineAuto, FreesTheFocalLengthWhenItIsTwoPercentOff) {
   const nlohmann::json report = RefineAuto(dir.path() / "capture", dir.path() / "refined");
   EXPECT_NE(report["freedom"], "poses");
   // The focal length comes back to the truth's.
-  const Reconstruction truth = ReadReconstruction(dir.path() / "capture" / "truth" / "sparse" / "0");
+  const Reconstruction truth =
+      ReadReconstruction(dir.path() / "capture" / "truth" / "sparse" / "0");
   const Reconstruction refined = ReadReconstruction(dir.path() / "refined");
   const double f_true = truth.cameras[0].params[0], f_refined = refined.cameras[0].params[0];
   std::printf("focal %.3f (truth %.3f, input %.3f)\n", f_refined, f_true, f_true * 1.02);
@@ -74,7 +75,8 @@ TEST(RefineRender, HeldOutPsnrRises) {
   const fs::path project = dir.path() / "capture";
   GenerateSyntheticCapture(NoisyCapture(0.0), project);
   const fs::path out = dir.path() / "refined";
-  ASSERT_EQ(RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) + " -q").exit_code, 0);
+  ASSERT_EQ(
+      RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(out) + " -q").exit_code, 0);
   const fs::path views = project / "truth" / "heldout" / "sparse" / "0";
   const Reconstruction heldout = ReadReconstruction(views);
   double sum_before = 0.0, sum_after = 0.0;

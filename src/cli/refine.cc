@@ -1,14 +1,16 @@
 // `vdtm refine PROJECT -o OUT_SPARSE_DIR [options]`: Ceres pose refinement (refine/refine.h).
 // Writes the refined COLMAP model, in the input's format, into a new folder; prints a report and,
 // with --json, writes it as JSON.
+#include "refine/refine.h"
+
+#include <tbb/parallel_for.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
-#include <tbb/parallel_for.h>
 
 #include "cli/commands.h"
 #include "cli/project_flags.h"
@@ -17,7 +19,6 @@
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
-#include "refine/refine.h"
 
 namespace vdtm::cli {
 namespace {
@@ -111,11 +112,12 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
 }
 
 void PrintReport(const RefineReport& report, const fs::path& output) {
-  std::printf("refined   %s (%s freed)\n", output.string().c_str(), RefineFreedomName(report.freedom));
+  std::printf("refined   %s (%s freed)\n", output.string().c_str(),
+              RefineFreedomName(report.freedom));
   for (const RefineTrial& t : report.trials) {
-    std::printf("  level %-14s held-out photometric robust %.4e (RMS %.5f), reprojection RMS %.3f px",
-                RefineFreedomName(t.freedom), t.heldout_robust, t.heldout_rms,
-                t.reprojection_rms_pixels);
+    std::printf(
+        "  level %-14s held-out photometric robust %.4e (RMS %.5f), reprojection RMS %.3f px",
+        RefineFreedomName(t.freedom), t.heldout_robust, t.heldout_rms, t.reprojection_rms_pixels);
     if (&t != &report.trials.front()) std::printf(", improvement %+.1f%%", 100.0 * t.improvement);
     std::printf("%s\n", t.kept ? "  (kept)" : "");
   }
@@ -126,7 +128,8 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
                 report.aligned_from_mesh.scale, report.mesh_distance_before,
                 report.mesh_distance_after);
   }
-  std::printf("samples   %zu on the proxy (%zu held out)\n", report.samples, report.heldout_samples);
+  std::printf("samples   %zu on the proxy (%zu held out)\n", report.samples,
+              report.heldout_samples);
   const RefineResiduals& b = report.before;
   const RefineResiduals& a = report.after;
   std::printf("residuals reprojection RMS %.3f -> %.3f px (median %.3f -> %.3f, %zu obs)\n",
@@ -142,10 +145,11 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
                 c.fixed ? ("  fixed: " + c.fixed_reason).c_str() : "");
   }
   for (const RefineStage& s : report.stages) {
-    std::printf("solve     %-34s %3d iterations, cost %.4g -> %.4g, %d residual blocks, %.2f s "
-                "(Jacobians %.2f s, linear solver %.2f s)\n",
-                s.label.c_str(), s.iterations, s.initial_cost, s.final_cost, s.residual_blocks,
-                s.seconds, s.jacobian_seconds, s.linear_solver_seconds);
+    std::printf(
+        "solve     %-34s %3d iterations, cost %.4g -> %.4g, %d residual blocks, %.2f s "
+        "(Jacobians %.2f s, linear solver %.2f s)\n",
+        s.label.c_str(), s.iterations, s.initial_cost, s.final_cost, s.residual_blocks, s.seconds,
+        s.jacobian_seconds, s.linear_solver_seconds);
   }
   for (const std::string& w : report.warnings) std::printf("warning   %s\n", w.c_str());
   std::printf("time      %.2f s\n", report.seconds);
@@ -165,8 +169,9 @@ int RunRefine(RefineCommandOptions options) {
   const Project project = LoadProject(options.project);
   const fs::path& out = options.output;
   if (SameFolder(out, project.paths.sparse_dir)) {
-    throw InputError(out.string(), "is the input model's folder: refine writes a new folder and never "
-                                   "over its input");
+    throw InputError(out.string(),
+                     "is the input model's folder: refine writes a new folder and never "
+                     "over its input");
   }
   std::error_code error;
   if (fs::exists(out, error) && !(fs::is_directory(out, error) && fs::is_empty(out, error))) {
@@ -190,8 +195,8 @@ int RunRefine(RefineCommandOptions options) {
         const Camera& camera = project.model.CameraOf(image);
         if (static_cast<uint64_t>(rgb[i].width) != camera.width ||
             static_cast<uint64_t>(rgb[i].height) != camera.height) {
-          errors[i] = project.ImagePath(image).string() + ": " + std::to_string(rgb[i].width) + "x" +
-                      std::to_string(rgb[i].height) + " pixels, but its camera is " +
+          errors[i] = project.ImagePath(image).string() + ": " + std::to_string(rgb[i].width) +
+                      "x" + std::to_string(rgb[i].height) + " pixels, but its camera is " +
                       std::to_string(camera.width) + "x" + std::to_string(camera.height);
           return;
         }
@@ -216,7 +221,8 @@ int RunRefine(RefineCommandOptions options) {
   if (report.mesh_aligned) WritePly(out / "aligned_proxy.ply", aligned);
   const nlohmann::json json = ReportJson(report, out);
   if (!options.json.empty()) {
-    WriteFileAtomically(options.json, [&](std::ostream& stream) { stream << json.dump(2) << "\n"; });
+    WriteFileAtomically(options.json,
+                        [&](std::ostream& stream) { stream << json.dump(2) << "\n"; });
   }
   if (!options.quiet) PrintReport(report, out);
   return 0;
@@ -228,50 +234,65 @@ void RegisterRefine(CLI::App& app, Runner* runner) {
   auto options = std::make_shared<RefineCommandOptions>();
   RefineOptions& r = options->refine;
   CLI::App* command = app.add_subcommand(
-      "refine", "Refine the camera poses (Ceres: sparse-point reprojection + photometric agreement "
-                "on the proxy) and write the model to a new folder");
+      "refine",
+      "Refine the camera poses (Ceres: sparse-point reprojection + photometric agreement "
+      "on the proxy) and write the model to a new folder");
   AddProjectFlags(command, &options->project);
-  command->add_option("-o,--output", options->output,
-                      "Output model folder (new or empty; never the input's), same format as the input")
+  command
+      ->add_option(
+          "-o,--output", options->output,
+          "Output model folder (new or empty; never the input's), same format as the input")
       ->required();
   command->add_option("--json", options->json, "Also write the report as JSON to this file");
-  command->add_option("--free", options->free,
-                      "Parameters freed besides the poses: poses (none), focal, all (every "
-                      "intrinsic and distortion parameter), auto (the simplest level whose "
-                      "held-out photometric error improves by more than --auto-threshold)")
+  command
+      ->add_option("--free", options->free,
+                   "Parameters freed besides the poses: poses (none), focal, all (every "
+                   "intrinsic and distortion parameter), auto (the simplest level whose "
+                   "held-out photometric error improves by more than --auto-threshold)")
       ->check(CLI::IsMember({"poses", "focal", "all", "auto"}))
       ->capture_default_str();
-  command->add_option("--auto-threshold", r.auto_threshold,
-                      "Relative held-out improvement a richer level must bring (--free auto)")
+  command
+      ->add_option("--auto-threshold", r.auto_threshold,
+                   "Relative held-out improvement a richer level must bring (--free auto)")
       ->capture_default_str();
-  command->add_flag("--fix-points", r.fix_points, "Hold the sparse points fixed (they define the frame)");
+  command->add_flag("--fix-points", r.fix_points,
+                    "Hold the sparse points fixed (they define the frame)");
   command->add_flag("--align-mesh", r.align_mesh,
                     "First fit a similarity moving the proxy onto the sparse points (writes "
                     "OUT/aligned_proxy.ply)");
-  command->add_option("--photometric-weight", r.photometric_weight,
-                      "Photometric term's total weight relative to the reprojection term's, each "
-                      "averaged over its residuals (0: sparse points only)")
+  command
+      ->add_option("--photometric-weight", r.photometric_weight,
+                   "Photometric term's total weight relative to the reprojection term's, each "
+                   "averaged over its residuals (0: sparse points only)")
       ->capture_default_str();
-  command->add_option("--reprojection-sigma", r.reprojection_sigma_pixels,
-                      "Cauchy loss scale of the reprojection residuals, pixels")
+  command
+      ->add_option("--reprojection-sigma", r.reprojection_sigma_pixels,
+                   "Cauchy loss scale of the reprojection residuals, pixels")
       ->capture_default_str();
-  command->add_option("--photometric-sigma", r.photometric_sigma,
-                      "Cauchy loss scale of the photometric residuals, grey levels in [0, 1]")
+  command
+      ->add_option("--photometric-sigma", r.photometric_sigma,
+                   "Cauchy loss scale of the photometric residuals, grey levels in [0, 1]")
       ->capture_default_str();
-  command->add_option("--levels", r.pyramid_levels, "Coarse-to-fine pyramid levels")->capture_default_str();
+  command->add_option("--levels", r.pyramid_levels, "Coarse-to-fine pyramid levels")
+      ->capture_default_str();
   command->add_option("--blur", r.blur_sigma_pixels, "Gaussian blur of the finest level, pixels")
       ->capture_default_str();
-  command->add_option("--samples", r.max_samples, "Photometric samples on the proxy")->capture_default_str();
-  command->add_option("--heldout-fraction", r.heldout_fraction,
-                      "Fraction of the samples held out of the fit and scored (--free auto)")
+  command->add_option("--samples", r.max_samples, "Photometric samples on the proxy")
+      ->capture_default_str();
+  command
+      ->add_option("--heldout-fraction", r.heldout_fraction,
+                   "Fraction of the samples held out of the fit and scored (--free auto)")
       ->capture_default_str();
   command->add_option("--iterations", r.max_iterations, "Most iterations per Ceres solve")
       ->capture_default_str();
-  command->add_option("--min-points", r.min_observations,
-                      "Sparse-point observations a photo needs for its pose to be freed (or --min-photometric)")
+  command
+      ->add_option(
+          "--min-points", r.min_observations,
+          "Sparse-point observations a photo needs for its pose to be freed (or --min-photometric)")
       ->capture_default_str();
-  command->add_option("--min-photometric", r.min_photometric,
-                      "Photometric observations that also free a photo's pose")
+  command
+      ->add_option("--min-photometric", r.min_photometric,
+                   "Photometric observations that also free a photo's pose")
       ->capture_default_str();
   command->add_option("--threads", r.num_threads, "Solver threads (0: all)")->capture_default_str();
   command->add_option("--seed", r.seed, "Seed of the held-out split")->capture_default_str();

@@ -16,12 +16,12 @@
 // initial point always evaluates.
 #pragma once
 
-#include <memory>
-
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
 #include <ceres/cubic_interpolation.h>
 #include <ceres/rotation.h>
+
+#include <memory>
 
 #include "core/error.h"
 #include "geometry/camera_models.h"
@@ -138,8 +138,8 @@ struct PhotometricCost {
   static ceres::CostFunction* Create(CameraModelId model, const double* sample,
                                      const PyramidLevelGrid* level, double sigma) {
     return refine_internal::DispatchNumParams(model, [&]<int N>() -> ceres::CostFunction* {
-      return new ceres::AutoDiffCostFunction<PhotometricCost, 1, 4, 3, N, 1>(new PhotometricCost{
-          model, {sample[0], sample[1], sample[2]}, level, 1.0 / sigma});
+      return new ceres::AutoDiffCostFunction<PhotometricCost, 1, 4, 3, N, 1>(
+          new PhotometricCost{model, {sample[0], sample[1], sample[2]}, level, 1.0 / sigma});
     });
   }
 };
@@ -157,8 +157,7 @@ struct PointToPlaneCost {
   double inv_sigma;
 
   template <typename T>
-  bool operator()(const T* rotation, const T* translation, const T* log_scale,
-                  T* residuals) const {
+  bool operator()(const T* rotation, const T* translation, const T* log_scale, T* residuals) const {
     const T q[3] = {T(plane_point[0]), T(plane_point[1]), T(plane_point[2])};
     const T n[3] = {T(plane_normal[0]), T(plane_normal[1]), T(plane_normal[2])};
     T rq[3], rn[3];
@@ -174,11 +173,11 @@ struct PointToPlaneCost {
 
   static ceres::CostFunction* Create(const double* point, const double* plane_point,
                                      const double* plane_normal, double sigma) {
-    return new ceres::AutoDiffCostFunction<PointToPlaneCost, 1, 4, 3, 1>(new PointToPlaneCost{
-        {point[0], point[1], point[2]},
-        {plane_point[0], plane_point[1], plane_point[2]},
-        {plane_normal[0], plane_normal[1], plane_normal[2]},
-        1.0 / sigma});
+    return new ceres::AutoDiffCostFunction<PointToPlaneCost, 1, 4, 3, 1>(
+        new PointToPlaneCost{{point[0], point[1], point[2]},
+                             {plane_point[0], plane_point[1], plane_point[2]},
+                             {plane_normal[0], plane_normal[1], plane_normal[2]},
+                             1.0 / sigma});
   }
 };
 

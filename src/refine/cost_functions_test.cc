@@ -3,14 +3,13 @@
 // functor return false (never NaN).
 #include "refine/cost_functions.h"
 
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
 #include <vector>
-
-#include <ceres/gradient_checker.h>
-#include <ceres/manifold.h>
 
 #include "refine/image_pyramid.h"
 
@@ -126,7 +125,8 @@ TEST(ReprojectionCost, ZeroAtTheTrueProjection) {
   double in_cam[3];
   ceres::UnitQuaternionRotatePoint(rotation.data(), relative, in_cam);
   const double x = 500 * in_cam[0] / in_cam[2] + 320, y = 450 * in_cam[1] / in_cam[2] + 240;
-  std::unique_ptr<ceres::CostFunction> cost(ReprojectionCost::Create(CameraModelId::kPinhole, x, y));
+  std::unique_ptr<ceres::CostFunction> cost(
+      ReprojectionCost::Create(CameraModelId::kPinhole, x, y));
   const double* blocks[] = {rotation.data(), centre.data(), params.data(), point};
   double residuals[2];
   ASSERT_TRUE(cost->Evaluate(blocks, residuals, nullptr));
@@ -147,7 +147,8 @@ TEST(PhotometricCost, PassesGradientCheckerForEveryModel) {
     SCOPED_TRACE(GetCameraModel(m.model).name);
     for (const std::vector<double>& p :
          std::vector<std::vector<double>>{{0.3, -0.2, 0.5}, {-0.2, 0.1, 0.2}}) {
-      std::unique_ptr<ceres::CostFunction> cost(PhotometricCost::Create(m.model, p.data(), &level, 0.05));
+      std::unique_ptr<ceres::CostFunction> cost(
+          PhotometricCost::Create(m.model, p.data(), &level, 0.05));
       ceres::GradientChecker checker(cost.get(), &manifolds, DiffOptions());
       std::vector<double> params = m.params;
       double colour = 0.4;
@@ -165,7 +166,8 @@ TEST(PhotometricCost, SampleBehindTheCameraReturnsFalseWithoutNaN) {
   const std::vector<double> identity = {1, 0, 0, 0}, centre = {0, 0, 0};
   const double sample[3] = {0.1, 0.2, -1.0};
   for (const ModelCase& m : Models()) {
-    std::unique_ptr<ceres::CostFunction> cost(PhotometricCost::Create(m.model, sample, &level, 0.05));
+    std::unique_ptr<ceres::CostFunction> cost(
+        PhotometricCost::Create(m.model, sample, &level, 0.05));
     double colour = 0.5, residual = 7.0;
     const double* blocks[] = {identity.data(), centre.data(), m.params.data(), &colour};
     EXPECT_FALSE(cost->Evaluate(blocks, &residual, nullptr));

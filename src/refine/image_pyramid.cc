@@ -1,7 +1,6 @@
 #include "refine/image_pyramid.h"
 
 #include <cmath>
-
 #include <opencv2/imgproc.hpp>
 
 namespace vdtm {
@@ -38,9 +37,9 @@ GreyPyramid::GreyPyramid(const FloatImage& linear_rgb, int levels, double sigma_
       std::copy(row, row + level.cols, data.begin() + static_cast<ptrdiff_t>(y) * level.cols);
     }
     data_.push_back(std::move(data));
-    grids_.push_back(std::make_unique<PyramidLevelGrid>(
-        data_.back().data(), level.cols, level.rows, static_cast<double>(level.cols) / w,
-        static_cast<double>(level.rows) / h));
+    grids_.push_back(std::make_unique<PyramidLevelGrid>(data_.back().data(), level.cols, level.rows,
+                                                        static_cast<double>(level.cols) / w,
+                                                        static_cast<double>(level.rows) / h));
   }
 }
 

@@ -1,12 +1,12 @@
 #include "refine/mesh_alignment.h"
 
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
-
-#include <ceres/ceres.h>
-#include <tbb/parallel_for.h>
 
 #include "refine/cost_functions.h"
 
@@ -69,11 +69,12 @@ std::vector<double> PointToMeshDistances(const TriangleMesh& mesh,
   return distances;
 }
 
-MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh, const std::vector<glm::dvec3>& points_in_world,
-                                int max_points) {
+MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
+                                const std::vector<glm::dvec3>& points_in_world, int max_points) {
   MeshAlignment result;
   if (mesh.faces.empty() || points_in_world.size() < 10) return result;
-  const size_t stride = std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
+  const size_t stride =
+      std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
   // Re-centred on the points' centroid, so the rotation acts about the data, not a far origin.
   glm::dvec3 centre(0.0);
   std::vector<glm::dvec3> points;
@@ -86,7 +87,8 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh, const std::vector<glm:
   std::vector<glm::dvec3> normals(mesh.faces.size(), glm::dvec3(0.0));
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
-    const glm::dvec3 n = glm::cross(vertices[face[1]] - vertices[face[0]], vertices[face[2]] - vertices[face[0]]);
+    const glm::dvec3 n =
+        glm::cross(vertices[face[1]] - vertices[face[0]], vertices[face[2]] - vertices[face[0]]);
     const double length = glm::length(n);
     if (length > 0.0) normals[f] = n / length;
   }
@@ -130,8 +132,8 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh, const std::vector<glm:
       const double q[3] = {nearest[i].point.x, nearest[i].point.y, nearest[i].point.z};
       const glm::dvec3& n = normals[nearest[i].face];
       const double nn[3] = {n.x, n.y, n.z};
-      problem.AddResidualBlock(PointToPlaneCost::Create(p, q, nn, sigma), new ceres::CauchyLoss(1.0),
-                               rotation, translation, &log_scale);
+      problem.AddResidualBlock(PointToPlaneCost::Create(p, q, nn, sigma),
+                               new ceres::CauchyLoss(1.0), rotation, translation, &log_scale);
     }
     problem.SetManifold(rotation, new ceres::QuaternionManifold);
     ceres::Solver::Options options;

@@ -5,9 +5,8 @@
 // loss (Ceres), and the pairing is redone until the motion stops.
 #pragma once
 
-#include <vector>
-
 #include <glm/glm.hpp>
+#include <vector>
 
 #include "geometry/mesh.h"
 #include "refine/similarity.h"
@@ -20,7 +19,7 @@ glm::dvec3 ClosestPointOnTriangle(const glm::dvec3& p, const glm::dvec3& a, cons
                                   const glm::dvec3& c);
 
 struct MeshAlignment {
-  Similarity3d aligned_from_mesh;     // world -> world
+  Similarity3d aligned_from_mesh;       // world -> world
   double median_distance_before = 0.0;  // point to proxy, model units
   double median_distance_after = 0.0;
   int iterations = 0;
@@ -28,7 +27,8 @@ struct MeshAlignment {
 
 // Uses at most `max_points` of `points_in_world` (evenly strided). Returns the identity when the
 // mesh has no faces or there are fewer than 10 points.
-MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh, const std::vector<glm::dvec3>& points_in_world,
+MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
+                                const std::vector<glm::dvec3>& points_in_world,
                                 int max_points = 4000);
 
 // Distance from each point to the nearest face of the mesh (brute force, parallel).

@@ -1,5 +1,8 @@
 #include "refine/refine.h"
 
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -9,9 +12,6 @@
 #include <sstream>
 #include <thread>
 #include <unordered_map>
-
-#include <ceres/ceres.h>
-#include <tbb/parallel_for.h>
 
 #include "core/error.h"
 #include "refine/cost_functions.h"
@@ -34,10 +34,10 @@ struct State {
     std::array<double, 4> rotation{1.0, 0.0, 0.0, 0.0};  // cam_from_world, (w, x, y, z)
     std::array<double, 3> centre{0.0, 0.0, 0.0};
   };
-  std::vector<Pose> poses;                       // per model image
-  std::vector<std::vector<double>> cameras;      // per model camera
-  std::vector<std::array<double, 3>> points;     // per model point
-  glm::dvec3 origin{0.0};                        // world position of the frame's origin
+  std::vector<Pose> poses;                    // per model image
+  std::vector<std::vector<double>> cameras;   // per model camera
+  std::vector<std::array<double, 3>> points;  // per model point
+  glm::dvec3 origin{0.0};                     // world position of the frame's origin
 };
 
 struct PointObservation {
@@ -47,7 +47,7 @@ struct PointObservation {
 };
 
 struct Sample {
-  std::array<double, 3> point;   // refinement frame
+  std::array<double, 3> point;  // refinement frame
   std::vector<uint32_t> photos;
   bool heldout;
 };
@@ -114,7 +114,8 @@ class Refiner {
     double in_cam[3], pixel[2];
     ceres::UnitQuaternionRotatePoint(pose.rotation.data(), relative, in_cam);
     const Camera& camera = input_.cameras[camera_of_image_[image]];
-    if (!ImageFromCamT(camera.model, state.cameras[camera_of_image_[image]].data(), in_cam, pixel)) {
+    if (!ImageFromCamT(camera.model, state.cameras[camera_of_image_[image]].data(), in_cam,
+                       pixel)) {
       return std::nullopt;
     }
     return glm::dvec2(pixel[0], pixel[1]);
@@ -144,7 +145,8 @@ void Refiner::CollectPointObservations() {
     camera_of_image_.push_back(camera_index.at(input_.images[i].camera_id));
     image_index[input_.images[i].image_id] = i;
   }
-  for (size_t k = 0; k < input_.points3D.size(); ++k) point_index_[input_.points3D[k].point3D_id] = k;
+  for (size_t k = 0; k < input_.points3D.size(); ++k)
+    point_index_[input_.points3D[k].point3D_id] = k;
   point_count_.assign(input_.images.size(), 0);
   for (size_t k = 0; k < input_.points3D.size(); ++k) {
     const Point3D& point = input_.points3D[k];
@@ -223,7 +225,8 @@ void Refiner::PreparePhotometric(const TriangleMesh* mesh, const std::vector<Ref
   }
   report->samples = samples_.size();
   photometric_ = report->samples > report->heldout_samples;
-  if (!photometric_) report->warnings.push_back("no proxy samples seen by two photos: photometric term off");
+  if (!photometric_)
+    report->warnings.push_back("no proxy samples seen by two photos: photometric term off");
 }
 
 void Refiner::ChooseFixedAndGauge(RefineReport* report) {
@@ -233,10 +236,10 @@ void Refiner::ChooseFixedAndGauge(RefineReport* report) {
     if (point_count_[i] < options_.min_observations &&
         photometric_count_[i] < options_.min_photometric) {
       fixed_[i] = true;
-      report->warnings.push_back(
-          input_.images[i].name + ": " + std::to_string(point_count_[i]) +
-          " sparse-point observations and " + std::to_string(photometric_count_[i]) +
-          " photometric ones are too few to constrain its pose; left fixed");
+      report->warnings.push_back(input_.images[i].name + ": " + std::to_string(point_count_[i]) +
+                                 " sparse-point observations and " +
+                                 std::to_string(photometric_count_[i]) +
+                                 " photometric ones are too few to constrain its pose; left fixed");
     }
   }
   // The reference: the free image seen with the most constraints; the origin sits at its centre.
@@ -325,18 +328,19 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   }
   ceres::LossFunction* photo_loss = nullptr;
   if (photo_blocks > 0) {
-    const double weight = point_blocks > 0 ? options_.photometric_weight / photo_blocks
-                                           : 1.0 / photo_blocks;
+    const double weight =
+        point_blocks > 0 ? options_.photometric_weight / photo_blocks : 1.0 / photo_blocks;
     photo_loss = new ceres::ScaledLoss(new ceres::CauchyLoss(1.0), weight, ceres::TAKE_OWNERSHIP);
   }
 
   for (const PointObservation& o : observations_) {
     if (fixed_[o.image] && options_.fix_points) continue;
     const size_t c = camera_of_image_[o.image];
-    problem.AddResidualBlock(
-        ReprojectionCost::Create(input_.cameras[c].model, o.x, o.y, options_.reprojection_sigma_pixels),
-        point_loss, state->poses[o.image].rotation.data(), state->poses[o.image].centre.data(),
-        state->cameras[c].data(), state->points[o.point].data());
+    problem.AddResidualBlock(ReprojectionCost::Create(input_.cameras[c].model, o.x, o.y,
+                                                      options_.reprojection_sigma_pixels),
+                             point_loss, state->poses[o.image].rotation.data(),
+                             state->poses[o.image].centre.data(), state->cameras[c].data(),
+                             state->points[o.point].data());
   }
 
   std::vector<double> colours;
@@ -364,8 +368,8 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
         if (!Project(*state, j, point)) continue;
         const size_t c = camera_of_image_[j];
         problem.AddResidualBlock(
-            PhotometricCost::Create(input_.cameras[c].model, point,
-                                    &pyramids_[j]->level(level), options_.photometric_sigma),
+            PhotometricCost::Create(input_.cameras[c].model, point, &pyramids_[j]->level(level),
+                                    options_.photometric_sigma),
             photo_loss, state->poses[j].rotation.data(), state->poses[j].centre.data(),
             state->cameras[c].data(), &colours[s]);
         ++photo_added;
@@ -425,7 +429,8 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   solver.preconditioner_type = ceres::SCHUR_JACOBI;
   solver.num_threads = threads_;
   // The coarse levels only bring the poses into the finer levels' basin.
-  solver.max_num_iterations = level > 0 ? std::min(options_.max_iterations, 5) : options_.max_iterations;
+  solver.max_num_iterations =
+      level > 0 ? std::min(options_.max_iterations, 5) : options_.max_iterations;
   solver.function_tolerance = 1e-5;
   solver.gradient_tolerance = 1e-10;
   solver.parameter_tolerance = 1e-8;
@@ -484,14 +489,16 @@ void Refiner::RestoreDatum(State* state) const {
     State::Pose& pose = state->poses[i];
     if (fixed_[i]) {
       // Unmoved in the world: only re-expressed in the new frame.
-      const glm::dvec3 c = state->origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]) - new_origin;
+      const glm::dvec3 c =
+          state->origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]) - new_origin;
       pose.centre = {c.x, c.y, c.z};
       continue;
     }
     move(pose.centre.data());
     // cam_from_input = cam_from_refined * refined_from_input.
     const glm::dquat q = glm::normalize(
-        glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]) * inverse);
+        glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]) *
+        inverse);
     pose.rotation = {q.w, q.x, q.y, q.z};
   }
   for (auto& p : state->points) move(p.data());
@@ -563,8 +570,8 @@ RefineResiduals Refiner::Evaluate(const State& state) const {
   if (r.photometric_count > 0) r.photometric_rms = std::sqrt(fit_sum / r.photometric_count);
   if (r.heldout_count > 0) {
     r.heldout_rms = std::sqrt(heldout_sum / r.heldout_count);
-    r.heldout_robust = options_.photometric_sigma * options_.photometric_sigma * heldout_robust /
-                       r.heldout_count;
+    r.heldout_robust =
+        options_.photometric_sigma * options_.photometric_sigma * heldout_robust / r.heldout_count;
   }
   return r;
 }
@@ -576,7 +583,8 @@ void Refiner::WriteOutput(const State& state, Reconstruction* output) const {
     Rigid3d& cam_from_world = output->images[i].cam_from_world;
     cam_from_world.rotation = glm::normalize(
         glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]));
-    const glm::dvec3 centre = state.origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]);
+    const glm::dvec3 centre =
+        state.origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]);
     cam_from_world.translation = -(cam_from_world.rotation * centre);
   }
   for (size_t c = 0; c < output->cameras.size(); ++c) output->cameras[c].params = state.cameras[c];
@@ -591,7 +599,8 @@ void Refiner::WriteOutput(const State& state, Reconstruction* output) const {
   for (size_t k = 0; k < output->points3D.size(); ++k) {
     Point3D& point = output->points3D[k];
     if (!options_.fix_points) {
-      point.xyz = state.origin + glm::dvec3(state.points[k][0], state.points[k][1], state.points[k][2]);
+      point.xyz =
+          state.origin + glm::dvec3(state.points[k][0], state.points[k][1], state.points[k][2]);
     }
     if (error_count[k] > 0) point.error = error_sum[k] / error_count[k];
   }
@@ -643,8 +652,7 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
   if (options_.auto_freedom) {
     levels = {RefineFreedom::kPoses, RefineFreedom::kPosesFocal, RefineFreedom::kAllIntrinsics};
     if (report.heldout_samples == 0 || !photometric_) {
-      report.warnings.push_back(
-          "--free auto needs held-out photometric samples; kept poses only");
+      report.warnings.push_back("--free auto needs held-out photometric samples; kept poses only");
       levels = {RefineFreedom::kPoses};
     }
   }
@@ -665,7 +673,8 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     if (t == 0) {
       trial.kept = true;
     } else {
-      trial.improvement = kept_error > 0.0 ? (kept_error - residuals.heldout_robust) / kept_error : 0.0;
+      trial.improvement =
+          kept_error > 0.0 ? (kept_error - residuals.heldout_robust) / kept_error : 0.0;
       trial.kept = trial.improvement > options_.auto_threshold;
     }
     if (trial.kept) {
@@ -679,7 +688,8 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
 
   for (size_t c = 0; c < input_.cameras.size(); ++c) {
     bool used = false;
-    for (size_t i = 0; i < input_.images.size(); ++i) used |= camera_of_image_[i] == c && !fixed_[i];
+    for (size_t i = 0; i < input_.images.size(); ++i)
+      used |= camera_of_image_[i] == c && !fixed_[i];
     const std::vector<int> freed = FreedIndices(input_.cameras[c], report.freedom);
     if (!used || freed.empty()) continue;
     const std::vector<std::string> names = ParamNames(input_.cameras[c]);
@@ -733,7 +743,8 @@ bool RefineOptions::Validate(std::string* why) const {
     *why = message;
     return false;
   };
-  if (!(auto_threshold >= 0.0 && auto_threshold < 1.0)) return fail("auto threshold must lie in [0, 1)");
+  if (!(auto_threshold >= 0.0 && auto_threshold < 1.0))
+    return fail("auto threshold must lie in [0, 1)");
   if (!(photometric_weight >= 0.0 && photometric_weight <= 1e6)) {
     return fail("photometric weight must lie in [0, 1e6]");
   }

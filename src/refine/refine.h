@@ -63,16 +63,16 @@ struct RefineOptions {
   // Scales of the Cauchy losses: pixels for reprojection, grey levels (0..1) for photometry.
   double reprojection_sigma_pixels = 1.0;
   double photometric_sigma = 0.02;
-  int pyramid_levels = 3;           // coarse-to-fine levels (1 = full resolution only)
-  double blur_sigma_pixels = 1.0;   // Gaussian blur of the finest level, pixels
-  int max_samples = 10000;          // photometric surface samples (held-out ones included)
+  int pyramid_levels = 3;          // coarse-to-fine levels (1 = full resolution only)
+  double blur_sigma_pixels = 1.0;  // Gaussian blur of the finest level, pixels
+  int max_samples = 10000;         // photometric surface samples (held-out ones included)
   double heldout_fraction = 0.2;
-  int max_iterations = 15;          // per Ceres solve (5 on the coarse levels)
+  int max_iterations = 15;  // per Ceres solve (5 on the coarse levels)
   // A photo needs this many sparse-point observations, or `min_photometric` photometric ones,
   // for its pose to be freed.
   int min_observations = 8;
   int min_photometric = 100;
-  int num_threads = 0;              // 0: all hardware threads
+  int num_threads = 0;  // 0: all hardware threads
   uint64_t seed = 1;
 
   bool Validate(std::string* why) const;
@@ -89,8 +89,8 @@ struct RefineResiduals {
   size_t reprojection_count = 0;
   double reprojection_rms_pixels = 0.0;
   double reprojection_median_pixels = 0.0;
-  size_t photometric_count = 0;    // observations of fitted samples
-  double photometric_rms = 0.0;    // grey levels, each sample's colour at its optimum (the mean)
+  size_t photometric_count = 0;  // observations of fitted samples
+  double photometric_rms = 0.0;  // grey levels, each sample's colour at its optimum (the mean)
   size_t heldout_count = 0;
   double heldout_rms = 0.0;
   // Robust held-out score: the mean Cauchy cost sigma^2 log(1 + (d / sigma)^2) of the deviations
@@ -102,21 +102,21 @@ struct RefineResiduals {
 struct RefineCameraChange {
   std::string name;
   uint32_t image_id = 0;
-  bool fixed = false;            // left as it was (too few constraints, or the gauge)
+  bool fixed = false;  // left as it was: too few constraints
   std::string fixed_reason;
   int point_observations = 0;
   int photometric_observations = 0;
-  double rotation_deg = 0.0;     // change of orientation
-  double centre_shift = 0.0;     // change of the centre, model units
+  double rotation_deg = 0.0;           // change of orientation
+  double centre_shift = 0.0;           // change of the centre, model units
   double centre_shift_fraction = 0.0;  // ... as a fraction of the scene size
 };
 
 struct RefineStage {
-  std::string label;             // e.g. "poses, level 2 (1/4)"
+  std::string label;  // e.g. "poses, level 2 (1/4)"
   int iterations = 0;
   double initial_cost = 0.0;
   double final_cost = 0.0;
-  std::string termination;       // Ceres' termination type and message
+  std::string termination;  // Ceres' termination type and message
   int residual_blocks = 0;
   double seconds = 0.0;
   double jacobian_seconds = 0.0, linear_solver_seconds = 0.0;  // Ceres' own split
@@ -125,16 +125,16 @@ struct RefineStage {
 struct RefineTrial {
   RefineFreedom freedom = RefineFreedom::kPoses;
   double heldout_rms = 0.0;
-  double heldout_robust = 0.0;   // the score that decides (RefineResiduals::heldout_robust)
+  double heldout_robust = 0.0;  // the score that decides (RefineResiduals::heldout_robust)
   double reprojection_rms_pixels = 0.0;
-  double improvement = 0.0;      // of heldout_robust, relative to the level kept before it
+  double improvement = 0.0;  // of heldout_robust, relative to the level kept before it
   bool kept = false;
 };
 
 struct RefineReport {
-  RefineFreedom freedom = RefineFreedom::kPoses;   // the level whose result was written
-  std::vector<RefineTrial> trials;                 // every level tried (one unless auto)
-  std::vector<std::string> freed_parameters;       // e.g. "camera 1 (PINHOLE): fx fy"
+  RefineFreedom freedom = RefineFreedom::kPoses;  // the level whose result was written
+  std::vector<RefineTrial> trials;                // every level tried (one unless auto)
+  std::vector<std::string> freed_parameters;      // e.g. "camera 1 (PINHOLE): fx fy"
   std::string gauge;
   RefineResiduals before, after;
   std::vector<RefineCameraChange> cameras;
@@ -143,7 +143,7 @@ struct RefineReport {
   size_t samples = 0, heldout_samples = 0;
   double scene_size = 0.0;
   bool mesh_aligned = false;
-  Similarity3d aligned_from_mesh;                  // applied to the proxy with --align-mesh
+  Similarity3d aligned_from_mesh;  // applied to the proxy with --align-mesh
   double mesh_distance_before = 0.0, mesh_distance_after = 0.0;  // median point-to-proxy
   double seconds = 0.0;
 };

@@ -4,11 +4,10 @@
 // poses after such a fit (how refinement is judged against a synthetic capture's truth).
 #pragma once
 
-#include <optional>
-#include <vector>
-
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
+#include <optional>
+#include <vector>
 
 #include "scene/reconstruction.h"
 

@@ -40,7 +40,8 @@ TEST(FitSimilarity, RecoversAKnownSimilarity) {
 
 TEST(FitSimilarity, RejectsDegenerateInput) {
   EXPECT_FALSE(FitSimilarity({{0, 0, 0}, {1, 0, 0}}, {{0, 0, 0}, {1, 0, 0}}).has_value());
-  EXPECT_FALSE(FitSimilarity({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}).has_value());
+  EXPECT_FALSE(FitSimilarity({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}})
+                   .has_value());
 }
 
 TEST(ComparePoses, ZeroUnderAGaugeChange) {
@@ -50,7 +51,8 @@ TEST(ComparePoses, ZeroUnderAGaugeChange) {
     image.image_id = i + 1;
     image.name = std::string("p").append(std::to_string(i));  // GCC 12 bug 105329 otherwise
     const double a = 0.7 * i;
-    image.cam_from_world.rotation = glm::normalize(glm::dquat(std::cos(a), 0.1, std::sin(a), 0.05 * i));
+    image.cam_from_world.rotation =
+        glm::normalize(glm::dquat(std::cos(a), 0.1, std::sin(a), 0.05 * i));
     const glm::dvec3 centre(10 * std::cos(a), 10 * std::sin(a), 2.0 + 0.3 * i);
     image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
     truth.images.push_back(image);
@@ -72,7 +74,8 @@ TEST(ComparePoses, ZeroUnderAGaugeChange) {
 
 TEST(ClosestPointOnTriangle, RegionsOfTheTriangle) {
   const glm::dvec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
-  EXPECT_LT(glm::length(ClosestPointOnTriangle({0.2, 0.2, 5}, a, b, c) - glm::dvec3(0.2, 0.2, 0)), 1e-15);
+  EXPECT_LT(glm::length(ClosestPointOnTriangle({0.2, 0.2, 5}, a, b, c) - glm::dvec3(0.2, 0.2, 0)),
+            1e-15);
   EXPECT_EQ(ClosestPointOnTriangle({-1, -1, 0}, a, b, c), a);
   EXPECT_EQ(ClosestPointOnTriangle({0.5, -2, 1}, a, b, c), glm::dvec3(0.5, 0, 0));
   const glm::dvec3 q = ClosestPointOnTriangle({1, 1, 0}, a, b, c);
@@ -86,10 +89,13 @@ TriangleMesh Box(const glm::dvec3& lo, const glm::dvec3& hi) {
   for (int i = 0; i < 8; ++i) {
     mesh.vertices.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
   }
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& q : quads) {
-    mesh.faces.push_back({static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[1]), static_cast<uint32_t>(q[2])});
-    mesh.faces.push_back({static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[2]), static_cast<uint32_t>(q[3])});
+    mesh.faces.push_back(
+        {static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[1]), static_cast<uint32_t>(q[2])});
+    mesh.faces.push_back(
+        {static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[2]), static_cast<uint32_t>(q[3])});
   }
   return mesh;
 }
@@ -104,8 +110,12 @@ TEST(AlignMeshToPoints, RecoversASmallSimilarity) {
   for (int i = 0; i < 3000; ++i) {
     const auto& face = truth_box.faces[i % truth_box.faces.size()];
     double r1 = u(rng), r2 = u(rng);
-    if (r1 + r2 > 1) { r1 = 1 - r1; r2 = 1 - r2; }
-    const glm::dvec3 a = truth_box.vertices[face[0]], b = truth_box.vertices[face[1]], c = truth_box.vertices[face[2]];
+    if (r1 + r2 > 1) {
+      r1 = 1 - r1;
+      r2 = 1 - r2;
+    }
+    const glm::dvec3 a = truth_box.vertices[face[0]], b = truth_box.vertices[face[1]],
+                     c = truth_box.vertices[face[2]];
     points.push_back(a + r1 * (b - a) + r2 * (c - a));
   }
   Similarity3d offset;
@@ -118,7 +128,8 @@ TEST(AlignMeshToPoints, RecoversASmallSimilarity) {
   EXPECT_GT(alignment.median_distance_before, 0.01);
   EXPECT_LT(alignment.median_distance_after, 1e-6);
   for (size_t i = 0; i < proxy.vertices.size(); ++i) {
-    EXPECT_LT(glm::length(alignment.aligned_from_mesh * proxy.vertices[i] - truth_box.vertices[i]), 1e-5);
+    EXPECT_LT(glm::length(alignment.aligned_from_mesh * proxy.vertices[i] - truth_box.vertices[i]),
+              1e-5);
   }
 }
 

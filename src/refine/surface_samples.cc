@@ -1,11 +1,11 @@
 #include "refine/surface_samples.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
-
-#include <tbb/parallel_for.h>
 
 #include "render/compositor.h"
 #include "render/rasterizer.h"
@@ -98,41 +98,41 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
     // About eight grid points per kept sample (about half land on the proxy): the proxy seen
     // by this photo rasterised at that reduced resolution gives the candidates directly.
     const PinholeIntrinsics& k = view.camera.intrinsics;
-    const double scale = std::min(
-        1.0, std::sqrt(8.0 * quota / (static_cast<double>(k.width) * k.height)));
-    const PinholeIntrinsics grid_k =
-        k.Resized(std::max(1, static_cast<int>(k.width * scale)),
-                  std::max(1, static_cast<int>(k.height * scale)));
+    const double scale =
+        std::min(1.0, std::sqrt(8.0 * quota / (static_cast<double>(k.width) * k.height)));
+    const PinholeIntrinsics grid_k = k.Resized(std::max(1, static_cast<int>(k.width * scale)),
+                                               std::max(1, static_cast<int>(k.height * scale)));
     const GBuffer g = Rasterize(local_mesh, ViewCamera::Make(grid_k, image.cam_from_world, frame),
                                 GBufferContents::kFull);
     std::vector<ScoredSample> candidates;
     for (size_t t = 0; t < g.face_id.size(); ++t) {
-        if (!g.Covered(t)) continue;
-        const int32_t face = g.face_id[t];
-        const glm::vec3 p = g.position[t];
-        if (!SeenBy(candidates_of[i], local_mesh, p, face, options.min_feather)) continue;
-        const glm::dvec3 world = frame.origin + glm::dvec3(p);
-        const auto own = PixelInside(camera, image, world, options.border_pixels);
-        if (!own) continue;
-        ScoredSample c;
-        c.gradient = pyramids[i]->GradientMagnitude(0, own->x, own->y);
-        if (!(c.gradient > 1e-4)) continue;
-        c.sample.point_in_world = world;
-        c.sample.photos.push_back(static_cast<uint32_t>(i));
-        for (size_t j = 0; j < n; ++j) {
-          if (j == i) continue;
-          if (!SeenBy(candidates_of[j], local_mesh, p, face, options.min_feather)) continue;
-          const Image& other = model.images[j];
-          if (!PixelInside(model.CameraOf(other), other, world, options.border_pixels)) continue;
-          c.sample.photos.push_back(static_cast<uint32_t>(j));
-        }
-        if (c.sample.photos.size() >= 2) candidates.push_back(std::move(c));
+      if (!g.Covered(t)) continue;
+      const int32_t face = g.face_id[t];
+      const glm::vec3 p = g.position[t];
+      if (!SeenBy(candidates_of[i], local_mesh, p, face, options.min_feather)) continue;
+      const glm::dvec3 world = frame.origin + glm::dvec3(p);
+      const auto own = PixelInside(camera, image, world, options.border_pixels);
+      if (!own) continue;
+      ScoredSample c;
+      c.gradient = pyramids[i]->GradientMagnitude(0, own->x, own->y);
+      if (!(c.gradient > 1e-4)) continue;
+      c.sample.point_in_world = world;
+      c.sample.photos.push_back(static_cast<uint32_t>(i));
+      for (size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        if (!SeenBy(candidates_of[j], local_mesh, p, face, options.min_feather)) continue;
+        const Image& other = model.images[j];
+        if (!PixelInside(model.CameraOf(other), other, world, options.border_pixels)) continue;
+        c.sample.photos.push_back(static_cast<uint32_t>(j));
+      }
+      if (c.sample.photos.size() >= 2) candidates.push_back(std::move(c));
     }
     // The most textured ones: the photometric residual's Jacobian scales with the gradient.
     const size_t keep = std::min(candidates.size(), static_cast<size_t>(quota));
     std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
-                      candidates.end(),
-                      [](const ScoredSample& a, const ScoredSample& b) { return a.gradient > b.gradient; });
+                      candidates.end(), [](const ScoredSample& a, const ScoredSample& b) {
+                        return a.gradient > b.gradient;
+                      });
     for (size_t m = 0; m < keep; ++m) per_photo[i].push_back(std::move(candidates[m].sample));
   });
 
@@ -140,10 +140,12 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
   for (auto& list : per_photo) {
     for (SurfaceSample& s : list) samples.push_back(std::move(s));
   }
-  const uint64_t threshold = static_cast<uint64_t>(
-      std::clamp(options.heldout_fraction, 0.0, 1.0) * static_cast<double>(std::numeric_limits<uint64_t>::max()));
+  const uint64_t threshold =
+      static_cast<uint64_t>(std::clamp(options.heldout_fraction, 0.0, 1.0) *
+                            static_cast<double>(std::numeric_limits<uint64_t>::max()));
   for (size_t k = 0; k < samples.size(); ++k) {
-    samples[k].heldout = options.heldout_fraction > 0.0 && Mix(options.seed * 0x100000001B3ull + k) < threshold;
+    samples[k].heldout =
+        options.heldout_fraction > 0.0 && Mix(options.seed * 0x100000001B3ull + k) < threshold;
   }
   return samples;
 }

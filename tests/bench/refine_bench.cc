@@ -4,11 +4,10 @@
 // before timing, as `vdtm refine` loads them before refining. Counters report the median
 // rotation and centre errors against the truth (after a similarity alignment) before and after.
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include <tbb/parallel_for.h>
 
 #include "importers/image_io.h"
 #include "importers/project.h"
