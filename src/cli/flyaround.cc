@@ -89,7 +89,8 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const std::string& path
           {"feather", r.source.feather_fraction},
           {"depth_scale", r.source.depth_map_scale},
           {"depth_bias", r.depth_bias_pixels},
-          {"fill", !options.render.no_fill}};
+          {"fill", !options.render.no_fill},
+          {"mipmaps", !options.render.no_mipmaps}};
 }
 
 void CheckOrWriteManifest(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {

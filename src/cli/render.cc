@@ -8,6 +8,7 @@
 
 #include "cli/commands.h"
 #include "cli/project_flags.h"
+#include "cli/render_flags.h"
 #include "core/error.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
@@ -26,11 +27,7 @@ struct RenderCommandOptions {
   bool leave_out = false;
   std::string size;
   double scale = 1.0;
-  std::string fitness = "thesis";
-  std::string blend = "vdtm";
-  bool no_fill = false;
-  bool no_mipmaps = false;
-  RenderOptions render;
+  RenderFlags flags;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -39,15 +36,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 int RunRender(RenderCommandOptions options) {
   const auto start = std::chrono::steady_clock::now();
-  options.render.fitness = options.fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
-  static const std::map<std::string, BlendMode> kBlends = {
-      {"vdtm", BlendMode::kViewDependent}, {"nearest", BlendMode::kNearestPhoto},
-      {"face", BlendMode::kBestPerFace}, {"average", BlendMode::kAverage}};
-  options.render.blend = kBlends.at(options.blend);
-  options.render.fill_holes = !options.no_fill;
-  options.render.source.mipmaps = !options.no_mipmaps;
-  std::string why;
-  if (!options.render.Validate(&why)) throw InputError("options", why);
+  const RenderOptions render_options = options.flags.Resolve();
 
   const Project project = LoadProject(options.project);
   if (!project.mesh) {
@@ -73,14 +62,7 @@ int RunRender(RenderCommandOptions options) {
 
   int width = static_cast<int>(camera.width), height = static_cast<int>(camera.height);
   if (!options.size.empty()) {
-    int w = 0, h = 0;
-    char tail = 0;
-    if (std::sscanf(options.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 ||
-        w > 32768 || h > 32768) {
-      throw InputError("--size", "expected WxH in pixels (e.g. 1280x720), got '" + options.size + "'");
-    }
-    width = w;
-    height = h;
+    ParseSize(options.size, "--size", &width, &height);
   } else if (options.scale != 1.0) {
     width = std::max(1, static_cast<int>(std::lround(width * options.scale)));
     height = std::max(1, static_cast<int>(std::lround(height * options.scale)));
@@ -89,7 +71,7 @@ int RunRender(RenderCommandOptions options) {
     options.output = std::filesystem::path(options.view).stem().string() + "_vdtm.png";
   }
 
-  Renderer renderer(*project.mesh, options.render);
+  Renderer renderer(*project.mesh, render_options);
   std::vector<std::string> exclude;
   if (options.leave_out) exclude.push_back(options.view);
   const auto load_start = std::chrono::steady_clock::now();
@@ -103,7 +85,7 @@ int RunRender(RenderCommandOptions options) {
 
   WriteImageLinear(options.output, frame.rgba);
   if (!options.layers_dir.empty()) {
-    WriteRenderLayers(options.layers_dir, frame.result, names, options.render.k);
+    WriteRenderLayers(options.layers_dir, frame.result, names, render_options.k);
   }
   size_t covered = 0, holes = 0, filled = 0;
   for (PixelState s : frame.result.state) {
@@ -141,34 +123,7 @@ void RegisterRender(CLI::App& app, Runner* runner) {
   command->add_option("--scale", options->scale, "Output size as a factor of the camera's")
       ->check(CLI::Range(0.01, 16.0))
       ->excludes(size);
-  command->add_option("-k", options->render.k, "Photos blended per pixel")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
-  command->add_option("--fitness", options->fitness,
-                      "thesis: sin(u_r,u_v)/|cos(u_r,n)| (Debevec 1996 §6.3); angle: the plain angle")
-      ->check(CLI::IsMember({"thesis", "angle"}))
-      ->capture_default_str();
-  command->add_option("--blend", options->blend,
-                      "vdtm (k best, ULR weights), or the baselines nearest (one nearest photo), "
-                      "face (one photo per face), average (unweighted)")
-      ->check(CLI::IsMember({"vdtm", "nearest", "face", "average"}))
-      ->capture_default_str();
-  command->add_option("--feather", options->render.source.feather_fraction,
-                      "Feather ramp at borders, masks and silhouettes, as a fraction of the photo "
-                      "diagonal")
-      ->check(CLI::Range(0.0, 0.5))
-      ->capture_default_str();
-  command->add_option("--depth-scale", options->render.source.depth_map_scale,
-                      "Depth-map resolution relative to the photo, (0, 1]")
-      ->check(CLI::Range(0.01, 1.0))
-      ->capture_default_str();
-  command->add_option("--depth-bias", options->render.depth_bias_pixels,
-                      "Visibility bias in depth-map pixels (scaled by depth and slope)")
-      ->check(CLI::Range(0.0, 100.0))
-      ->capture_default_str();
-  command->add_flag("--no-fill", options->no_fill, "Leave holes transparent (no hole filling)");
-  command->add_flag("--no-mipmaps", options->no_mipmaps,
-                    "Sample photos bilinearly at full resolution even where they are minified");
+  AddRenderFlags(command, &options->flags);
   command->add_option("--layers", options->layers_dir,
                       "Also write diagnostic layers (weights, top photo + legend, photo count, "
                       "holes) into this folder");

@@ -18,6 +18,7 @@ struct RenderFlags {
   std::string fitness = "thesis";
   std::string blend = "vdtm";
   bool no_fill = false;
+  bool no_mipmaps = false;
 
   // The options these flags describe; throws InputError when they do not validate.
   RenderOptions Resolve() const {
@@ -28,6 +29,7 @@ struct RenderFlags {
     options.fitness = fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
     options.blend = kBlends.at(blend);
     options.fill_holes = !no_fill;
+    options.source.mipmaps = !no_mipmaps;
     std::string why;
     if (!options.Validate(&why)) throw InputError("options", why);
     return options;
@@ -61,6 +63,8 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
   command->add_flag("--no-fill", flags->no_fill, "Leave holes transparent (no hole filling)");
+  command->add_flag("--no-mipmaps", flags->no_mipmaps,
+                    "Sample photos bilinearly at full resolution even where they are minified");
 }
 
 // "WxH" in pixels; throws InputError naming the flag.
