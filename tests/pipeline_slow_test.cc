@@ -1,5 +1,6 @@
 // pipelines/photos_to_flyaround.sh end to end: photographs alone in, a video out. Runs the real
 // COLMAP (CPU), `vdtm proxy` and `vdtm flyaround`; slow (minutes), so labelled `slow`.
+#include <cstdlib>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -15,6 +16,17 @@ namespace fs = std::filesystem;
 using test_util::Quote;
 using test_util::RunCommand;
 using test_util::Vdtm;
+
+// These run COLMAP for many minutes on two cores (the real capture's 12 photos of 2.5 MP with
+// wide-baseline SIFT take over 12 minutes to match), so they run when asked:
+// VDTM_PIPELINE_TESTS=1 ctest -R PhotosToFlyaround.
+bool PipelineTestsWanted() {
+  const char* wanted = std::getenv("VDTM_PIPELINE_TESTS");
+  return wanted != nullptr && std::string(wanted) == "1";
+}
+
+#define SKIP_UNLESS_WANTED()                                                                  \
+  if (!PipelineTestsWanted()) GTEST_SKIP() << "set VDTM_PIPELINE_TESTS=1 to run COLMAP end to end"
 
 std::string Pipeline() {
   return "VDTM=" + Vdtm() + " bash " +
@@ -39,13 +51,14 @@ double Coverage(const fs::path& frame) {
 }
 
 TEST(PhotosToFlyaround, RealCaptureLundDoor) {
+  SKIP_UNLESS_WANTED();
   const fs::path images = test_util::SharedDataset("lund_door") / "images";
   if (!fs::exists(images)) GTEST_SKIP() << "dataset missing: " << images;
   if (!test_util::HaveColmap()) GTEST_SKIP() << "colmap is not installed (cmake/setup.sh installs it)";
   test_util::TempDir dir("pipeline_lund");
   const fs::path out = dir.path() / "work";
   const std::string command = Pipeline() + " " + Quote(images) + " " + Quote(out) +
-                              " --sequential -- --path photos --frames 12 --size 240x360 -q";
+                              " --sequential --plain-sift -- --path photos --frames 12 --size 240x360 -q";
   const auto run = RunCommand(command);
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("registers 12 of 12 photos"), std::string::npos) << run.out;
@@ -64,6 +77,7 @@ TEST(PhotosToFlyaround, RealCaptureLundDoor) {
 }
 
 TEST(PhotosToFlyaround, SyntheticCaptureImagesAlone) {
+  SKIP_UNLESS_WANTED();
   if (!test_util::HaveColmap()) GTEST_SKIP() << "colmap is not installed (cmake/setup.sh installs it)";
   const fs::path images = fs::path(VDTM_SOURCE_DIR) / "sample_project" / "images";
   test_util::TempDir dir("pipeline_synth");
