@@ -1,6 +1,7 @@
 # Integration tests: every tests/*_test.cc links the whole library and may use the vdtm binary,
 # sample_project and ../shared/datasets. Files named *_slow_test.cc (real COLMAP runs, whole
-# captures) are also labelled `slow`: the sanitizer run skips them (ctest -LE slow).
+# captures) are labelled `slow` instead of `integration`: the sanitizer run skips them
+# (ctest -LE slow). (One label each: gtest_discover_tests cannot pass a list.)
 file(GLOB integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(test_source ${integration_tests})
   get_filename_component(test_name ${test_source} NAME_WE)
@@ -12,8 +13,8 @@ foreach(test_source ${integration_tests})
   add_dependencies(${test_name} vdtm)
   set(labels integration)
   if(test_name MATCHES "_slow_test$")
-    set(labels "integration;slow")
+    set(labels slow)
   endif()
   gtest_discover_tests(${test_name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
-                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${labels})
 endforeach()
