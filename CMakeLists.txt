@@ -18,6 +18,9 @@ add_compile_options(-Wall -Wextra)
 if(VDTM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned allocator under ASan (__SANITIZE_ADDRESS__), which then
+  # frees Ceres' (uninstrumented) Eigen buffers wrongly; glibc's and ASan's malloc both align 16.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(VDTM_FUZZ)

@@ -9,6 +9,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
 #include "importers/colmap/colmap_io.h"
@@ -36,20 +37,19 @@ SynthOptions CaptureOptions() {
 }
 
 // Regenerated when missing or older than any synth source file (the generator changed).
+// ctest runs the tests of this file in parallel processes: each that finds no capture generates
+// one into a folder of its own and renames it into place; the first rename wins, so a capture
+// under the final name is always complete.
 const fs::path& CaptureDir() {
   static const fs::path dir = [] {
     const fs::path d = fs::path(VDTM_BINARY_DIR) / "render_integration_capture";
-    bool stale = !fs::exists(d / "done");
-    if (!stale) {
-      const auto made = fs::last_write_time(d / "done");
-      for (const auto& entry : fs::directory_iterator(fs::path(VDTM_SOURCE_DIR) / "src/synth")) {
-        stale |= entry.last_write_time() > made;
-      }
-    }
-    if (stale) {
-      fs::remove_all(d);
-      GenerateSyntheticCapture(CaptureOptions(), d);
-      std::ofstream(d / "done") << "ok\n";
+    if (!fs::exists(d / "proxy.ply")) {
+      const fs::path mine = d.string() + ".tmp-" + std::to_string(::getpid());
+      fs::remove_all(mine);
+      GenerateSyntheticCapture(CaptureOptions(), mine);
+      std::error_code lost_the_race;
+      fs::rename(mine, d, lost_the_race);
+      if (lost_the_race) fs::remove_all(mine);
     }
     return d;
   }();
