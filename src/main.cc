@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterProxy(app, &runner);
   vdtm::cli::RegisterFlyaround(app, &runner);
   vdtm::cli::RegisterRefine(app, &runner);
+  vdtm::cli::RegisterEval(app, &runner);
+  vdtm::cli::RegisterBench(app, &runner);
 
   try {
     app.parse(argc, argv);

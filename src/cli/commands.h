@@ -17,5 +17,7 @@ void RegisterRender(CLI::App& app, Runner* runner);
 void RegisterProxy(CLI::App& app, Runner* runner);
 void RegisterFlyaround(CLI::App& app, Runner* runner);
 void RegisterRefine(CLI::App& app, Runner* runner);
+void RegisterEval(CLI::App& app, Runner* runner);
+void RegisterBench(CLI::App& app, Runner* runner);
 
 }  // namespace vdtm::cli

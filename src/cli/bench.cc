@@ -1,0 +1,340 @@
+// `vdtm bench PROJECT [--views DIR] [-o DIR] [--modes A,B] [--repeats N] [--scaling]`: the
+// speed/accuracy trade of the render modes (eval/bench.h) on the same views, and with
+// --scaling how frame time grows with output pixels and with the number of photos.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include <tbb/task_arena.h>
+
+#include "cli/commands.h"
+#include "cli/project_flags.h"
+#include "cli/render_flags.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "eval/bench.h"
+#include "eval/evaluation.h"
+#include "synth/synth.h"
+#include "video/encoder.h"
+
+namespace vdtm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BenchCommandOptions {
+  ProjectOptions project;
+  fs::path views_dir;
+  fs::path views_images;
+  fs::path output = "bench";
+  std::string modes;
+  int repeats = 3;
+  size_t sample = 8;
+  bool scaling = false;
+  bool list_modes = false;
+  std::string size;
+  double scale = 1.0;
+};
+
+// A mode's flags parsed as `vdtm render` parses them; false with CLI11's or Validate's reason
+// when this build does not know a flag or the values do not validate.
+bool ParseModeFlags(const std::string& flags, RenderOptions* options, std::string* why) {
+  CLI::App app{"mode"};
+  RenderFlags parsed;
+  AddRenderFlags(&app, &parsed);
+  try {
+    app.parse(flags, false);
+    *options = parsed.Resolve();
+  } catch (const CLI::ParseError& e) {
+    *why = e.what();
+    return false;
+  } catch (const InputError& e) {
+    *why = e.what();
+    return false;
+  }
+  return true;
+}
+
+struct ResolvedMode {
+  BenchMode mode;
+  RenderOptions options;
+};
+
+// The modes named (all when empty), less those whose flags this build lacks: those are printed
+// and noted in *skipped.
+std::vector<ResolvedMode> ResolveModes(const std::string& names, std::vector<std::string>* skipped) {
+  const std::vector<BenchMode>& known = DefaultBenchModes();
+  std::vector<BenchMode> chosen;
+  if (names.empty()) {
+    chosen = known;
+  } else {
+    std::stringstream list(names);
+    std::string name;
+    while (std::getline(list, name, ',')) {
+      const auto it = std::find_if(known.begin(), known.end(),
+                                   [&](const BenchMode& m) { return m.name == name; });
+      if (it == known.end()) {
+        std::string all;
+        for (const BenchMode& m : known) all += (all.empty() ? "" : ", ") + m.name;
+        throw InputError("--modes", "unknown mode '" + name + "'; known: " + all);
+      }
+      chosen.push_back(*it);
+    }
+  }
+  std::vector<ResolvedMode> modes;
+  for (const BenchMode& mode : chosen) {
+    ResolvedMode resolved{mode, {}};
+    std::string why;
+    if (!ParseModeFlags(mode.flags, &resolved.options, &why)) {
+      std::printf("skipped   %-18s `%s`: %s\n", mode.name.c_str(), mode.flags.c_str(), why.c_str());
+      skipped->push_back(mode.name + " (`" + mode.flags + "`): " + why);
+      continue;
+    }
+    modes.push_back(std::move(resolved));
+  }
+  if (modes.empty()) throw InputError("--modes", "no mode left to run");
+  return modes;
+}
+
+void RequireGnuplot(const fs::path& dir) {
+  const fs::path log = dir / ".gnuplot_version.log";
+  const int status = RunProgram("gnuplot", {"--version"}, log);
+  std::error_code ignored;
+  fs::remove(log, ignored);
+  if (status != 0) {
+    throw InputError("gnuplot", "not found: vdtm bench draws its plots with gnuplot (Debian "
+                                "package gnuplot-nox; cmake/setup.sh installs it)");
+  }
+}
+
+// Writes dir/<stem>.gp and runs gnuplot on it into dir/<stem>.png (atomically).
+void Plot(const fs::path& dir, const std::string& stem, const std::string& script) {
+  const fs::path gp = dir / (stem + ".gp");
+  WriteFileAtomically(gp, [&](std::ostream& out) { out << script; });
+  AtomicOutput png(dir / (stem + ".png"));
+  const fs::path log = dir / (stem + ".gnuplot.log");
+  const int status = RunProgram(
+      "gnuplot", {"-e", "outfile='" + png.temp_path().string() + "'", gp.string()}, log);
+  if (status != 0) {
+    throw InputError(gp.string(), status < 0 ? "cannot run gnuplot (Debian package gnuplot-nox)"
+                                             : "gnuplot failed (exit " + std::to_string(status) +
+                                                   "); see " + log.string());
+  }
+  png.Commit();
+  std::error_code ignored;
+  fs::remove(log, ignored);
+}
+
+template <typename Rows, typename Writer>
+void WriteTable(const fs::path& path, const Rows& rows, Writer write) {
+  WriteFileAtomically(path, [&](std::ostream& out) { write(out, rows); });
+}
+
+double MeanMs(const std::vector<ViewScore>& scores) { return MeanScore(scores).render_ms; }
+
+// Mean over `views` of the median frame time at width x height (0: the view's own size).
+double TimeViews(const PreparedRenderer& prepared, const std::vector<EvalView>& views, int width,
+                 int height, int repeats) {
+  double total = 0.0;
+  for (const EvalView& view : views) {
+    double ms = 0.0;
+    RenderTimed(prepared, view, width > 0 ? width : view.width, height > 0 ? height : view.height,
+                1, repeats, &ms);
+    total += ms;
+  }
+  return total / views.size();
+}
+
+std::vector<ScalingRow> Scaling(const Project& project, const ProjectSources& sources,
+                                const EvalViewSet& views, const std::vector<ResolvedMode>& all,
+                                const BenchCommandOptions& options) {
+  std::vector<ResolvedMode> modes;
+  for (const ResolvedMode& m : all) {
+    if (m.mode.name == "exact" || m.mode.name == "preselect") modes.push_back(m);
+  }
+  if (modes.empty()) {
+    for (const char* name : {"exact", "preselect"}) {
+      const std::vector<BenchMode>& known = DefaultBenchModes();
+      const auto it = std::find_if(known.begin(), known.end(),
+                                   [&](const BenchMode& m) { return m.name == name; });
+      ResolvedMode resolved{*it, {}};
+      std::string why;
+      if (ParseModeFlags(it->flags, &resolved.options, &why)) modes.push_back(resolved);
+    }
+  }
+  std::vector<ScalingRow> rows;
+  // Output pixels: up to 3 of the views, at 0.25 to 4 MP with the first view's aspect.
+  const std::vector<EvalView> few(views.views.begin(),
+                                  views.views.begin() + std::min<size_t>(3, views.views.size()));
+  const double aspect = static_cast<double>(few[0].width) / few[0].height;
+  for (const ResolvedMode& mode : modes) {
+    const PreparedRenderer prepared = PrepareRenderer(*project.mesh, mode.options, sources);
+    for (double mp : {0.25, 0.5, 1.0, 2.0, 4.0}) {
+      ScalingRow row{"pixels", mode.mode.name, static_cast<int>(sources.names.size()), 0, 0};
+      row.width = static_cast<int>(std::lround(std::sqrt(mp * 1e6 * aspect)));
+      row.height = static_cast<int>(std::lround(row.width / aspect));
+      row.ms_per_frame = TimeViews(prepared, few, row.width, row.height, options.repeats);
+      row.prepare_ms = prepared.prepare_ms;
+      std::printf("scaling   %-12s %5.2f MP %4dx%-4d %9.1f ms\n", row.mode.c_str(),
+                  row.megapixels(), row.width, row.height, row.ms_per_frame);
+      std::fflush(stdout);
+      rows.push_back(row);
+    }
+  }
+  // Photos: synthetic captures of 12 to 96 photos, their held-out views at 320x240.
+  const fs::path captures = options.output / "scaling_captures";
+  std::error_code ignored;
+  fs::remove_all(captures, ignored);
+  for (int photos : {12, 24, 48, 96}) {
+    SynthOptions synth;
+    synth.num_photos = photos;
+    synth.width = 320;
+    synth.height = 240;
+    synth.samples = 1;
+    synth.num_heldout = 3;
+    const fs::path dir = captures / ("photos_" + std::to_string(photos));
+    GenerateSyntheticCapture(synth, dir);
+    ProjectOptions capture_options;
+    capture_options.project_dir = dir;
+    const Project capture = LoadProject(capture_options);
+    const std::unique_ptr<ProjectSources> capture_sources = LoadProjectSources(capture);
+    const EvalViewSet heldout = LoadHeldOutViews(dir / "truth/heldout/sparse/0", {}, EvalSize{});
+    for (const ResolvedMode& mode : modes) {
+      const PreparedRenderer prepared =
+          PrepareRenderer(*capture.mesh, mode.options, *capture_sources);
+      ScalingRow row{"photos", mode.mode.name, photos, synth.width, synth.height};
+      row.ms_per_frame = TimeViews(prepared, heldout.views, 0, 0, options.repeats);
+      row.prepare_ms = prepared.prepare_ms;
+      std::printf("scaling   %-12s %3d photos %9.1f ms\n", row.mode.c_str(), photos,
+                  row.ms_per_frame);
+      std::fflush(stdout);
+      rows.push_back(row);
+    }
+  }
+  fs::remove_all(captures, ignored);
+  return rows;
+}
+
+int RunBench(const BenchCommandOptions& options) {
+  if (options.list_modes) {
+    for (const BenchMode& m : DefaultBenchModes()) {
+      std::printf("%-18s %-55s %s\n", m.name.c_str(), m.flags.empty() ? "(defaults)" : m.flags.c_str(),
+                  m.what.c_str());
+    }
+    return 0;
+  }
+  std::error_code error;
+  fs::create_directories(options.output, error);
+  if (error) throw InputError(options.output.string(), "cannot create: " + error.message());
+  RequireGnuplot(options.output);
+  std::printf("cores     %u (std::thread::hardware_concurrency), TBB uses %d\n",
+              std::thread::hardware_concurrency(), tbb::this_task_arena::max_concurrency());
+  std::vector<std::string> skipped;
+  const std::vector<ResolvedMode> modes = ResolveModes(options.modes, &skipped);
+
+  EvalSize size;
+  if (!options.size.empty()) ParseSize(options.size, "--size", &size.width, &size.height);
+  size.scale = options.scale;
+  const Project project = LoadProject(options.project);
+  if (!project.mesh) {
+    throw InputError(options.project.project_dir.string(),
+                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+  }
+  const EvalViewSet views =
+      options.views_dir.empty() ? LoadLeaveOneOutViews(project, size, options.sample)
+                                : LoadHeldOutViews(options.views_dir, options.views_images, size);
+  const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
+  std::printf("views     %zu %s views at %dx%d from %zu photos; 1 warm-up, median of %d\n",
+              views.views.size(), views.kind.c_str(), views.views[0].width,
+              views.views[0].height, sources->names.size(), options.repeats);
+  std::fflush(stdout);
+
+  std::vector<BenchRow> rows;
+  for (const ResolvedMode& mode : modes) {
+    const PreparedRenderer prepared = PrepareRenderer(*project.mesh, mode.options, *sources);
+    std::vector<ViewScore> scores;
+    for (const EvalView& view : views.views) {
+      scores.push_back(EvaluateView(prepared, view, 1, options.repeats));
+    }
+    BenchRow row;
+    row.mode = mode.mode.name;
+    row.flags = mode.mode.flags;
+    row.mean = MeanScore(scores);
+    row.ms_per_frame = MeanMs(scores);
+    row.prepare_ms = prepared.prepare_ms;
+    std::printf("mode      %-18s %9.1f ms/frame  PSNR %6.2f dB  SSIM %.4f  covered %6.2f dB  "
+                "coverage %5.1f%%  prepare %.0f ms\n",
+                row.mode.c_str(), row.ms_per_frame, row.mean.all.psnr, row.mean.all.ssim,
+                row.mean.covered.psnr, 100.0 * row.mean.coverage, row.prepare_ms);
+    std::fflush(stdout);
+    rows.push_back(std::move(row));
+  }
+  MarkParetoFrontier(&rows);
+  WriteTable(options.output / "tradeoff.csv", rows, WriteTradeoffCsv);
+  WriteFileAtomically(options.output / "tradeoff.md",
+                      [&](std::ostream& out) {
+                        WriteTradeoffMarkdown(out, rows);
+                        if (!skipped.empty()) out << "\nSkipped, this build lacks a flag:\n\n";
+                        for (const std::string& note : skipped) out << "- " << note << '\n';
+                      });
+  const std::string title = "vdtm bench " + options.project.project_dir.filename().string() +
+                            ": " + views.kind + ", " + std::to_string(views.views.size()) +
+                            " views, " + std::to_string(std::thread::hardware_concurrency()) +
+                            " cores";
+  Plot(options.output, "tradeoff", TradeoffGnuplotScript(rows, title, "tradeoff.png"));
+  std::cout << '\n';
+  WriteTradeoffMarkdown(std::cout, rows);
+  std::cout.flush();
+
+  if (options.scaling) {
+    const std::vector<ScalingRow> scaling = Scaling(project, *sources, views, modes, options);
+    WriteTable(options.output / "scaling.csv", scaling, WriteScalingCsv);
+    WriteTable(options.output / "scaling.md", scaling, WriteScalingMarkdown);
+    Plot(options.output, "scaling", ScalingGnuplotScript(scaling, "vdtm bench: scaling", "scaling.png"));
+    std::cout << '\n';
+    WriteScalingMarkdown(std::cout, scaling);
+    std::cout.flush();
+  }
+  std::printf("written   %s/tradeoff.{csv,md,gp,png}%s\n", options.output.string().c_str(),
+              options.scaling ? ", scaling.{csv,md,gp,png}" : "");
+  return 0;
+}
+
+}  // namespace
+
+void RegisterBench(CLI::App& app, Runner* runner) {
+  auto options = std::make_shared<BenchCommandOptions>();
+  CLI::App* command = app.add_subcommand(
+      "bench", "Time per frame against accuracy of every render mode on the same views "
+               "(tradeoff.csv/md/png), and with --scaling cost against pixels and photos");
+  AddProjectFlags(command, &options->project);
+  command->add_option("--views", options->views_dir,
+                      "COLMAP model of held-out views (e.g. truth/heldout/sparse/0); default "
+                      "leave-one-out over --sample photos");
+  command->add_option("--views-images", options->views_images,
+                      "Folder of the held-out photographs (default beside the --views model)");
+  command->add_option("-o,--output", options->output, "Output folder")->capture_default_str();
+  command->add_option("--modes", options->modes,
+                      "Comma-separated mode names (default all; --list-modes shows them)");
+  command->add_flag("--list-modes", options->list_modes, "Print the modes and their flags");
+  command->add_option("--repeats", options->repeats, "Timed renders per view (after 1 warm-up)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  command->add_option("--sample", options->sample,
+                      "Leave-one-out: photos scored (evenly spaced; 0 = all)")
+      ->capture_default_str();
+  command->add_flag("--scaling", options->scaling,
+                    "Also time exact and preselect against output pixels (0.25-4 MP) and photos "
+                    "(12-96, synthetic captures generated under -o)");
+  auto* size = command->add_option("--size", options->size, "Evaluate at WxH (default the camera's)");
+  command->add_option("--scale", options->scale, "Evaluate at this factor of the camera's size")
+      ->check(CLI::Range(0.01, 16.0))
+      ->excludes(size);
+  command->callback([runner, options] { *runner = [options] { return RunBench(*options); }; });
+}
+
+}  // namespace vdtm::cli

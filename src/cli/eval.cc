@@ -1,0 +1,92 @@
+// `vdtm eval PROJECT (--views DIR | --leave-one-out) [-o REPORT_DIR] [options]`: scores renders
+// against held-out photographs or each photo left out in turn (eval/evaluation.h), and writes
+// the report (eval/report.h).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "cli/commands.h"
+#include "cli/project_flags.h"
+#include "cli/render_flags.h"
+#include "core/error.h"
+#include "eval/evaluation.h"
+#include "eval/report.h"
+
+namespace vdtm::cli {
+namespace {
+
+struct EvalCommandOptions {
+  ProjectOptions project;
+  std::filesystem::path views_dir;
+  std::filesystem::path views_images;
+  bool leave_one_out = false;
+  std::filesystem::path output = "eval";
+  std::string size;
+  double scale = 1.0;
+  RenderFlags flags;
+};
+
+int RunEval(const EvalCommandOptions& options) {
+  if (options.views_dir.empty() && !options.leave_one_out) {
+    throw InputError("eval", "nothing to score against: give --views DIR (held-out views) or "
+                             "--leave-one-out");
+  }
+  const RenderOptions render_options = options.flags.Resolve();
+  EvalSize size;
+  if (!options.size.empty()) ParseSize(options.size, "--size", &size.width, &size.height);
+  size.scale = options.scale;
+
+  const Project project = LoadProject(options.project);
+  if (!project.mesh) {
+    throw InputError(options.project.project_dir.string(),
+                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+  }
+  const EvalViewSet views = options.leave_one_out
+                                ? LoadLeaveOneOutViews(project, size)
+                                : LoadHeldOutViews(options.views_dir, options.views_images, size);
+  const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
+  if (sources->names.empty()) {
+    throw InputError(project.paths.sparse_dir.string(), "no source photographs to render from");
+  }
+  const PreparedRenderer prepared = PrepareRenderer(*project.mesh, render_options, *sources);
+  const EvalReport report = Evaluate(prepared, views);
+  WriteEvalReport(options.output, report, prepared, views);
+
+  WriteEvalMarkdown(std::cout, report);
+  std::cout.flush();
+  std::printf("\n%s: %zu views from %zu photos (sources prepared in %.0f ms); report in %s\n",
+              report.kind.c_str(), report.views.size(), report.sources, report.prepare_ms,
+              options.output.string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+void RegisterEval(CLI::App& app, Runner* runner) {
+  auto options = std::make_shared<EvalCommandOptions>();
+  CLI::App* command = app.add_subcommand(
+      "eval", "Score renders against held-out photographs (--views) or each photo predicted "
+              "from the others (--leave-one-out): PSNR/SSIM over all and over covered pixels");
+  AddProjectFlags(command, &options->project);
+  auto* views = command->add_option("--views", options->views_dir,
+                      "COLMAP model of the held-out views (e.g. truth/heldout/sparse/0); their "
+                      "photographs are read from the workspace it sits in (images/, masks/)");
+  command->add_option("--views-images", options->views_images,
+                      "Folder of the held-out photographs (default beside the --views model)");
+  command->add_flag("--leave-one-out", options->leave_one_out,
+                    "Predict every photo of the project from all the others")
+      ->excludes(views);
+  command->add_option("-o,--output", options->output,
+                      "Report folder: eval.csv, eval.json, eval.md, best_*.png, worst_*.png")
+      ->capture_default_str();
+  auto* size = command->add_option("--size", options->size,
+                                   "Evaluate at WxH (the truth is resized; default the camera's)");
+  command->add_option("--scale", options->scale, "Evaluate at this factor of the camera's size")
+      ->check(CLI::Range(0.01, 16.0))
+      ->excludes(size);
+  AddRenderFlags(command, &options->flags);
+  command->callback([runner, options] { *runner = [options] { return RunEval(*options); }; });
+}
+
+}  // namespace vdtm::cli

@@ -1,0 +1,339 @@
+#include "eval/evaluation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include "core/error.h"
+#include "importers/image_io.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Pixels whose alpha is at least this count as covered (the rim of a resampled distorted view
+// is partly transparent and mixed with black: not a covered colour).
+constexpr float kCoveredAlpha = 0.999f;
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+FloatImage Resized(const FloatImage& image, int width, int height) {
+  if (image.width == width && image.height == height) return image;
+  FloatImage out(width, height, image.channels);
+  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
+                    const_cast<float*>(image.data.data()));
+  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
+  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+void SizeView(const EvalSize& size, EvalView* view) {
+  if (size.width > 0 && size.height > 0) {
+    view->width = size.width;
+    view->height = size.height;
+  } else {
+    view->width = std::max(1, static_cast<int>(std::lround(view->camera.width * size.scale)));
+    view->height = std::max(1, static_cast<int>(std::lround(view->camera.height * size.scale)));
+  }
+}
+
+// Reads the truth of `image` from `project`'s images (and masks) at the view's size.
+void LoadTruth(const Project& project, const Image& image, EvalView* view) {
+  view->truth_path = project.ImagePath(image);
+  std::error_code error;
+  if (!fs::is_regular_file(view->truth_path, error)) {
+    throw InputError(view->truth_path.string(),
+                     "truth image of view '" + image.name + "' not found");
+  }
+  const FloatImage photo = ReadImageLinear(view->truth_path);
+  if (photo.width != static_cast<int>(view->camera.width) ||
+      photo.height != static_cast<int>(view->camera.height)) {
+    throw InputError(view->truth_path.string(),
+                     "truth image is " + std::to_string(photo.width) + "x" +
+                         std::to_string(photo.height) + "; its camera is " +
+                         std::to_string(view->camera.width) + "x" +
+                         std::to_string(view->camera.height));
+  }
+  FloatImage valid = Resized(LoadValidity(project, image, photo), view->width, view->height);
+  for (float& v : valid.data) v = v > 0.999f ? 1.0f : 0.0f;  // a resized mask edge is invalid
+  view->truth = Resized(photo, view->width, view->height);
+  view->valid = std::move(valid);
+}
+
+// Loads the truth of every view in parallel; the first error (in view order) is rethrown.
+void LoadTruths(const Project& project, const std::vector<const Image*>& images,
+                std::vector<EvalView>* views) {
+  std::vector<std::exception_ptr> errors(images.size());
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+    try {
+      LoadTruth(project, *images[i], &(*views)[i]);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+bool IsDir(const fs::path& path) {
+  std::error_code error;
+  return fs::is_directory(path, error);
+}
+
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// sRGB colour of `t` in [0, 1] on a black-purple-orange-yellow ramp (after matplotlib's
+// "inferno", coarsely).
+void Ramp(double t, float rgb[3]) {
+  static const float kStops[5][3] = {
+      {0.0f, 0.0f, 0.02f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f},
+      {0.99f, 1.0f, 0.64f}};
+  t = std::clamp(t, 0.0, 1.0) * 4.0;
+  const int i = std::min(3, static_cast<int>(t));
+  const float f = static_cast<float>(t - i);
+  for (int c = 0; c < 3; ++c) rgb[c] = kStops[i][c] * (1.0f - f) + kStops[i + 1][c] * f;
+}
+
+}  // namespace
+
+EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_dir,
+                             const EvalSize& size) {
+  if (!IsDir(model_dir)) {
+    throw InputError(model_dir.string(), "--views names a folder that does not exist");
+  }
+  // The workspace holding the model: WORKSPACE/sparse/0 or WORKSPACE/sparse.
+  fs::path model = fs::absolute(model_dir).lexically_normal();
+  if (model.filename().empty()) model = model.parent_path();  // a trailing '/'
+  const fs::path parent = model.parent_path();
+  const fs::path workspace = parent.filename() == "sparse" ? parent.parent_path() : parent;
+  ProjectOptions options;
+  options.project_dir = workspace;
+  options.sparse_dir = model_dir;
+  options.images_dir = images_dir;
+  if (images_dir.empty() && !IsDir(workspace / "images")) {
+    throw InputError((workspace / "images").string(),
+                     "the views' images folder not found; expected the held-out photographs "
+                     "beside their model (WORKSPACE/images for WORKSPACE/sparse/0), or "
+                     "--views-images DIR");
+  }
+  Project project = LoadProject(options);
+  project.mesh.reset();
+
+  EvalViewSet set;
+  set.kind = "held-out";
+  set.model_dir = model_dir;
+  if (project.model.images.empty()) {
+    throw InputError(model_dir.string(), "the views' model has no registered images");
+  }
+  std::vector<const Image*> images;
+  for (const Image& image : project.model.images) {
+    EvalView view;
+    view.name = image.name;
+    view.camera = project.model.CameraOf(image);
+    view.cam_from_world = image.cam_from_world;
+    SizeView(size, &view);
+    set.views.push_back(std::move(view));
+    images.push_back(&image);
+  }
+  LoadTruths(project, images, &set.views);
+  return set;
+}
+
+EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size, size_t max_views) {
+  EvalViewSet set;
+  set.kind = "leave-one-out";
+  set.model_dir = project.paths.sparse_dir;
+  const size_t count = project.model.images.size();
+  if (count < 2) {
+    throw InputError(project.paths.sparse_dir.string(),
+                     "leave-one-out needs at least 2 registered photos");
+  }
+  const size_t n = max_views > 0 && max_views < count ? max_views : count;
+  std::vector<const Image*> images;
+  for (size_t j = 0; j < n; ++j) {
+    const Image& image = project.model.images[j * count / n];
+    EvalView view;
+    view.name = image.name;
+    view.camera = project.model.CameraOf(image);
+    view.cam_from_world = image.cam_from_world;
+    view.leave_out = image.name;
+    SizeView(size, &view);
+    set.views.push_back(std::move(view));
+    images.push_back(&image);
+  }
+  LoadTruths(project, images, &set.views);
+  return set;
+}
+
+std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
+  auto sources = std::make_unique<ProjectSources>();
+  const Reconstruction& model = project.model;
+  const size_t n = model.images.size();
+  sources->photos.resize(n);
+  sources->validity.resize(n);
+  std::vector<std::exception_ptr> errors(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+    try {
+      const Image& image = model.images[i];
+      const Camera& camera = model.CameraOf(image);
+      const fs::path path = project.ImagePath(image);
+      sources->photos[i] = ReadImageLinear(path);
+      if (sources->photos[i].width != static_cast<int>(camera.width) ||
+          sources->photos[i].height != static_cast<int>(camera.height)) {
+        throw InputError(path.string(), "photo is " + std::to_string(sources->photos[i].width) +
+                                            "x" + std::to_string(sources->photos[i].height) +
+                                            "; its camera is " + std::to_string(camera.width) +
+                                            "x" + std::to_string(camera.height));
+      }
+      sources->validity[i] = LoadValidity(project, image, sources->photos[i]);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const Image& image = model.images[i];
+    sources->names.push_back(image.name);
+    sources->inputs.push_back({image.name, &model.CameraOf(image), image.cam_from_world,
+                               &sources->photos[i], &sources->validity[i]});
+  }
+  return sources;
+}
+
+PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& options,
+                                 const ProjectSources& sources) {
+  PreparedRenderer prepared;
+  const auto start = std::chrono::steady_clock::now();
+  prepared.renderer = std::make_unique<Renderer>(mesh, options);
+  prepared.renderer->AddSources(sources.inputs);
+  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.names = sources.names;
+  return prepared;
+}
+
+ViewScore ScoreRender(const FloatImage& rgba, const EvalView& view) {
+  VDTM_CHECK(rgba.width == view.width && rgba.height == view.height && rgba.channels == 4);
+  FloatImage covered(view.width, view.height, 1);
+  size_t valid = 0, both = 0;
+  for (int y = 0; y < view.height; ++y) {
+    for (int x = 0; x < view.width; ++x) {
+      const bool v = view.valid.at(x, y) > 0.5f;
+      const bool c = v && rgba.at(x, y, 3) >= kCoveredAlpha;
+      valid += v;
+      both += c;
+      covered.at(x, y) = c ? 1.0f : 0.0f;
+    }
+  }
+  ViewScore score;
+  score.name = view.name;
+  // The colour is 0 where the render is empty (and premultiplied at resampled rims), so the
+  // RGB channels as they are are the render over black.
+  score.all = CompareImages(rgba, view.truth, &view.valid);
+  score.covered = CompareImages(rgba, view.truth, &covered);
+  score.coverage = valid ? static_cast<double>(both) / valid : 0.0;
+  return score;
+}
+
+ViewRender RenderTimed(const PreparedRenderer& prepared, const EvalView& view, int width,
+                       int height, int warmup, int repeats, double* median_ms) {
+  VDTM_CHECK(repeats >= 1 && warmup >= 0);
+  std::vector<bool> enabled;
+  if (!view.leave_out.empty()) {
+    enabled.assign(prepared.names.size(), true);
+    for (size_t i = 0; i < prepared.names.size(); ++i) {
+      if (prepared.names[i] == view.leave_out) enabled[i] = false;
+    }
+  }
+  ViewRender frame;
+  std::vector<double> ms;
+  for (int i = 0; i < warmup + repeats; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    frame = RenderCameraView(*prepared.renderer, view.camera, view.cam_from_world, width, height,
+                             enabled);
+    if (i >= warmup) ms.push_back(MillisecondsSince(start));
+  }
+  *median_ms = Median(ms);
+  return frame;
+}
+
+ViewScore EvaluateView(const PreparedRenderer& prepared, const EvalView& view, int warmup,
+                       int repeats, FloatImage* rgba_out) {
+  double ms = 0.0;
+  ViewRender frame = RenderTimed(prepared, view, view.width, view.height, warmup, repeats, &ms);
+  ViewScore score = ScoreRender(frame.rgba, view);
+  score.render_ms = ms;
+  if (rgba_out != nullptr) *rgba_out = std::move(frame.rgba);
+  return score;
+}
+
+ViewScore MeanScore(const std::vector<ViewScore>& views) {
+  ViewScore mean;
+  mean.name = "mean";
+  if (views.empty()) return mean;
+  const double n = static_cast<double>(views.size());
+  for (const ViewScore& v : views) {
+    mean.all.psnr += v.all.psnr / n;
+    mean.all.ssim += v.all.ssim / n;
+    mean.all.coverage += v.all.coverage / n;
+    mean.all.pixels += v.all.pixels;
+    mean.covered.psnr += v.covered.psnr / n;
+    mean.covered.ssim += v.covered.ssim / n;
+    mean.covered.coverage += v.covered.coverage / n;
+    mean.covered.pixels += v.covered.pixels;
+    mean.coverage += v.coverage / n;
+    mean.render_ms += v.render_ms / n;
+  }
+  return mean;
+}
+
+EvalReport Evaluate(const PreparedRenderer& prepared, const EvalViewSet& views, int warmup,
+                    int repeats) {
+  EvalReport report;
+  report.kind = views.kind;
+  report.model_dir = views.model_dir;
+  report.prepare_ms = prepared.prepare_ms;
+  report.sources = prepared.names.size();
+  for (const EvalView& view : views.views) {
+    report.views.push_back(EvaluateView(prepared, view, warmup, repeats));
+  }
+  report.mean = MeanScore(report.views);
+  return report;
+}
+
+FloatImage ComparisonImage(const FloatImage& rgba, const EvalView& view) {
+  const int w = view.width, h = view.height;
+  FloatImage out(3 * w, h, 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      double error = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        const float r = std::clamp(rgba.at(x, y, c), 0.0f, 1.0f);
+        const float t = std::clamp(view.truth.at(x, y, c), 0.0f, 1.0f);
+        out.at(x, y, c) = r;
+        out.at(w + x, y, c) = t;
+        error += std::abs(LinearToSrgb(r) - LinearToSrgb(t)) / 3.0;
+      }
+      float heat[3] = {0.5f, 0.5f, 0.5f};
+      if (view.valid.at(x, y) > 0.5f) Ramp(4.0 * error, heat);
+      for (int c = 0; c < 3; ++c) out.at(2 * w + x, y, c) = SrgbToLinear(heat[c]);
+    }
+  }
+  return out;
+}
+
+}  // namespace vdtm
