@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "render/fitness.h"
+#include "render/vertex_weights.h"
 
 namespace vdtm {
 namespace {
@@ -36,10 +37,6 @@ struct Sample {
   float u, v;
   float footprint;  // source pixels per output pixel
 };
-
-// The foreshortening ratio in the footprint is capped: at grazing virtual rays it would pick
-// needlessly blurry levels.
-constexpr float kMaxFootprintCosRatio = 4.0f;
 
 // The kept candidates of one tile as structure-of-arrays, so that the per-pixel projection and
 // fitness loop runs branch-free over contiguous floats (vectorised by the compiler).
@@ -158,11 +155,7 @@ void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const g
 #endif
 }
 
-// The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,
-// y >= 0, x <= W z, y <= H z, z >= 0, from the rows of P.
-struct Frustum {
-  glm::vec4 planes[5];
-};
+}  // namespace
 
 Frustum FrustumOf(const Candidate& c) {
   Frustum f;
@@ -174,8 +167,6 @@ Frustum FrustumOf(const Candidate& c) {
   return f;
 }
 
-// False only when the whole box lies outside one half-space: then no point in it projects into
-// the candidate's frame (an exact, conservative cull).
 bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi) {
   for (const glm::vec4& plane : f.planes) {
     float best = plane.w;
@@ -184,8 +175,6 @@ bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi) 
   }
   return true;
 }
-
-}  // namespace
 
 Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options) {
   Candidate c;
@@ -218,7 +207,8 @@ bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, floa
 void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
                const RenderOptions& options,
-               const std::vector<int32_t>& face_rank, RenderResult* out) {
+               const std::vector<int32_t>& face_rank, RenderResult* out,
+               const InterpolatedWeights* interpolated) {
   const int w = g.width, h = g.height;
   const size_t pixels = static_cast<size_t>(w) * h;
   out->color.width = w;
@@ -248,6 +238,23 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
       same_side[static_cast<size_t>(f) * n + j] = side_v * side_r > 0.0f;
     }
   }
+
+  const auto write = [out](size_t i, const PixelBlend& blend) {
+    float* rgba = &out->color.data[4 * i];
+    if (blend.total > 0.0f) {
+      const glm::vec3 colour = blend.sum / blend.total;
+      rgba[0] = colour.r;
+      rgba[1] = colour.g;
+      rgba[2] = colour.b;
+      rgba[3] = 1.0f;
+      out->state[i] = PixelState::kColoured;
+    } else {
+      out->state[i] = PixelState::kHole;
+    }
+    out->total_weight[i] = blend.total;
+    out->top_source[i] = blend.top;
+    out->contributors[i] = blend.count;
+  };
 
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
   const float inv_focal = 1.0f / virtual_focal;
@@ -298,6 +305,14 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
                 const float cos_v = std::max(std::abs(glm::dot(normal, virtual_ray)), 1e-3f);
                 const float pixel_footprint = g.depth[i] * inv_focal;  // z_v / f_v
+                if (interpolated != nullptr) {
+                  PixelBlend blend;
+                  if (interpolated->Blend(candidates, mesh, face, p, normal, cos_v,
+                                          pixel_footprint, &blend)) {
+                    write(i, blend);
+                    continue;
+                  }
+                }
                 const int32_t* rank_row = mode == BlendMode::kBestPerFace
                                               ? &face_rank[static_cast<size_t>(face) * n]
                                               : nullptr;
@@ -349,9 +364,8 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                     // Source pixels per output pixel: the surface patch one output pixel
                     // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
                     const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
-                    const float footprint =
-                        pixel_footprint * candidates[pr.candidate].focal / pr.z *
-                        std::min(cos_r / cos_v, kMaxFootprintCosRatio);
+                    const float footprint = SourceFootprint(
+                        pixel_footprint, candidates[pr.candidate].focal, pr.z, cos_r, cos_v);
                     chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v, footprint});
                   }
                 }
@@ -363,10 +377,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   thresh = chosen[k].penalty;
                   blend_count = k;
                 }
-                glm::vec3 sum(0.0f);
-                float total = 0.0f, top_weight = 0.0f;
-                int32_t top = -1;
-                uint8_t count = 0;
+                PixelBlend blend;
                 for (int s = 0; s < blend_count; ++s) {
                   const Sample& sample = chosen[s];
                   const Candidate& c = candidates[sample.candidate];
@@ -381,29 +392,9 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                     weight = 1.0f;
                   }
                   if (!(weight > 0.0f)) continue;
-                  // The texel is premultiplied by its feather: divide it out for the colour.
-                  sum += (weight / feather) * glm::vec3(texel);
-                  total += weight;
-                  if (count < 255) ++count;
-                  if (weight > top_weight) {
-                    top_weight = weight;
-                    top = c.source;
-                  }
+                  blend.Add(texel, weight, c.source);
                 }
-                float* rgba = &out->color.data[4 * i];
-                if (total > 0.0f) {
-                  const glm::vec3 colour = sum / total;
-                  rgba[0] = colour.r;
-                  rgba[1] = colour.g;
-                  rgba[2] = colour.b;
-                  rgba[3] = 1.0f;
-                  out->state[i] = PixelState::kColoured;
-                } else {
-                  out->state[i] = PixelState::kHole;
-                }
-                out->total_weight[i] = total;
-                out->top_source[i] = top;
-                out->contributors[i] = count;
+                write(i, blend);
               }
             }
           }

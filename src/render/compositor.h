@@ -2,6 +2,7 @@
 // inner loop of the renderer, over a G-buffer already rasterised.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -34,14 +35,60 @@ Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOpti
 // silhouettes, so a far surface never borrows a near one's depth.
 bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence);
 
+// The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,
+// y >= 0, x <= W z, y <= H z, z >= 0, from the rows of P.
+struct Frustum {
+  glm::vec4 planes[5];
+};
+Frustum FrustumOf(const Candidate& c);
+// False only when the whole box lies outside one half-space: then no point in it projects into
+// the candidate's frame (an exact, conservative cull).
+bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi);
+
+// The foreshortening ratio in the footprint is capped: at grazing virtual rays it would pick
+// needlessly blurry levels.
+inline constexpr float kMaxFootprintCosRatio = 4.0f;
+
+// Source pixels per output pixel, for the mip level: the surface patch one output pixel covers,
+// `pixel_footprint` / |cos_v| (pixel_footprint = z_v / f_v), seen by the source at f_r |cos_r| / z_r.
+inline float SourceFootprint(float pixel_footprint, float source_focal, float source_z,
+                             float cos_r, float cos_v) {
+  return pixel_footprint * source_focal / source_z * std::min(cos_r / cos_v, kMaxFootprintCosRatio);
+}
+
+// One pixel's blend in progress: the weighted sum of the samples' colours.
+struct PixelBlend {
+  glm::vec3 sum{0.0f};
+  float total = 0.0f, top_weight = 0.0f;
+  int32_t top = -1;
+  uint8_t count = 0;
+
+  // Adds a sample (RGB premultiplied by its feather `texel.w` > 0) with `weight` > 0.
+  void Add(const glm::vec4& texel, float weight, int32_t source) {
+    // The texel is premultiplied by its feather: divide it out for the colour.
+    sum += (weight / texel.w) * glm::vec3(texel);
+    total += weight;
+    if (count < 255) ++count;
+    if (weight > top_weight) {
+      top_weight = weight;
+      top = source;
+    }
+  }
+};
+
+class InterpolatedWeights;
+
 // Blends every covered pixel of `g` (rasterised from `mesh`) into `out` (colour, state, layers),
 // 16x16 tiles in parallel; per tile only the candidates that may see it (frame and side culls,
 // both exact) enter the per-pixel loop. `out`'s memory is reused.
 // `face_rank` (kBestPerFace only): faces x candidates, the rank of each candidate for the face
 // (0 = best); each pixel takes the best-ranked candidate that sees it.
+// `interpolated` (kViewDependent with WeightMode other than kPixel): the per-face weights each
+// pixel interpolates (vertex_weights.h); pixels they leave without weight are blended exactly.
 void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
                const RenderOptions& options,
-               const std::vector<int32_t>& face_rank, RenderResult* out);
+               const std::vector<int32_t>& face_rank, RenderResult* out,
+               const InterpolatedWeights* interpolated = nullptr);
 
 }  // namespace vdtm

@@ -22,6 +22,19 @@ enum class BlendMode {
   kAverage,        // unweighted mean of every photo that sees the point
 };
 
+// Where the view-dependent weights (fitness, the k+1 visible best, ULR falloff) are evaluated
+// (thesis §6.7; Debevec, Yu, Borshukov 1998). Every mode samples each weighted photo at the
+// pixel's own projection and keeps the per-pixel visibility test; see vertex_weights.h.
+enum class WeightMode {
+  kPixel,       // exactly, at every pixel
+  kVertex,      // at each visible face's corners, interpolated barycentrically
+  kFace,        // once per visible face, at its centroid
+  kSubdivided,  // at the vertices of an N x N barycentric subdivision of each face, interpolated
+};
+
+// RenderOptions::preselect: the cap follows k (see PreselectCap).
+inline constexpr int kPreselectAuto = -1;
+
 struct RenderOptions {
   int k = 4;  // photos blended per pixel
   FitnessMetric fitness = FitnessMetric::kThesis;
@@ -34,8 +47,20 @@ struct RenderOptions {
   float depth_bias_pixels = 1.5f;
   bool fill_holes = true;
   SourceViewOptions source;
+  // Weights per pixel (exact) or interpolated from per-face evaluation points (kViewDependent
+  // only; the baselines choose per frame or per face already).
+  WeightMode weights = WeightMode::kPixel;
+  int subdivide = 4;  // N of WeightMode::kSubdivided, in [1, 32]
+  // Candidate photos kept per frame (kViewDependent only; preselect.h): 0 keeps all, N >= 1 at
+  // most N, kPreselectAuto the cap PreselectCap() gives.
+  int preselect = kPreselectAuto;
+  // Subsamples per output pixel along each axis, in [1, 4]: the frame is rendered at s times the
+  // output size and box-filtered down, alpha-aware (renderer.h).
+  int supersample = 1;
 
   bool Validate(std::string* why) const;
+  // The resolved candidate cap: 0 = keep all; auto = max(2 (k + 1), 8).
+  int PreselectCap() const;
 };
 
 // One rendered frame. `color` is RGBA in linear light with straight alpha: alpha 1 on the

@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
 #include "render/compositor.h"
+#include "render/preselect.h"
+#include "render/supersample.h"
+#include "render/vertex_weights.h"
 
 namespace vdtm {
 namespace {
@@ -69,7 +73,24 @@ bool RenderOptions::Validate(std::string* why) const {
     *why = "depth bias must lie in [0, 100] depth-map pixels";
     return false;
   }
+  if (subdivide < 1 || subdivide > 32) {
+    *why = "subdivide (evaluation points per face edge) must lie in [1, 32]";
+    return false;
+  }
+  if (preselect < 0 && preselect != kPreselectAuto) {
+    *why = "preselect must be 0 (off), a cap >= 1, or auto";
+    return false;
+  }
+  if (supersample < 1 || supersample > 4) {
+    *why = "supersample must lie in [1, 4] subsamples per pixel and axis";
+    return false;
+  }
   return source.Validate(why);
+}
+
+int RenderOptions::PreselectCap() const {
+  if (preselect != kPreselectAuto) return preselect;
+  return std::max(2 * (k + 1), 8);
 }
 
 Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options)
@@ -124,6 +145,22 @@ RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d
 void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                       const std::vector<bool>& enabled, RenderResult* out) const {
   VDTM_CHECK(enabled.empty() || enabled.size() == sources_.size());
+  const int s = options_.supersample;
+  if (s == 1) {
+    RenderAtSize(intrinsics, cam_from_world, enabled, out);
+    return;
+  }
+  // The fine frame's pixel grid subdivides the output's: pixel coordinates scale by s.
+  RenderResult fine;
+  RenderAtSize(intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world,
+               enabled, &fine);
+  BoxDownsample(fine, s, out);
+  Rasterize(mesh_, ViewCamera::Make(intrinsics, cam_from_world, frame_), GBufferContents::kFull,
+            &out->gbuffer);
+}
+
+void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                            const std::vector<bool>& enabled, RenderResult* out) const {
   const ViewCamera virtual_camera = ViewCamera::Make(intrinsics, cam_from_world, frame_);
 
   std::vector<Candidate> candidates;
@@ -149,9 +186,24 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
+  std::optional<InterpolatedWeights> interpolated;
+  if (options_.blend == BlendMode::kViewDependent) {
+    const std::vector<size_t> keep = PreselectCandidates(
+        candidates, result.gbuffer, virtual_camera.center, options_, options_.PreselectCap());
+    if (keep.size() < candidates.size()) {
+      std::vector<Candidate> kept;
+      kept.reserve(keep.size());
+      for (size_t j : keep) kept.push_back(candidates[j]);
+      candidates = std::move(kept);
+    }
+    if (options_.weights != WeightMode::kPixel) {
+      interpolated = InterpolatedWeights::Build(candidates, mesh_, result.gbuffer,
+                                                virtual_camera.center, options_);
+    }
+  }
   Composite(candidates, mesh_, result.gbuffer, virtual_camera.center,
             static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy)), options_, face_rank,
-            &result);
+            &result, interpolated ? &*interpolated : nullptr);
   if (options_.fill_holes) {
     FillHoles(result.gbuffer.face_id, &result.color, &result.state);
     for (size_t i = 0; i < result.state.size(); ++i) {

@@ -3,12 +3,16 @@
 // "Unstructured Lumigraph Rendering"). The algorithm, in the order Render() runs it:
 //
 //   once per photo    PrepareSourceView: linear pinhole image, feather weight, depth map
-//   per frame         Rasterize the proxy from the virtual camera -> G-buffer
+//   per frame         Rasterize the proxy from the virtual camera -> G-buffer;
+//                     PreselectCandidates (preselect.h): the photos the frame may use, capped
+//   per face (option) the selection at a few points per seen face (vertex_weights.h), which
+//                     the pixels then interpolate instead of the per-pixel selection below
 //   per pixel         for every candidate photo: project the surface point, check frame and
 //                     side, score its fitness D (fitness.h); walk the candidates by increasing D,
 //                     keep the first k+1 that pass the depth-map visibility test; weight the k
 //                     best by ULR's continuous falloff times the sample's feather; normalise
-//   per frame         FillHoles (thesis §6.5.3) on surface pixels no photo saw
+//   per frame         FillHoles (thesis §6.5.3) on surface pixels no photo saw; with
+//                     supersampling, the box filter down to the output size (supersample.h)
 //
 // All geometry is in a frame re-centred on the proxy (view_geometry.h). Rows are blended in
 // parallel (TBB); each pixel depends only on the inputs, so output is deterministic.
@@ -63,11 +67,18 @@ class Renderer {
   RenderResult Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                       const std::vector<bool>& enabled = {}) const;
   // The same into `out`, reusing its memory: a sequence of frames allocates nothing after the
-  // first (fresh pages cost more than the blending itself on some machines).
+  // first (fresh pages cost more than the blending itself on some machines), except with
+  // supersampling: options().supersample = s > 1 renders s times the size into a fresh buffer
+  // and box-filters it down (supersample.h); `out`'s G-buffer is then the proxy sampled at the
+  // output's pixel centres.
   void Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
               const std::vector<bool>& enabled, RenderResult* out) const;
 
  private:
+  // One frame at the intrinsics' own size (Render without supersampling).
+  void RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                    const std::vector<bool>& enabled, RenderResult* out) const;
+
   const UndistortionMap* MapFor(const Camera& camera);
 
   RenderOptions options_;

@@ -1,0 +1,98 @@
+#include "render/preselect.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <utility>
+
+#include <tbb/parallel_for.h>
+
+#include "render/vertex_weights.h"
+
+namespace vdtm {
+namespace {
+
+// About this many sample points over the frame, and at least the smaller number on the surface
+// (the grid is refined while the surface covers too little of the frame).
+constexpr double kTargetSamples = 1024.0;
+constexpr size_t kMinSurfaceSamples = 256;
+
+std::vector<size_t> SurfaceSamples(const GBuffer& g) {
+  int stride = std::max(1, static_cast<int>(std::sqrt(g.width * static_cast<double>(g.height) /
+                                                      kTargetSamples)));
+  std::vector<size_t> samples;
+  while (true) {
+    samples.clear();
+    for (int y = stride / 2; y < g.height; y += stride) {
+      for (int x = stride / 2; x < g.width; x += stride) {
+        const size_t i = g.Index(x, y);
+        if (g.Covered(i)) samples.push_back(i);
+      }
+    }
+    if (samples.size() >= kMinSurfaceSamples || stride == 1) return samples;
+    stride = std::max(1, stride / 2);
+  }
+}
+
+}  // namespace
+
+std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates,
+                                        const GBuffer& g, const glm::vec3& virtual_center,
+                                        const RenderOptions& options, int cap) {
+  const size_t n = candidates.size();
+  std::vector<size_t> keep(n);
+  std::iota(keep.begin(), keep.end(), size_t{0});
+  if (cap <= 0 || static_cast<size_t>(cap) >= n) return keep;
+
+  const std::vector<size_t> samples = SurfaceSamples(g);
+  const int slots = options.k + 1;
+  std::vector<WeightEntry> chosen(samples.size() * slots);
+  std::vector<uint8_t> in_frame(samples.size() * n, 0);
+  tbb::parallel_for(size_t{0}, samples.size(), [&](size_t s) {
+    std::vector<std::pair<float, int32_t>> scratch;
+    scratch.reserve(n);
+    const size_t i = samples[s];
+    const glm::vec3 p = g.position[i], normal = g.normal[i];
+    EvaluateSelection(candidates, p, normal, g.face_id[i], virtual_center, options, true,
+                      &scratch, &chosen[s * slots]);
+    const float n_dot_v = glm::dot(normal, p - virtual_center);
+    for (size_t j = 0; j < n; ++j) {
+      const Candidate& c = candidates[j];
+      const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
+      const float hx = glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w;
+      const float hy = glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w;
+      in_frame[s * n + j] = hz > 0.0f && hx >= 0.0f && hy >= 0.0f && hx <= c.width * hz &&
+                            hy <= c.height * hz &&
+                            glm::dot(normal, p - c.center) * n_dot_v > 0.0f;
+    }
+  });
+
+  struct Score {
+    int votes = 0;
+    double weight = 0.0;
+    int overlap = 0;
+  };
+  std::vector<Score> score(n);
+  for (size_t s = 0; s < samples.size(); ++s) {
+    for (int e = 0; e < slots; ++e) {
+      const WeightEntry& entry = chosen[s * slots + e];
+      if (entry.candidate < 0) continue;
+      ++score[entry.candidate].votes;
+      score[entry.candidate].weight += entry.weight;
+    }
+    for (size_t j = 0; j < n; ++j) score[j].overlap += in_frame[s * n + j];
+  }
+  std::sort(keep.begin(), keep.end(), [&](size_t a, size_t b) {
+    const Score& sa = score[a];
+    const Score& sb = score[b];
+    if (sa.votes != sb.votes) return sa.votes > sb.votes;
+    if (sa.weight != sb.weight) return sa.weight > sb.weight;
+    if (sa.overlap != sb.overlap) return sa.overlap > sb.overlap;
+    return a < b;
+  });
+  keep.resize(cap);
+  std::sort(keep.begin(), keep.end());
+  return keep;
+}
+
+}  // namespace vdtm
