@@ -53,7 +53,7 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
     scratch.reserve(n);
     const size_t i = samples[s];
     const glm::vec3 p = g.position[i], normal = g.normal[i];
-    EvaluateSelection(candidates, p, normal, g.face_id[i], virtual_center, options, true,
+    EvaluateSelection(candidates, p, normal, g.face_id[i], virtual_center, options, true, p,
                       &scratch, &chosen[s * slots]);
     const float n_dot_v = glm::dot(normal, p - virtual_center);
     for (size_t j = 0; j < n; ++j) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -12,6 +13,7 @@
 #include "core/image.h"
 #include "geometry/mesh.h"
 #include "render/rasterizer.h"
+#include "render/renderer.h"
 #include "render/view_geometry.h"
 
 namespace vdtm::testing {
@@ -110,5 +112,45 @@ inline std::vector<Rigid3d> RingOfCameras(int count, double radius, double heigh
   }
   return poses;
 }
+
+}  // namespace vdtm::testing
+
+namespace vdtm::testing {
+
+inline constexpr int kBoxPhotoW = 160, kBoxPhotoH = 120;
+inline constexpr double kBoxTextureScale = 0.35;
+
+// A box proxy photographed from a ring of `count` pinhole cameras (160 x 120): the textures are
+// exactly on the proxy, so every deviation from the truth is the renderer's.
+struct BoxScene {
+  TriangleMesh mesh = MakeBox({-1, -0.7, -0.8}, {1, 0.7, 0.8});
+  Camera camera;
+  PinholeIntrinsics k;
+  std::vector<Rigid3d> poses;
+  std::vector<FloatImage> photos;
+
+  explicit BoxScene(int count = 12) : poses(RingOfCameras(count, 5.0, -1.5)) {
+    camera.camera_id = 1;
+    camera.model = CameraModelId::kPinhole;
+    camera.width = kBoxPhotoW;
+    camera.height = kBoxPhotoH;
+    camera.params = {150.0, 150.0, kBoxPhotoW / 2.0, kBoxPhotoH / 2.0};
+    k = IdealPinholeOf(camera);
+    for (const Rigid3d& pose : poses) photos.push_back(RenderPhoto(mesh, k, pose, kBoxTextureScale));
+  }
+  Renderer MakeRenderer(RenderOptions options = {}) const {
+    Renderer renderer(mesh, options);
+    std::vector<Renderer::SourceInput> inputs;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      inputs.push_back({"photo" + std::to_string(i), &camera, poses[i], &photos[i], nullptr});
+    }
+    renderer.AddSources(inputs);
+    return renderer;
+  }
+  // PSNR (render_test_util.h's PsnrSrgb) of `r` against `truth` over the pixels it covers.
+  static double CoveredPsnr(const RenderResult& r, const FloatImage& truth) {
+    return PsnrSrgb(r.color, truth, [&](int x, int y) { return r.gbuffer.Covered(r.gbuffer.Index(x, y)); });
+  }
+};
 
 }  // namespace vdtm::testing

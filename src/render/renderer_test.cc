@@ -19,41 +19,10 @@ using testing::PsnrSrgb;
 using testing::RenderPhoto;
 using testing::RingOfCameras;
 
-constexpr int kW = 160, kH = 120;
-constexpr double kTextureScale = 0.35;
+using testing::BoxScene;
 
-Camera MakePinholeCamera(uint32_t id = 1) {
-  Camera camera;
-  camera.camera_id = id;
-  camera.model = CameraModelId::kPinhole;
-  camera.width = kW;
-  camera.height = kH;
-  camera.params = {150.0, 150.0, kW / 2.0, kH / 2.0};
-  return camera;
-}
-
-// A box proxy photographed from a ring of cameras: the textures are exactly on the proxy, so
-// every deviation from the truth is the renderer's.
-struct BoxScene {
-  TriangleMesh mesh = MakeBox({-1, -0.7, -0.8}, {1, 0.7, 0.8});
-  Camera camera = MakePinholeCamera();
-  PinholeIntrinsics k = IdealPinholeOf(camera);
-  std::vector<Rigid3d> poses = RingOfCameras(12, 5.0, -1.5);
-  std::vector<FloatImage> photos;
-
-  BoxScene() {
-    for (const Rigid3d& pose : poses) photos.push_back(RenderPhoto(mesh, k, pose, kTextureScale));
-  }
-  Renderer MakeRenderer(RenderOptions options = {}) const {
-    Renderer renderer(mesh, options);
-    std::vector<Renderer::SourceInput> inputs;
-    for (size_t i = 0; i < poses.size(); ++i) {
-      inputs.push_back({"photo" + std::to_string(i), &camera, poses[i], &photos[i], nullptr});
-    }
-    renderer.AddSources(inputs);
-    return renderer;
-  }
-};
+constexpr int kW = testing::kBoxPhotoW, kH = testing::kBoxPhotoH;
+constexpr double kTextureScale = testing::kBoxTextureScale;
 
 TEST(Fitness, ThesisPenaltyMatchesSinOverCos) {
   const glm::vec3 normal(0, 0, -1);

@@ -22,10 +22,13 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // (1 - (a + b)/n, a/n, b/n). Rows of constant b, each one shorter than the last.
 int LatticeIndex(int a, int b, int n) { return b * (n + 1) - b * (b - 1) / 2 + a; }
 
-// VisibleIn, or the face's id in one of the 3 x 3 depth texels around (u, v): an evaluation
-// point may be a corner, which lies on the face's silhouette in the photo.
-bool VisibleNear(const Candidate& c, float u, float v, float z, int32_t face,
-                 float tan_incidence) {
+// Does the photo see the face near evaluation point p (pixel (u, v), depth z)? VisibleIn at p,
+// or the face's id in one of the 3 x 3 depth texels around it, or VisibleIn at a point moved
+// from p towards `inside` (the face's centroid) by about 2 depth texels, a quarter, half or all
+// of the way: an evaluation point may be a corner, which lies on the face's silhouette in the
+// photo, and a face seen at a grazing angle may cover no texel centre near it.
+bool VisibleNear(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
+                 float tan_incidence, const glm::vec3& inside) {
   if (VisibleIn(c, u, v, z, face, tan_incidence)) return true;
   const int x = std::min(c.depth_w - 1, std::max(0, static_cast<int>(u * c.depth_sx)));
   const int y = std::min(c.depth_h - 1, std::max(0, static_cast<int>(v * c.depth_sy)));
@@ -34,6 +37,21 @@ bool VisibleNear(const Candidate& c, float u, float v, float z, int32_t face,
       if (c.view->depth_face[static_cast<size_t>(yy) * c.depth_w + xx] == face) return true;
     }
   }
+  const float hz = glm::dot(glm::vec3(c.rows[2]), inside) + c.rows[2].w;
+  if (!(hz > 0.0f)) return false;
+  const float du = ((glm::dot(glm::vec3(c.rows[0]), inside) + c.rows[0].w) / hz - u) * c.depth_sx;
+  const float dv = ((glm::dot(glm::vec3(c.rows[1]), inside) + c.rows[1].w) / hz - v) * c.depth_sy;
+  const float texels = std::sqrt(du * du + dv * dv);
+  if (!(texels > 0.0f)) return false;
+  for (const float t : {std::min(0.25f, 2.0f / texels), 0.25f, 0.5f, 1.0f}) {
+    const glm::vec3 q = p + t * (inside - p);
+    const float qz = glm::dot(glm::vec3(c.rows[2]), q) + c.rows[2].w;
+    if (!(qz > 0.0f)) continue;
+    const float qu = (glm::dot(glm::vec3(c.rows[0]), q) + c.rows[0].w) / qz;
+    const float qv = (glm::dot(glm::vec3(c.rows[1]), q) + c.rows[1].w) / qz;
+    if (!(qu >= 0.0f && qv >= 0.0f && qu <= c.width && qv <= c.height)) continue;
+    if (VisibleIn(c, qu, qv, qz, face, tan_incidence)) return true;
+  }
   return false;
 }
 
@@ -41,7 +59,7 @@ bool VisibleNear(const Candidate& c, float u, float v, float z, int32_t face,
 
 void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3& p,
                        const glm::vec3& normal, int32_t face, const glm::vec3& virtual_center,
-                       const RenderOptions& options, bool at_pixel,
+                       const RenderOptions& options, bool at_pixel, const glm::vec3& inside,
                        std::vector<std::pair<float, int32_t>>* scratch, WeightEntry* out) {
   const int k = options.k;
   for (int e = 0; e <= k; ++e) out[e] = {-1, 0.0f};
@@ -63,7 +81,7 @@ void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3
       const float tan_incidence =
           std::sqrt(std::max(0.0f, glm::dot(d, d) - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
       if (!(at_pixel ? VisibleIn(c, u, v, hz, face, tan_incidence)
-                     : VisibleNear(c, u, v, hz, face, tan_incidence))) {
+                     : VisibleNear(c, p, u, v, hz, face, tan_incidence, inside))) {
         continue;
       }
     }
@@ -129,10 +147,11 @@ InterpolatedWeights InterpolatedWeights::Build(const std::vector<Candidate>& can
     const auto& face = mesh.faces[f];
     const glm::vec3 v0 = mesh.vertices[face[0]], v1 = mesh.vertices[face[1]],
                     v2 = mesh.vertices[face[2]];
+    const glm::vec3 centroid = (v0 + v1 + v2) / 3.0f;
     WeightEntry* row = &table.entries_[s * points * stride];
     if (table.mode_ == WeightMode::kFace) {
-      EvaluateSelection(candidates, (v0 + v1 + v2) / 3.0f, mesh.face_normals[f], f,
-                        virtual_center, options, false, &scratch, row);
+      EvaluateSelection(candidates, centroid, mesh.face_normals[f], f, virtual_center, options,
+                        false, centroid, &scratch, row);
       return;
     }
     for (int b = 0; b <= n; ++b) {
@@ -140,7 +159,7 @@ InterpolatedWeights InterpolatedWeights::Build(const std::vector<Candidate>& can
         const float fa = static_cast<float>(a) / n, fb = static_cast<float>(b) / n;
         const glm::vec3 p = v0 + fa * (v1 - v0) + fb * (v2 - v0);
         EvaluateSelection(candidates, p, mesh.face_normals[f], f, virtual_center, options, false,
-                          &scratch, &row[LatticeIndex(a, b, n) * stride]);
+                          centroid, &scratch, &row[LatticeIndex(a, b, n) * stride]);
       }
     }
   });

@@ -14,7 +14,8 @@
 // and, where the point projects inside the photo's frame, by its depth map; a point outside the
 // frame (a corner off the virtual view, or one a photo crops) keeps the photo, since the
 // pixels that sample it lie inside. The depth test there also accepts the face's id in any of
-// the 3 x 3 depth texels around the point: corners lie on silhouettes in the photo. So the photo
+// the 3 x 3 depth texels around the point, or a pass ~2 depth texels towards the face's centroid:
+// corners lie on silhouettes in the photo. So the photo
 // a virtual camera coincides with has penalty ~0 at every point of every face it sees and takes
 // weight -> 1 everywhere: rendering at a source camera reproduces that photo.
 #pragma once
@@ -41,11 +42,11 @@ struct WeightEntry {
 // `virtual_center`: the k+1 best candidates by penalty that pass the side test and the depth
 // test, the k best weighted by ULR's falloff and normalised to sum 1. `at_pixel`: a photo must
 // also see p inside its frame (Composite's per-pixel selection); otherwise the evaluation-point
-// tests above. Writes k + 1 entries to `out`: the k weighted (candidate -1 where fewer qualify)
+// tests above, with `inside` the face's centroid. Writes k + 1 entries to `out`: the k weighted (candidate -1 where fewer qualify)
 // and the (k+1)-th, the threshold, with weight 0. `scratch` is reused between calls.
 void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3& p,
                        const glm::vec3& normal, int32_t face, const glm::vec3& virtual_center,
-                       const RenderOptions& options, bool at_pixel,
+                       const RenderOptions& options, bool at_pixel, const glm::vec3& inside,
                        std::vector<std::pair<float, int32_t>>* scratch, WeightEntry* out);
 
 // The per-frame table: for every face the G-buffer sees, the weights at its evaluation points.
