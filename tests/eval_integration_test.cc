@@ -110,7 +110,9 @@ TEST(EvalCommand, HeldOutViewsWriteAgreeingReports) {
       EXPECT_TRUE(std::isfinite(value)) << rows[i].at("view") << " " << column;
       EXPECT_NEAR(value, j.at(column).get<double>(), 1e-3) << rows[i].at("view") << " " << column;
     }
-    EXPECT_GT(Number(rows[i], "psnr"), 15.0) << rows[i].at("view");
+    // All pixels: the sky, which the proxy does not cover, counts as black.
+    EXPECT_GT(Number(rows[i], "psnr"), 3.0) << rows[i].at("view");
+    EXPECT_GT(Number(rows[i], "psnr_covered"), 15.0) << rows[i].at("view");
     EXPECT_GT(Number(rows[i], "ssim"), 0.0);
     EXPECT_LE(Number(rows[i], "ssim"), 1.0);
     EXPECT_GT(Number(rows[i], "coverage"), 0.3);
@@ -142,7 +144,7 @@ TEST(EvalCommand, LeaveOneOutScoresEveryPhoto) {
   ASSERT_EQ(rows.size(), 12u + 1u);
   for (const CsvRow& row : rows) {
     EXPECT_TRUE(std::isfinite(Number(row, "psnr"))) << row.at("view");
-    EXPECT_GT(Number(row, "psnr"), 10.0) << row.at("view");
+    EXPECT_GT(Number(row, "psnr_covered"), 12.0) << row.at("view");
   }
   const nlohmann::json json = nlohmann::json::parse(test_util::ReadText(out.path() / "eval.json"));
   EXPECT_EQ(json.at("kind"), "leave-one-out");
@@ -213,7 +215,7 @@ TEST(BenchCommand, WritesTheTradeoffTableAndPlot) {
                                "coverage", "prepare_ms"}) {
       EXPECT_TRUE(std::isfinite(Number(row, column))) << row.at("mode") << " " << column;
     }
-    EXPECT_GT(Number(row, "psnr"), 15.0);
+    EXPECT_GT(Number(row, "psnr_covered"), 15.0);
     const std::string pareto = row.at("pareto");
     EXPECT_TRUE(pareto == "0" || pareto == "1") << pareto;
     on_frontier += pareto == "1";

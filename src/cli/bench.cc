@@ -50,7 +50,7 @@ bool ParseModeFlags(const std::string& flags, RenderOptions* options, std::strin
     app.parse(flags, false);
     *options = parsed.Resolve();
   } catch (const CLI::ParseError& e) {
-    *why = e.what();
+    *why = std::string("not a render flag of this build (") + e.what() + ")";
     return false;
   } catch (const InputError& e) {
     *why = e.what();
@@ -266,10 +266,10 @@ int RunBench(const BenchCommandOptions& options) {
     row.mean = MeanScore(scores);
     row.ms_per_frame = MeanMs(scores);
     row.prepare_ms = prepared.prepare_ms;
-    std::printf("mode      %-18s %9.1f ms/frame  PSNR %6.2f dB  SSIM %.4f  covered %6.2f dB  "
-                "coverage %5.1f%%  prepare %.0f ms\n",
-                row.mode.c_str(), row.ms_per_frame, row.mean.all.psnr, row.mean.all.ssim,
-                row.mean.covered.psnr, 100.0 * row.mean.coverage, row.prepare_ms);
+    std::printf("mode      %-18s %9.1f ms/frame  covered: PSNR %6.2f dB SSIM %.4f, coverage "
+                "%5.1f%%; all pixels: PSNR %6.2f dB; prepare %.0f ms\n",
+                row.mode.c_str(), row.ms_per_frame, row.mean.covered.psnr, row.mean.covered.ssim,
+                100.0 * row.mean.coverage, row.mean.all.psnr, row.prepare_ms);
     std::fflush(stdout);
     rows.push_back(std::move(row));
   }

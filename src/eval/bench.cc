@@ -41,6 +41,7 @@ std::string ScriptHeader(const std::string& png_name, const char* size) {
      << "if (!exists(\"outfile\")) outfile = " << GnuplotString(png_name) << "\n"
      << "set terminal pngcairo size " << size << " font ',11'\n"
      << "set output outfile\n"
+     << "set termoption noenhanced\n"
      << "set grid\n";
   return gp.str();
 }
@@ -78,8 +79,13 @@ void MarkParetoFrontier(std::vector<BenchRow>* rows) {
     a.pareto = true;
     for (const BenchRow& b : *rows) {
       if (&a == &b) continue;
-      const bool no_worse = b.ms_per_frame <= a.ms_per_frame && b.mean.all.psnr >= a.mean.all.psnr;
-      const bool better = b.ms_per_frame < a.ms_per_frame || b.mean.all.psnr > a.mean.all.psnr;
+      // Coverage within 0.01% counts as equal (resampling noise), not as an advantage.
+      const bool no_worse = b.ms_per_frame <= a.ms_per_frame &&
+                            b.mean.covered.psnr >= a.mean.covered.psnr &&
+                            b.mean.coverage >= a.mean.coverage - 1e-4;
+      const bool better = b.ms_per_frame < a.ms_per_frame ||
+                          b.mean.covered.psnr > a.mean.covered.psnr ||
+                          b.mean.coverage > a.mean.coverage + 1e-4;
       if (no_worse && better) {
         a.pareto = false;
         break;
@@ -106,19 +112,18 @@ void WriteTradeoffMarkdown(std::ostream& out, const std::vector<BenchRow>& rows,
   for (const BenchRow& r : rows) {
     if (r.mode == reference) ref = &r;
   }
-  out << "| mode | flags | ms/frame | speed-up | PSNR dB | ΔPSNR | SSIM | PSNR covered | "
-         "SSIM covered | coverage % | prepare ms | Pareto |\n"
+  out << "| mode | flags | ms/frame | speed-up | PSNR covered dB | ΔPSNR | SSIM covered | "
+         "coverage % | PSNR all dB | SSIM all | prepare ms | Pareto |\n"
       << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n";
   for (const BenchRow& r : rows) {
     out << "| " << r.mode << " | " << (r.flags.empty() ? "(defaults)" : "`" + r.flags + "`")
         << " | " << Format("%.1f", r.ms_per_frame) << " | "
         << (ref ? Format("%.2f×", ref->ms_per_frame / r.ms_per_frame) : "") << " | "
-        << Format("%.2f", r.mean.all.psnr) << " | "
-        << (ref ? Format("%+.2f", r.mean.all.psnr - ref->mean.all.psnr) : "") << " | "
-        << Format("%.4f", r.mean.all.ssim) << " | " << Format("%.2f", r.mean.covered.psnr)
-        << " | " << Format("%.4f", r.mean.covered.ssim) << " | "
-        << Format("%.1f", 100.0 * r.mean.coverage) << " | " << Format("%.0f", r.prepare_ms)
-        << " | " << (r.pareto ? "●" : "") << " |\n";
+        << Format("%.2f", r.mean.covered.psnr) << " | "
+        << (ref ? Format("%+.2f", r.mean.covered.psnr - ref->mean.covered.psnr) : "") << " | "
+        << Format("%.4f", r.mean.covered.ssim) << " | " << Format("%.1f", 100.0 * r.mean.coverage)
+        << " | " << Format("%.2f", r.mean.all.psnr) << " | " << Format("%.4f", r.mean.all.ssim)
+        << " | " << Format("%.0f", r.prepare_ms) << " | " << (r.pareto ? "●" : "") << " |\n";
   }
 }
 
@@ -126,16 +131,24 @@ std::string TradeoffGnuplotScript(const std::vector<BenchRow>& rows, const std::
                                   const std::string& png_name) {
   std::ostringstream gp;
   gp << ScriptHeader(png_name, "1200,800")
-     << "set title " << GnuplotString(title) << " noenhanced\n"
+     << "set title " << GnuplotString(title) << "\n"
      << "set xlabel 'ms per frame (median of repeats, log scale)'\n"
-     << "set ylabel 'PSNR dB (mean over the views, all pixels)'\n"
+     << "set ylabel 'PSNR dB over covered pixels (mean over the views)'\n"
      << "set logscale x\n"
-     << "set offsets graph 0.05, graph 0.15, graph 0.05, graph 0.05\n"
+     << "set offsets 0, 0, graph 0.08, graph 0.08\n"
      << "set key bottom right\n";
+  double lo = 1e300, hi = 0.0;
+  for (const BenchRow& r : rows) {
+    lo = std::min(lo, r.ms_per_frame);
+    hi = std::max(hi, r.ms_per_frame);
+  }
+  if (!rows.empty()) {
+    gp << "set xrange [" << Format("%.4g", lo / 1.3) << ":" << Format("%.4g", hi * 1.6) << "]\n";
+  }
   gp << "$modes << EOD\n";
   for (const BenchRow& r : rows) {
     gp << Token(r.mode) << ' ' << Format("%.4f", r.ms_per_frame) << ' '
-       << Format("%.4f", r.mean.all.psnr) << ' ' << (r.pareto ? 1 : 0) << '\n';
+       << Format("%.4f", r.mean.covered.psnr) << ' ' << (r.pareto ? 1 : 0) << '\n';
   }
   gp << "EOD\n";
   std::vector<const BenchRow*> frontier;
@@ -146,13 +159,13 @@ std::string TradeoffGnuplotScript(const std::vector<BenchRow>& rows, const std::
             [](const BenchRow* a, const BenchRow* b) { return a->ms_per_frame < b->ms_per_frame; });
   gp << "$frontier << EOD\n";
   for (const BenchRow* r : frontier) {
-    gp << Format("%.4f", r->ms_per_frame) << ' ' << Format("%.4f", r->mean.all.psnr) << '\n';
+    gp << Format("%.4f", r->ms_per_frame) << ' ' << Format("%.4f", r->mean.covered.psnr) << '\n';
   }
   gp << "EOD\n"
      << "plot $frontier using 1:2 with linespoints lw 2 lc rgb '#d62728' pt 6 ps 2.2 "
         "title 'Pareto frontier', \\\n"
      << "     $modes using 2:3 with points pt 7 ps 1.2 lc rgb '#1f77b4' title 'mode', \\\n"
-     << "     $modes using 2:3:1 with labels noenhanced left offset 0.9,0.6 font ',10' notitle\n";
+     << "     $modes using 2:3:1 with labels left offset 0.9,0.6 font ',10' notitle\n";
   return gp.str();
 }
 
@@ -209,7 +222,7 @@ std::string ScalingGnuplotScript(const std::vector<ScalingRow>& rows, const std:
   }
   const int panels = static_cast<int>(modes_of.size());
   gp << "set multiplot layout 1," << std::max(1, panels) << " title " << GnuplotString(title)
-     << " noenhanced\n"
+     << "\n"
      << "set key top left\n"
      << "set ylabel 'ms per frame (median)'\n";
   for (const auto& [sweep, modes] : modes_of) {
@@ -219,7 +232,7 @@ std::string ScalingGnuplotScript(const std::vector<ScalingRow>& rows, const std:
     for (size_t i = 0; i < modes.size(); ++i) {
       gp << (i ? ", \\\n     " : "") << "$" << sweep << "_" << Token(modes[i])
          << (pixels ? " using 1:3" : " using 2:3") << " with linespoints lw 2 pt 7 title "
-         << GnuplotString(modes[i]) << " noenhanced";
+         << GnuplotString(modes[i]);
     }
     gp << "\n";
   }

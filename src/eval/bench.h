@@ -5,8 +5,8 @@
 //
 //   tradeoff.csv  mode,flags,ms_per_frame,psnr,ssim,psnr_covered,ssim_covered,coverage,
 //                 prepare_ms,pareto   (ms: median render time per view, mean over the views;
-//                 accuracy: means over the views; pareto 1 = no other mode is both at least as
-//                 fast and at least as accurate by PSNR, one of them strictly)
+//                 accuracy: means over the views; pareto 1 = on the Pareto frontier, see
+//                 MarkParetoFrontier)
 //   scaling.csv   sweep,mode,photos,width,height,megapixels,ms_per_frame,prepare_ms
 //                 (sweep "pixels": output size varies; sweep "photos": the capture size varies)
 #pragma once
@@ -39,15 +39,18 @@ struct BenchRow {
   bool pareto = false;
 };
 
-// Sets `pareto` on the rows no other row dominates (faster or as fast, and more or as accurate
-// by PSNR over all pixels, one of them strictly).
+// Sets `pareto` on the rows no other row dominates. Accuracy is PSNR over the covered pixels
+// (PSNR over all pixels is dominated by what no proxy covers, e.g. the sky, the same for every
+// mode), so coverage is a third objective: b dominates a when it is at least as fast, as
+// accurate and as covering, and strictly better in one; a mode cannot join the frontier by
+// leaving pixels empty.
 void MarkParetoFrontier(std::vector<BenchRow>* rows);
 
 void WriteTradeoffCsv(std::ostream& out, const std::vector<BenchRow>& rows);
 // Speed-up and PSNR difference are relative to the row named `reference` (when present).
 void WriteTradeoffMarkdown(std::ostream& out, const std::vector<BenchRow>& rows,
                            const std::string& reference = "exact");
-// A self-contained gnuplot script (data inline) drawing PSNR against ms per frame, the Pareto
+// A self-contained gnuplot script (data inline) drawing covered PSNR against ms per frame, the Pareto
 // frontier as a line, each point labelled; it writes the PNG named by the gnuplot variable
 // `outfile` (default `png_name`, relative to where gnuplot runs).
 std::string TradeoffGnuplotScript(const std::vector<BenchRow>& rows, const std::string& title,

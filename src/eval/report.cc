@@ -94,8 +94,8 @@ std::pair<size_t, size_t> BestAndWorstViews(const EvalReport& report) {
   VDTM_CHECK(!report.views.empty());
   size_t best = 0, worst = 0;
   for (size_t i = 1; i < report.views.size(); ++i) {
-    if (report.views[i].all.psnr > report.views[best].all.psnr) best = i;
-    if (report.views[i].all.psnr < report.views[worst].all.psnr) worst = i;
+    if (report.views[i].covered.psnr > report.views[best].covered.psnr) best = i;
+    if (report.views[i].covered.psnr < report.views[worst].covered.psnr) worst = i;
   }
   return {best, worst};
 }

@@ -24,7 +24,8 @@ void WriteEvalCsv(std::ostream& out, const EvalReport& report);
 void WriteEvalJson(std::ostream& out, const EvalReport& report);
 void WriteEvalMarkdown(std::ostream& out, const EvalReport& report);
 
-// The indices of the best and the worst view by PSNR over all pixels (ties: the first).
+// The indices of the best and the worst view by PSNR over covered pixels (over all pixels it
+// mostly measures how much of the frame the proxy misses; ties: the first).
 // VDTM_CHECKs that the report has views.
 std::pair<size_t, size_t> BestAndWorstViews(const EvalReport& report);
 
