@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
+#include "eval/metrics.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "importers/project.h"
@@ -56,53 +57,14 @@ const fs::path& CaptureDir() {
   return dir;
 }
 
-// PSNR and SSIM (Wang et al. 2004: 11x11 Gaussian window, sigma 1.5) of the sRGB encodings,
-// over pixels where `use` is non-zero.
-struct Score {
-  double psnr = 0.0;
-  double ssim = 0.0;
-};
-
-Score Compare(const FloatImage& a, const FloatImage& b, const cv::Mat& use) {
-  const int w = a.width, h = a.height;
-  double sq = 0.0;
-  size_t n = 0;
-  double ssim_sum = 0.0;
-  for (int c = 0; c < 3; ++c) {
-    cv::Mat x(h, w, CV_64F), y(h, w, CV_64F);
-    for (int j = 0; j < h; ++j) {
-      for (int i = 0; i < w; ++i) {
-        x.at<double>(j, i) = LinearToSrgb(std::clamp(a.at(i, j, c), 0.0f, 1.0f));
-        y.at<double>(j, i) = LinearToSrgb(std::clamp(b.at(i, j, c), 0.0f, 1.0f));
-      }
-    }
-    cv::Mat mx, my, sxx, syy, sxy;
-    const cv::Size window(11, 11);
-    cv::GaussianBlur(x, mx, window, 1.5);
-    cv::GaussianBlur(y, my, window, 1.5);
-    cv::GaussianBlur(x.mul(x), sxx, window, 1.5);
-    cv::GaussianBlur(y.mul(y), syy, window, 1.5);
-    cv::GaussianBlur(x.mul(y), sxy, window, 1.5);
-    const double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
-    for (int j = 0; j < h; ++j) {
-      for (int i = 0; i < w; ++i) {
-        if (!use.at<uint8_t>(j, i)) continue;
-        const double d = x.at<double>(j, i) - y.at<double>(j, i);
-        sq += d * d;
-        ++n;
-        const double ux = mx.at<double>(j, i), uy = my.at<double>(j, i);
-        const double vx = sxx.at<double>(j, i) - ux * ux, vy = syy.at<double>(j, i) - uy * uy;
-        const double cxy = sxy.at<double>(j, i) - ux * uy;
-        ssim_sum += ((2 * ux * uy + c1) * (2 * cxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
-      }
-    }
+// 1 where `use(x, y)`: the pixels CompareImages (eval/metrics.h) scores.
+template <typename Use>
+FloatImage UseMask(int width, int height, Use use) {
+  FloatImage mask(width, height, 1);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) mask.at(x, y) = use(x, y) ? 1.0f : 0.0f;
   }
-  Score s;
-  if (n == 0) return s;
-  const double mse = sq / n;
-  s.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : 200.0;
-  s.ssim = ssim_sum / n;
-  return s;
+  return mask;
 }
 
 ProjectOptions CaptureProject() {
@@ -123,13 +85,10 @@ TEST(RenderIntegration, EpipoleConsistencyOnTheSyntheticCapture) {
     const FloatImage validity = LoadValidity(project, image, photo);
     const ViewRender view = RenderCameraView(renderer, project.model.CameraOf(image),
                                              image.cam_from_world, 0, 0);
-    cv::Mat use(photo.height, photo.width, CV_8U, cv::Scalar(0));
-    for (int y = 0; y < photo.height; ++y) {
-      for (int x = 0; x < photo.width; ++x) {
-        use.at<uint8_t>(y, x) = view.rgba.at(x, y, 3) > 0.0f && validity.at(x, y) > 0.0f;
-      }
-    }
-    const Score s = Compare(view.rgba, photo, use);
+    const FloatImage use = UseMask(photo.width, photo.height, [&](int x, int y) {
+      return view.rgba.at(x, y, 3) > 0.0f && validity.at(x, y) > 0.0f;
+    });
+    const ImageScore s = CompareImages(view.rgba, photo, &use);
     worst = std::min(worst, s.psnr);
     EXPECT_GE(s.psnr, 45.0) << image.name;
   }
@@ -144,10 +103,11 @@ TEST(RenderIntegration, HeldOutViewsBeatTheBaselines) {
   const BlendMode modes[4] = {BlendMode::kViewDependent, BlendMode::kNearestPhoto,
                               BlendMode::kBestPerFace, BlendMode::kAverage};
   const char* labels[4] = {"vdtm", "nearest photo", "best photo per face", "unweighted average"};
-  Score mean[4];
+  ImageScore mean[4];
   std::printf("%-26s %-20s %-20s %-20s %-20s\n", "held-out view (PSNR/SSIM)", labels[0], labels[1],
               labels[2], labels[3]);
-  std::vector<std::vector<Score>> table(heldout.images.size(), std::vector<Score>(4));
+  std::vector<std::vector<ImageScore>> table(heldout.images.size(),
+                                              std::vector<ImageScore>(4));
   for (int m = 0; m < 4; ++m) {
     RenderOptions options;
     options.blend = modes[m];
@@ -159,11 +119,9 @@ TEST(RenderIntegration, HeldOutViewsBeatTheBaselines) {
           ReadImageLinear(CaptureDir() / "truth/heldout/images" / image.name);
       const ViewRender view =
           RenderCameraView(renderer, heldout.CameraOf(image), image.cam_from_world, 0, 0);
-      cv::Mat use(truth.height, truth.width, CV_8U, cv::Scalar(0));
-      for (int y = 0; y < truth.height; ++y) {
-        for (int x = 0; x < truth.width; ++x) use.at<uint8_t>(y, x) = view.rgba.at(x, y, 3) > 0.0f;
-      }
-      table[v][m] = Compare(view.rgba, truth, use);
+      const FloatImage use = UseMask(truth.width, truth.height,
+                                     [&](int x, int y) { return view.rgba.at(x, y, 3) > 0.0f; });
+      table[v][m] = CompareImages(view.rgba, truth, &use);
       mean[m].psnr += table[v][m].psnr / heldout.images.size();
       mean[m].ssim += table[v][m].ssim / heldout.images.size();
     }
@@ -260,16 +218,11 @@ TEST(RenderIntegration, LundDoorLeaveOneOutOnAFittedPlane) {
     const int w = static_cast<int>(camera.width) / 4, h = static_cast<int>(camera.height) / 4;
     const ViewRender view = RenderCameraView(renderer, camera, image.cam_from_world, w, h, enabled);
     const FloatImage photo = ResizeLinear(ReadImageLinear(project.ImagePath(image)), w, h);
-    cv::Mat use(h, w, CV_8U, cv::Scalar(0));
-    size_t covered = 0;
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const bool c = view.rgba.at(x, y, 3) > 0.999f;  // fully covered (not the resampled rim)
-        use.at<uint8_t>(y, x) = c;
-        covered += c;
-      }
-    }
-    const Score s = Compare(view.rgba, photo, use);
+    // Fully covered pixels (not the resampled rim).
+    const FloatImage use =
+        UseMask(w, h, [&](int x, int y) { return view.rgba.at(x, y, 3) > 0.999f; });
+    const ImageScore s = CompareImages(view.rgba, photo, &use);
+    const size_t covered = s.pixels;
     std::printf("lund_door leave-one-out %s: PSNR %.2f dB, SSIM %.4f over %.1f%% of the frame\n",
                 image.name.c_str(), s.psnr, s.ssim, 100.0 * covered / (w * h));
     if (covered > static_cast<size_t>(w * h) / 10) {
