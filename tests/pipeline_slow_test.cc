@@ -17,16 +17,17 @@ using test_util::Quote;
 using test_util::RunCommand;
 using test_util::Vdtm;
 
-// These run COLMAP for many minutes on two cores (the real capture's 12 photos of 2.5 MP with
-// wide-baseline SIFT take over 12 minutes to match), so they run when asked:
-// VDTM_PIPELINE_TESTS=1 ctest -R PhotosToFlyaround.
+// COLMAP end to end takes minutes on two cores (measured under load 3.7: the synthetic capture's
+// 24 photos 2.6 min, lund_door's 12 photos of 2.5 MP with plain SIFT and sequential matching
+// 5.7 min), so these are `slow` (Release run only). VDTM_SKIP_PIPELINE_TESTS=1 skips them for a
+// quick local loop.
 bool PipelineTestsWanted() {
-  const char* wanted = std::getenv("VDTM_PIPELINE_TESTS");
-  return wanted != nullptr && std::string(wanted) == "1";
+  const char* skip = std::getenv("VDTM_SKIP_PIPELINE_TESTS");
+  return skip == nullptr || std::string(skip) != "1";
 }
 
 #define SKIP_UNLESS_WANTED()                                                                  \
-  if (!PipelineTestsWanted()) GTEST_SKIP() << "set VDTM_PIPELINE_TESTS=1 to run COLMAP end to end"
+  if (!PipelineTestsWanted()) GTEST_SKIP() << "VDTM_SKIP_PIPELINE_TESTS=1: COLMAP end to end skipped"
 
 std::string Pipeline() {
   return "VDTM=" + Vdtm() + " bash " +
