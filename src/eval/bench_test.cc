@@ -1,0 +1,87 @@
+#include "eval/bench.h"
+
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "eval/report.h"
+
+namespace vdtm {
+namespace {
+
+BenchRow Row(const std::string& mode, double ms, double psnr_covered, double coverage) {
+  BenchRow row;
+  row.mode = mode;
+  row.ms_per_frame = ms;
+  row.mean.covered.psnr = psnr_covered;
+  row.mean.coverage = coverage;
+  return row;
+}
+
+TEST(BenchPareto, KeepsTheRowsNoOtherDominates) {
+  std::vector<BenchRow> rows = {Row("exact", 100, 30.0, 0.8), Row("fast", 20, 29.5, 0.8),
+                                Row("slow_worse", 120, 29.0, 0.8), Row("fastest", 5, 25.0, 0.8),
+                                Row("same_as_fast_but_slower", 25, 29.5, 0.8)};
+  MarkParetoFrontier(&rows);
+  EXPECT_TRUE(rows[0].pareto);
+  EXPECT_TRUE(rows[1].pareto);
+  EXPECT_FALSE(rows[2].pareto);
+  EXPECT_TRUE(rows[3].pareto);
+  EXPECT_FALSE(rows[4].pareto);
+}
+
+TEST(BenchPareto, LeavingPixelsEmptyDoesNotWin) {
+  // "holes" is faster and scores better over the pixels it covers, but covers less: it cannot
+  // push the exact mode off the frontier (and joins it only as a less-covering trade).
+  std::vector<BenchRow> rows = {Row("exact", 100, 30.0, 0.8), Row("holes", 50, 35.0, 0.6)};
+  MarkParetoFrontier(&rows);
+  EXPECT_TRUE(rows[0].pareto);
+  EXPECT_TRUE(rows[1].pareto);
+  rows.push_back(Row("better", 40, 36.0, 0.8));
+  MarkParetoFrontier(&rows);
+  EXPECT_FALSE(rows[0].pareto);
+  EXPECT_FALSE(rows[1].pareto);
+  EXPECT_TRUE(rows[2].pareto);
+}
+
+TEST(BenchTables, CsvHasTheColumnsAndQuotesFields) {
+  std::vector<BenchRow> rows = {Row("exact", 100, 30.0, 0.8), Row("k1", 50, 29.0, 0.8)};
+  rows[1].flags = "-k 1";
+  MarkParetoFrontier(&rows);
+  std::ostringstream csv;
+  WriteTradeoffCsv(csv, rows);
+  EXPECT_EQ(csv.str().substr(0, csv.str().find('\n')),
+            "mode,flags,ms_per_frame,psnr,ssim,psnr_covered,ssim_covered,coverage,prepare_ms,"
+            "pareto");
+  EXPECT_NE(csv.str().find("\nk1,-k 1,50.000,"), std::string::npos) << csv.str();
+  EXPECT_EQ(CsvField("a,b"), "\"a,b\"");
+  EXPECT_EQ(CsvField("say \"x\""), "\"say \"\"x\"\"\"");
+  EXPECT_EQ(CsvField("plain"), "plain");
+}
+
+TEST(BenchTables, GnuplotScriptLabelsEveryModeAndDrawsTheFrontier) {
+  std::vector<BenchRow> rows = {Row("exact", 100, 30.0, 0.8), Row("k1", 50, 29.0, 0.8),
+                                Row("o'dd", 200, 20.0, 0.8)};
+  MarkParetoFrontier(&rows);
+  const std::string gp = TradeoffGnuplotScript(rows, "it's a title", "tradeoff.png");
+  EXPECT_NE(gp.find("set title 'it''s a title'"), std::string::npos);
+  EXPECT_NE(gp.find("\nexact 100.0000 30.0000 1\n"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("\no_dd 200.0000 20.0000 0\n"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("$frontier << EOD\n50.0000 29.0000\n100.0000 30.0000\nEOD"),
+            std::string::npos)
+      << gp;
+  EXPECT_NE(gp.find("outfile = 'tradeoff.png'"), std::string::npos);
+}
+
+TEST(BenchModes, NamesAreUniqueAndExactComesFirst) {
+  const std::vector<BenchMode>& modes = DefaultBenchModes();
+  ASSERT_FALSE(modes.empty());
+  EXPECT_EQ(modes[0].name, "exact");
+  EXPECT_EQ(modes[0].flags, "");
+  for (size_t i = 0; i < modes.size(); ++i) {
+    for (size_t j = i + 1; j < modes.size(); ++j) EXPECT_NE(modes[i].name, modes[j].name);
+  }
+}
+
+}  // namespace
+}  // namespace vdtm
