@@ -90,7 +90,11 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const std::string& path
           {"depth_scale", r.source.depth_map_scale},
           {"depth_bias", r.depth_bias_pixels},
           {"fill", !options.render.no_fill},
-          {"mipmaps", !options.render.no_mipmaps}};
+          {"mipmaps", !options.render.no_mipmaps},
+          {"weights", options.render.weights},
+          {"subdivide", r.subdivide},
+          {"preselect", options.render.Resolve().PreselectCap()},
+          {"supersample", r.supersample}};
 }
 
 void CheckOrWriteManifest(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {

@@ -19,17 +19,46 @@ struct RenderFlags {
   std::string blend = "vdtm";
   bool no_fill = false;
   bool no_mipmaps = false;
+  std::string weights = "pixel";
+  std::string preselect = "auto";
 
-  // The options these flags describe; throws InputError when they do not validate.
+  // The options these flags describe; throws InputError (naming the flag where one is at fault)
+  // when they do not validate.
   RenderOptions Resolve() const {
     static const std::map<std::string, BlendMode> kBlends = {
         {"vdtm", BlendMode::kViewDependent}, {"nearest", BlendMode::kNearestPhoto},
         {"face", BlendMode::kBestPerFace}, {"average", BlendMode::kAverage}};
+    static const std::map<std::string, WeightMode> kWeights = {
+        {"pixel", WeightMode::kPixel}, {"vertex", WeightMode::kVertex},
+        {"face", WeightMode::kFace}, {"subdivided", WeightMode::kSubdivided}};
     RenderOptions options = render;
     options.fitness = fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
     options.blend = kBlends.at(blend);
     options.fill_holes = !no_fill;
     options.source.mipmaps = !no_mipmaps;
+    const auto weight_mode = kWeights.find(weights);
+    if (weight_mode == kWeights.end()) {
+      throw InputError("--weights", "expected pixel, vertex, face or subdivided, got '" + weights + "'");
+    }
+    options.weights = weight_mode->second;
+    if (options.subdivide < 1 || options.subdivide > 32) {
+      throw InputError("--subdivide", "expected 1..32 subdivisions per face edge, got " +
+                                          std::to_string(options.subdivide));
+    }
+    if (preselect == "auto") {
+      options.preselect = kPreselectAuto;
+    } else {
+      int cap = -1;
+      char tail = 0;
+      if (std::sscanf(preselect.c_str(), "%d%c", &cap, &tail) != 1 || cap < 0) {
+        throw InputError("--preselect", "expected auto, 0 (off) or a cap >= 1, got '" + preselect + "'");
+      }
+      options.preselect = cap;
+    }
+    if (options.supersample < 1 || options.supersample > 4) {
+      throw InputError("--supersample", "expected 1..4 subsamples per pixel and axis, got " +
+                                            std::to_string(options.supersample));
+    }
     std::string why;
     if (!options.Validate(&why)) throw InputError("options", why);
     return options;
@@ -65,6 +94,23 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
   command->add_flag("--no-fill", flags->no_fill, "Leave holes transparent (no hole filling)");
   command->add_flag("--no-mipmaps", flags->no_mipmaps,
                     "Sample photos bilinearly at full resolution even where they are minified");
+  command->add_option("--weights", flags->weights,
+                      "Where the view-dependent weights are evaluated: pixel (exact), vertex (face "
+                      "corners, interpolated), face (one set per face), subdivided (an N x N "
+                      "subdivision of each face, interpolated); thesis §6.7")
+      ->capture_default_str();
+  command->add_option("--subdivide", flags->render.subdivide,
+                      "N for --weights subdivided: evaluation points per face edge, 1..32")
+      ->capture_default_str();
+  command->add_option("--preselect", flags->preselect,
+                      "Candidate photos kept per frame, chosen by frustum overlap and viewing "
+                      "direction on a sparse sample of the seen surface: a cap N, 0 = all, "
+                      "auto = max(2(k+1), 8)")
+      ->capture_default_str();
+  command->add_option("--supersample", flags->render.supersample,
+                      "Render s x s subsamples per output pixel and box-filter them (alpha-aware), "
+                      "1..4")
+      ->capture_default_str();
 }
 
 // "WxH" in pixels; throws InputError naming the flag.
