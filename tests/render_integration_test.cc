@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
+#include "eval/evaluation.h"
 #include "eval/metrics.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
@@ -189,15 +190,6 @@ TriangleMesh FitPlaneProxy(const Reconstruction& model) {
   return mesh;
 }
 
-FloatImage ResizeLinear(const FloatImage& image, int width, int height) {
-  FloatImage out(width, height, image.channels);
-  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
-                    const_cast<float*>(image.data.data()));
-  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
-  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-  return out;
-}
-
 TEST(RenderIntegration, LundDoorLeaveOneOutOnAFittedPlane) {
   const fs::path dataset = fs::path(VDTM_SOURCE_DIR) / "../shared/datasets/lund_door";
   if (!fs::exists(dataset)) GTEST_SKIP() << "dataset missing";
@@ -217,7 +209,7 @@ TEST(RenderIntegration, LundDoorLeaveOneOutOnAFittedPlane) {
     enabled[i] = false;  // leave this photo out
     const int w = static_cast<int>(camera.width) / 4, h = static_cast<int>(camera.height) / 4;
     const ViewRender view = RenderCameraView(renderer, camera, image.cam_from_world, w, h, enabled);
-    const FloatImage photo = ResizeLinear(ReadImageLinear(project.ImagePath(image)), w, h);
+    const FloatImage photo = ResizeArea(ReadImageLinear(project.ImagePath(image)), w, h);
     // Fully covered pixels (not the resampled rim).
     const FloatImage use =
         UseMask(w, h, [&](int x, int y) { return view.rgba.at(x, y, 3) > 0.999f; });

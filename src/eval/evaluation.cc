@@ -25,16 +25,6 @@ double MillisecondsSince(std::chrono::steady_clock::time_point start) {
       .count();
 }
 
-FloatImage Resized(const FloatImage& image, int width, int height) {
-  if (image.width == width && image.height == height) return image;
-  FloatImage out(width, height, image.channels);
-  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
-                    const_cast<float*>(image.data.data()));
-  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
-  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-  return out;
-}
-
 void SizeView(const EvalSize& size, EvalView* view) {
   if (size.width > 0 && size.height > 0) {
     view->width = size.width;
@@ -62,19 +52,29 @@ void LoadTruth(const Project& project, const Image& image, EvalView* view) {
                          std::to_string(view->camera.width) + "x" +
                          std::to_string(view->camera.height));
   }
-  FloatImage valid = Resized(LoadValidity(project, image, photo), view->width, view->height);
+  FloatImage valid = ResizeArea(LoadValidity(project, image, photo), view->width, view->height);
   for (float& v : valid.data) v = v > 0.999f ? 1.0f : 0.0f;  // a resized mask edge is invalid
-  view->truth = Resized(photo, view->width, view->height);
+  view->truth = ResizeArea(photo, view->width, view->height);
   view->valid = std::move(valid);
 }
 
-// Loads the truth of every view in parallel; the first error (in view order) is rethrown.
-void LoadTruths(const Project& project, const std::vector<const Image*>& images,
-                std::vector<EvalView>* views) {
+// The views of `images` with their truth, loaded in parallel; the first error (in view order)
+// is rethrown. `leave_out`: each view disables its own photo.
+std::vector<EvalView> LoadViews(const Project& project, const std::vector<const Image*>& images,
+                                const EvalSize& size, bool leave_out) {
+  std::vector<EvalView> views(images.size());
   std::vector<std::exception_ptr> errors(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    EvalView& view = views[i];
+    view.name = images[i]->name;
+    view.camera = project.model.CameraOf(*images[i]);
+    view.cam_from_world = images[i]->cam_from_world;
+    if (leave_out) view.leave_out = view.name;
+    SizeView(size, &view);
+  }
   tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
     try {
-      LoadTruth(project, *images[i], &(*views)[i]);
+      LoadTruth(project, *images[i], &views[i]);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -82,6 +82,7 @@ void LoadTruths(const Project& project, const std::vector<const Image*>& images,
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }
+  return views;
 }
 
 bool IsDir(const fs::path& path) {
@@ -108,6 +109,16 @@ void Ramp(double t, float rgb[3]) {
 }
 
 }  // namespace
+
+FloatImage ResizeArea(const FloatImage& image, int width, int height) {
+  if (image.width == width && image.height == height) return image;
+  FloatImage out(width, height, image.channels);
+  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
+                    const_cast<float*>(image.data.data()));
+  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
+  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+  return out;
+}
 
 EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_dir,
                              const EvalSize& size) {
@@ -139,16 +150,8 @@ EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_d
     throw InputError(model_dir.string(), "the views' model has no registered images");
   }
   std::vector<const Image*> images;
-  for (const Image& image : project.model.images) {
-    EvalView view;
-    view.name = image.name;
-    view.camera = project.model.CameraOf(image);
-    view.cam_from_world = image.cam_from_world;
-    SizeView(size, &view);
-    set.views.push_back(std::move(view));
-    images.push_back(&image);
-  }
-  LoadTruths(project, images, &set.views);
+  for (const Image& image : project.model.images) images.push_back(&image);
+  set.views = LoadViews(project, images, size, false);
   return set;
 }
 
@@ -163,18 +166,8 @@ EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size, s
   }
   const size_t n = max_views > 0 && max_views < count ? max_views : count;
   std::vector<const Image*> images;
-  for (size_t j = 0; j < n; ++j) {
-    const Image& image = project.model.images[j * count / n];
-    EvalView view;
-    view.name = image.name;
-    view.camera = project.model.CameraOf(image);
-    view.cam_from_world = image.cam_from_world;
-    view.leave_out = image.name;
-    SizeView(size, &view);
-    set.views.push_back(std::move(view));
-    images.push_back(&image);
-  }
-  LoadTruths(project, images, &set.views);
+  for (size_t j = 0; j < n; ++j) images.push_back(&project.model.images[j * count / n]);
+  set.views = LoadViews(project, images, size, true);
   return set;
 }
 
