@@ -208,7 +208,7 @@ TEST(BenchCommand, WritesTheTradeoffTableAndPlot) {
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0].at("mode"), "exact");
   EXPECT_EQ(rows[1].at("mode"), "k1");
-  EXPECT_EQ(rows[1].at("flags"), "-k 1");
+  EXPECT_EQ(rows[1].at("flags"), "--preselect 0 -k 1");
   int on_frontier = 0;
   for (const CsvRow& row : rows) {
     for (const char* column : {"ms_per_frame", "psnr", "ssim", "psnr_covered", "ssim_covered",
@@ -228,7 +228,7 @@ TEST(BenchCommand, WritesTheTradeoffTableAndPlot) {
   const auto bad = RunCommand(Vdtm() + " bench " + Quote(CaptureDir()) + " --modes exact,warp -o " +
                               Quote(out.path() / "bad"));
   EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("unknown mode 'warp'; known: exact, k1"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("unknown mode 'warp'; known: exact, defaults, k1"), std::string::npos) << bad.err;
 }
 
 }  // namespace

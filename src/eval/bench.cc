@@ -49,27 +49,34 @@ std::string ScriptHeader(const std::string& png_name, const char* size) {
 }  // namespace
 
 const std::vector<BenchMode>& DefaultBenchModes() {
+  // Every mode but the pre-selection ones keeps all photos as candidates (--preselect 0), so
+  // that each row differs from the exact method in one option only.
   static const std::vector<BenchMode> kModes = {
-      {"exact", "", "every photo at every pixel, k = 4, thesis fitness (the method)"},
-      {"k1", "-k 1", "one photo per pixel"},
-      {"k2", "-k 2", "two photos per pixel"},
-      {"k8", "-k 8", "eight photos per pixel"},
-      {"angle", "--fitness angle", "plain angle instead of the thesis penalty"},
-      {"depth_half", "--depth-scale 0.5", "depth maps at 1/2 resolution"},
-      {"depth_quarter", "--depth-scale 0.25", "depth maps at 1/4 resolution"},
-      {"no_mipmaps", "--no-mipmaps", "photos sampled at full resolution, no pyramid"},
-      {"supersample2", "--supersample 2", "2x2 supersampled output"},
-      {"weights_vertex", "--weights vertex", "weights per vertex, interpolated"},
-      {"weights_face", "--weights face", "weights per face centre"},
-      {"weights_subdivided", "--weights subdivided", "weights per vertex of subdivided faces"},
+      {"exact", "--preselect 0", "every photo at every pixel, k = 4, thesis fitness (the method)"},
+      {"defaults", "", "vdtm render's defaults (pre-selection auto: max(2(k+1), 8) photos)"},
+      {"k1", "--preselect 0 -k 1", "one photo per pixel"},
+      {"k2", "--preselect 0 -k 2", "two photos per pixel"},
+      {"k8", "--preselect 0 -k 8", "eight photos per pixel"},
+      {"angle", "--preselect 0 --fitness angle", "plain angle instead of the thesis penalty"},
+      {"depth_half", "--preselect 0 --depth-scale 0.5", "depth maps at 1/2 resolution"},
+      {"depth_quarter", "--preselect 0 --depth-scale 0.25", "depth maps at 1/4 resolution"},
+      {"no_mipmaps", "--preselect 0 --no-mipmaps", "photos sampled at full resolution, no pyramid"},
+      {"supersample2", "--preselect 0 --supersample 2", "2x2 supersampled output"},
+      {"weights_vertex", "--preselect 0 --weights vertex", "weights per vertex, interpolated"},
+      {"weights_face", "--preselect 0 --weights face", "weights per face centre"},
+      {"weights_subdivided", "--preselect 0 --weights subdivided --subdivide 4",
+       "weights on a 4 x 4 subdivision of each face, interpolated"},
       {"preselect", "--preselect 8", "8 candidate photos pre-selected per frame"},
-      {"k2_depth_half", "-k 2 --depth-scale 0.5", "k = 2, depth maps at 1/2"},
+      {"preselect4", "--preselect 4", "4 candidate photos pre-selected per frame"},
+      {"k2_depth_half", "--preselect 0 -k 2 --depth-scale 0.5", "k = 2, depth maps at 1/2"},
       {"cheap", "-k 2 --depth-scale 0.5 --weights vertex --preselect 8",
        "k = 2, depth 1/2, vertex weights, 8 pre-selected photos"},
       {"cheapest", "-k 1 --depth-scale 0.25 --weights face --preselect 4",
        "k = 1, depth 1/4, face weights, 4 pre-selected photos"},
-      {"nearest", "--blend nearest", "baseline: the one nearest photo for the whole frame"},
-      {"average", "--blend average", "baseline: unweighted mean of the photos that see a point"},
+      {"nearest", "--preselect 0 --blend nearest",
+       "baseline: the one nearest photo for the whole frame"},
+      {"average", "--preselect 0 --blend average",
+       "baseline: unweighted mean of the photos that see a point"},
   };
   return kModes;
 }

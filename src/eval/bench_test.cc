@@ -77,7 +77,7 @@ TEST(BenchModes, NamesAreUniqueAndExactComesFirst) {
   const std::vector<BenchMode>& modes = DefaultBenchModes();
   ASSERT_FALSE(modes.empty());
   EXPECT_EQ(modes[0].name, "exact");
-  EXPECT_EQ(modes[0].flags, "");
+  EXPECT_EQ(modes[0].flags, "--preselect 0");
   for (size_t i = 0; i < modes.size(); ++i) {
     for (size_t j = i + 1; j < modes.size(); ++j) EXPECT_NE(modes[i].name, modes[j].name);
   }
