@@ -163,6 +163,14 @@ TEST(EvalCommand, SourcePhotosWithNothingLeftOutAreReproduced) {
   for (const CsvRow& row : rows) EXPECT_GE(Number(row, "psnr_covered"), 45.0) << row.at("view");
 }
 
+TEST(EvalCommand, ViewsMayNameTheWorkspace) {
+  test_util::TempDir out("eval_workspace");
+  const auto r = RunCommand(Eval("--views " + Quote(CaptureDir() / "truth/heldout") + " -o " +
+                                 Quote(out.path())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadCsv(out.path() / "eval.csv").size(), 3u + 1u);
+}
+
 TEST(EvalCommand, ErrorsNameTheProblem) {
   test_util::TempDir out("eval_errors");
   // Neither mode.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <sstream>
@@ -150,7 +151,19 @@ std::string TradeoffGnuplotScript(const std::vector<BenchRow>& rows, const std::
     hi = std::max(hi, r.ms_per_frame);
   }
   if (!rows.empty()) {
-    gp << "set xrange [" << Format("%.4g", lo / 1.3) << ":" << Format("%.4g", hi * 1.6) << "]\n";
+    lo /= 1.3;
+    hi *= 1.6;
+    gp << "set xrange [" << Format("%.4g", lo) << ":" << Format("%.4g", hi) << "]\n";
+    // 1-2-5 tics: gnuplot labels only the decades of a log axis.
+    std::string tics;
+    for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi; decade *= 10) {
+      for (double m : {1.0, 2.0, 5.0}) {
+        if (m * decade >= lo && m * decade <= hi) {
+          tics += (tics.empty() ? "" : ", ") + Format("%g", m * decade);
+        }
+      }
+    }
+    if (!tics.empty()) gp << "set xtics (" << tics << ")\n";
   }
   gp << "$modes << EOD\n";
   for (const BenchRow& r : rows) {

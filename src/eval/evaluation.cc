@@ -125,14 +125,20 @@ EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_d
   if (!IsDir(model_dir)) {
     throw InputError(model_dir.string(), "--views names a folder that does not exist");
   }
-  // The workspace holding the model: WORKSPACE/sparse/0 or WORKSPACE/sparse.
+  // The workspace holding the model: WORKSPACE/sparse/0 or WORKSPACE/sparse (or WORKSPACE
+  // itself when it has one of those).
   fs::path model = fs::absolute(model_dir).lexically_normal();
+  if (IsDir(model / "sparse" / "0")) {
+    model /= "sparse/0";
+  } else if (IsDir(model / "sparse")) {
+    model /= "sparse";
+  }
   if (model.filename().empty()) model = model.parent_path();  // a trailing '/'
   const fs::path parent = model.parent_path();
   const fs::path workspace = parent.filename() == "sparse" ? parent.parent_path() : parent;
   ProjectOptions options;
   options.project_dir = workspace;
-  options.sparse_dir = model_dir;
+  options.sparse_dir = model;
   options.images_dir = images_dir;
   if (images_dir.empty() && !IsDir(workspace / "images")) {
     throw InputError((workspace / "images").string(),

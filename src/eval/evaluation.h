@@ -57,9 +57,10 @@ struct EvalViewSet {
   std::vector<EvalView> views;
 };
 
-// The photographs of the held-out model in `model_dir` (a COLMAP model folder). They are looked
-// up in `images_dir`, or when empty in the workspace the model sits in: model_dir/../../images
-// for WORKSPACE/sparse/0, model_dir/../images for WORKSPACE/sparse. Masks in WORKSPACE/masks
+// The photographs of the held-out model in `model_dir` (a COLMAP model folder, or a workspace
+// holding sparse/0 or sparse). They are looked up in `images_dir`, or when empty in the
+// workspace the model sits in: model_dir/../../images for WORKSPACE/sparse/0,
+// model_dir/../images for WORKSPACE/sparse. Masks in WORKSPACE/masks
 // (COLMAP's convention) are honoured. Throws InputError for a missing folder or image (naming
 // the file), or a truth image whose size is not its camera's.
 EvalViewSet LoadHeldOutViews(const std::filesystem::path& model_dir,
