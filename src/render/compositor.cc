@@ -374,7 +374,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 int blend_count = static_cast<int>(chosen.size());
                 float thresh = kInf;
                 if (mode == BlendMode::kViewDependent && blend_count == k + 1) {
-                  thresh = chosen[k].penalty;
+                  thresh = UlrThreshold(chosen[0].penalty, chosen[k].penalty);
                   blend_count = k;
                 }
                 PixelBlend blend;

@@ -35,6 +35,14 @@ inline float FitnessPenalty(FitnessMetric metric, const glm::vec3& to_point_from
 // the (k+1)-th best penalty, w = (1 - D / thresh) / max(D, epsilon): it falls to 0 exactly as a
 // view leaves the k best, so weights are continuous, and a coincident view (D = 0) dominates
 // all others by 1/epsilon. `thresh` = +inf when fewer than k+1 views qualify.
+// ULR's threshold from the best penalty and the (k+1)-th: when the (k+1)-th is no worse than the
+// best, all k+1 views are equally fit (e.g. the same photo registered twice) and the falloff
+// would zero every weight, leaving a hole where photos see the surface; they then blend with
+// equal falloff (+inf), the symmetric choice at a tie that no continuous weighting can break.
+inline float UlrThreshold(float best_penalty, float next_penalty) {
+  return next_penalty > best_penalty ? next_penalty : INFINITY;
+}
+
 inline float UlrWeight(float penalty, float thresh, float epsilon) {
   const float falloff = std::isinf(thresh) ? 1.0f : 1.0f - penalty / thresh;
   return falloff > 0.0f ? falloff / std::max(penalty, epsilon) : 0.0f;

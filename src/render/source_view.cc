@@ -141,6 +141,24 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
 
   // 3. Silhouettes and depth jumps of the proxy in this photo become zeros of the feather.
   if (options.feather_silhouettes) {
+    // Each face's plane n . P = d in the depth camera's frame. A neighbour of another face lies
+    // on a jump only if it is also off the continuation of this pixel's plane: at grazing
+    // incidence the depth of one plane changes by far more than kDepthJump from pixel to pixel,
+    // and the seams between its faces are no occlusion edges.
+    const ViewCamera& dc = view.depth_camera;
+    const PinholeIntrinsics& dk = dc.intrinsics;
+    std::vector<glm::dvec4> planes(mesh.faces.size());
+    for (size_t f = 0; f < mesh.faces.size(); ++f) {
+      const glm::dvec3 n = glm::dmat3(dc.rotation) * glm::dvec3(mesh.face_normals[f]);
+      const glm::dvec3 p0 = glm::dvec3(dc.CamFromLocal(mesh.vertices[mesh.faces[f][0]]));
+      planes[f] = glm::dvec4(n, glm::dot(n, p0));
+    }
+    const auto on_plane_of = [&](int32_t face, int x, int y, float z) {
+      const glm::dvec4& plane = planes[static_cast<size_t>(face)];
+      const glm::dvec3 ray(((x + 0.5) - dk.cx) / dk.fx, ((y + 0.5) - dk.cy) / dk.fy, 1.0);
+      const double z_plane = plane.w / glm::dot(glm::dvec3(plane), ray);
+      return std::abs(z_plane - z) <= kDepthJump * z;
+    };
     std::vector<uint8_t> edge(static_cast<size_t>(dw) * dh, 0);
     ParallelRows(dh, [&](int y) {
       for (int x = 0; x < dw; ++x) {
@@ -155,7 +173,8 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
           if (depth.face_id[n] == kNoFace) {
             edge[i] = 1;
           } else if (depth.face_id[n] != depth.face_id[i] &&
-                     std::abs(depth.depth[n] - z) > kDepthJump * std::min(z, depth.depth[n])) {
+                     std::abs(depth.depth[n] - z) > kDepthJump * std::min(z, depth.depth[n]) &&
+                     !on_plane_of(depth.face_id[i], nx[j], ny[j], depth.depth[n])) {
             edge[i] = 1;  // both sides of a jump see it, each from its own pixel
           }
         }

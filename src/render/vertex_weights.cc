@@ -91,7 +91,8 @@ void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3
   // (penalty, candidate) pairs order ties by candidate: deterministic.
   const size_t wanted = std::min(scored.size(), static_cast<size_t>(k + 1));
   std::partial_sort(scored.begin(), scored.begin() + wanted, scored.end());
-  const float thresh = wanted == static_cast<size_t>(k + 1) ? scored[k].first : kInf;
+  const float thresh =
+      wanted == static_cast<size_t>(k + 1) ? UlrThreshold(scored[0].first, scored[k].first) : kInf;
   if (wanted == static_cast<size_t>(k + 1)) out[k] = {scored[k].second, 0.0f};
   const int blend_count = static_cast<int>(std::min(wanted, static_cast<size_t>(k)));
   float total = 0.0f;
