@@ -433,7 +433,19 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
       level > 0 ? std::min(options_.max_iterations, 5) : options_.max_iterations;
   solver.function_tolerance = 1e-5;
   solver.gradient_tolerance = 1e-10;
-  solver.parameter_tolerance = 1e-8;
+  // Ceres stops once |dx| <= tolerance |x| over the whole parameter vector, so points at
+  // infinity-like depth (|p| ~ 1e12 scene sizes: they still fix rotations) would end the solve at
+  // once. The tolerance is taken relative to the poses' part (re-centred, so scale-free) instead.
+  double pose_norm2 = 0.0, all_norm2 = 0.0;
+  for (const State::Pose& pose : state->poses) {
+    for (double v : pose.rotation) pose_norm2 += v * v;
+    for (double v : pose.centre) pose_norm2 += v * v;
+  }
+  all_norm2 = pose_norm2;
+  for (const auto& p : state->points) {
+    if (problem.HasParameterBlock(p.data())) all_norm2 += p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+  }
+  solver.parameter_tolerance = 1e-8 * std::sqrt(pose_norm2 / std::max(all_norm2, 1e-300));
   solver.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   RefineStage stage;
@@ -763,7 +775,16 @@ bool RefineOptions::Validate(std::string* why) const {
     return fail("held-out fraction must lie in [0, 1)");
   }
   if (max_iterations < 1) return fail("iterations must be >= 1");
-  if (min_observations < 0 || min_photometric < 0) return fail("constraint minimums must be >= 0");
+  // A pose has 6 degrees of freedom: a sparse observation constrains 2 of them, a photometric
+  // one 1. Below these counts a freed pose is undetermined and drifts.
+  if (min_observations < 3) {
+    return fail("the sparse-point observations that free a pose must be >= 3 (a pose has 6 "
+                "degrees of freedom, each observation constrains 2)");
+  }
+  if (min_photometric < 6) {
+    return fail("the photometric observations that free a pose must be >= 6 (a pose has 6 "
+                "degrees of freedom, each observation constrains 1)");
+  }
   if (num_threads < 0) return fail("threads must be >= 0");
   return true;
 }

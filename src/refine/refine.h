@@ -69,7 +69,7 @@ struct RefineOptions {
   double heldout_fraction = 0.2;
   int max_iterations = 15;  // per Ceres solve (5 on the coarse levels)
   // A photo needs this many sparse-point observations, or `min_photometric` photometric ones,
-  // for its pose to be freed.
+  // for its pose to be freed; at least 3 and 6 (a pose's 6 degrees of freedom), else Validate fails.
   int min_observations = 8;
   int min_photometric = 100;
   int num_threads = 0;  // 0: all hardware threads
