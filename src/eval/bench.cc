@@ -216,6 +216,20 @@ void WriteScalingMarkdown(std::ostream& out, const std::vector<ScalingRow>& rows
           << Format("%.0f", r->prepare_ms) << " |\n";
     }
     out << '\n';
+    if (std::string(sweep) != "photos") continue;
+    // The growth from 24 to 96 photos (the question for pre-selection).
+    std::map<std::string, std::pair<double, double>> growth;  // mode -> (ms at 24, ms at 96)
+    for (const ScalingRow* r : selected) {
+      if (r->photos == 24) growth[r->mode].first = r->ms_per_frame;
+      if (r->photos == 96) growth[r->mode].second = r->ms_per_frame;
+    }
+    for (const auto& [mode, ms] : growth) {
+      if (ms.first > 0.0 && ms.second > 0.0) {
+        out << "- " << mode << ": 24 → 96 photos, frame time ×" << Format("%.2f", ms.second / ms.first)
+            << "\n";
+      }
+    }
+    out << '\n';
   }
 }
 
