@@ -28,16 +28,13 @@ namespace fs = std::filesystem;
 
 struct BenchCommandOptions {
   ProjectOptions project;
-  fs::path views_dir;
-  fs::path views_images;
+  ViewFlags views;
   fs::path output = "bench";
   std::string modes;
   int repeats = 3;
   size_t sample = 8;
   bool scaling = false;
   bool list_modes = false;
-  std::string size;
-  double scale = 1.0;
 };
 
 // A mode's flags parsed as `vdtm render` parses them; false with CLI11's or Validate's reason
@@ -237,16 +234,19 @@ int RunBench(const BenchCommandOptions& options) {
   const std::vector<ResolvedMode> modes = ResolveModes(options.modes, &skipped);
 
   EvalSize size;
-  if (!options.size.empty()) ParseSize(options.size, "--size", &size.width, &size.height);
-  size.scale = options.scale;
+  if (!options.views.size.empty()) {
+    ParseSize(options.views.size, "--size", &size.width, &size.height);
+  }
+  size.scale = options.views.scale;
   const Project project = LoadProject(options.project);
   if (!project.mesh) {
     throw InputError(options.project.project_dir.string(),
                      "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
   }
   const EvalViewSet views =
-      options.views_dir.empty() ? LoadLeaveOneOutViews(project, size, options.sample)
-                                : LoadHeldOutViews(options.views_dir, options.views_images, size);
+      options.views.views_dir.empty()
+          ? LoadLeaveOneOutViews(project, size, options.sample)
+          : LoadHeldOutViews(options.views.views_dir, options.views.views_images, size);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
   std::printf("views     %zu %s views at %dx%d from %zu photos; 1 warm-up, median of %d\n",
               views.views.size(), views.kind.c_str(), views.views[0].width,
@@ -312,11 +312,9 @@ void RegisterBench(CLI::App& app, Runner* runner) {
       "bench", "Time per frame against accuracy of every render mode on the same views "
                "(tradeoff.csv/md/png), and with --scaling cost against pixels and photos");
   AddProjectFlags(command, &options->project);
-  command->add_option("--views", options->views_dir,
-                      "COLMAP model of held-out views (e.g. truth/heldout/sparse/0); default "
-                      "leave-one-out over --sample photos");
-  command->add_option("--views-images", options->views_images,
-                      "Folder of the held-out photographs (default beside the --views model)");
+  AddViewFlags(command, &options->views,
+               "COLMAP model of held-out views (e.g. truth/heldout/sparse/0); default "
+               "leave-one-out over --sample photos");
   command->add_option("-o,--output", options->output, "Output folder")->capture_default_str();
   command->add_option("--modes", options->modes,
                       "Comma-separated mode names (default all; --list-modes shows them)");
@@ -330,10 +328,6 @@ void RegisterBench(CLI::App& app, Runner* runner) {
   command->add_flag("--scaling", options->scaling,
                     "Also time exact and preselect against output pixels (0.25-4 MP) and photos "
                     "(12-96, synthetic captures generated under -o)");
-  auto* size = command->add_option("--size", options->size, "Evaluate at WxH (default the camera's)");
-  command->add_option("--scale", options->scale, "Evaluate at this factor of the camera's size")
-      ->check(CLI::Range(0.01, 16.0))
-      ->excludes(size);
   command->callback([runner, options] { *runner = [options] { return RunBench(*options); }; });
 }
 

@@ -2,7 +2,9 @@
 // runs it. main() is the only place exceptions become exit codes.
 #pragma once
 
+#include <filesystem>
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -19,5 +21,15 @@ void RegisterFlyaround(CLI::App& app, Runner* runner);
 void RegisterRefine(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
+
+// The views `eval` and `bench` score and the size they are scored at (defined in eval.cc).
+struct ViewFlags {
+  std::filesystem::path views_dir;     // --views: a COLMAP model (or its workspace)
+  std::filesystem::path views_images;  // --views-images
+  std::string size;                    // --size WxH
+  double scale = 1.0;                  // --scale
+};
+// Adds --views (described by `views_help`), --views-images, --size and --scale; returns --views.
+CLI::Option* AddViewFlags(CLI::App* command, ViewFlags* flags, const std::string& views_help);
 
 }  // namespace vdtm::cli

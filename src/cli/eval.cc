@@ -18,24 +18,23 @@ namespace {
 
 struct EvalCommandOptions {
   ProjectOptions project;
-  std::filesystem::path views_dir;
-  std::filesystem::path views_images;
+  ViewFlags views;
   bool leave_one_out = false;
   std::filesystem::path output = "eval";
-  std::string size;
-  double scale = 1.0;
   RenderFlags flags;
 };
 
 int RunEval(const EvalCommandOptions& options) {
-  if (options.views_dir.empty() && !options.leave_one_out) {
+  if (options.views.views_dir.empty() && !options.leave_one_out) {
     throw InputError("eval", "nothing to score against: give --views DIR (held-out views) or "
                              "--leave-one-out");
   }
   const RenderOptions render_options = options.flags.Resolve();
   EvalSize size;
-  if (!options.size.empty()) ParseSize(options.size, "--size", &size.width, &size.height);
-  size.scale = options.scale;
+  if (!options.views.size.empty()) {
+    ParseSize(options.views.size, "--size", &size.width, &size.height);
+  }
+  size.scale = options.views.scale;
 
   const Project project = LoadProject(options.project);
   if (!project.mesh) {
@@ -44,7 +43,8 @@ int RunEval(const EvalCommandOptions& options) {
   }
   const EvalViewSet views = options.leave_one_out
                                 ? LoadLeaveOneOutViews(project, size)
-                                : LoadHeldOutViews(options.views_dir, options.views_images, size);
+                                : LoadHeldOutViews(options.views.views_dir,
+                                                   options.views.views_images, size);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
   if (sources->names.empty()) {
     throw InputError(project.paths.sparse_dir.string(), "no source photographs to render from");
@@ -63,28 +63,35 @@ int RunEval(const EvalCommandOptions& options) {
 
 }  // namespace
 
+CLI::Option* AddViewFlags(CLI::App* command, ViewFlags* flags, const std::string& views_help) {
+  CLI::Option* views = command->add_option(
+      "--views", flags->views_dir,
+      views_help + "; their photographs are read from the workspace it sits in (images/, masks/)");
+  command->add_option("--views-images", flags->views_images,
+                      "Folder of the held-out photographs (default beside the --views model)");
+  CLI::Option* size = command->add_option(
+      "--size", flags->size, "Score at WxH (the truth is resized; default the camera's size)");
+  command->add_option("--scale", flags->scale, "Score at this factor of the camera's size")
+      ->check(CLI::Range(0.01, 16.0))
+      ->excludes(size);
+  return views;
+}
+
 void RegisterEval(CLI::App& app, Runner* runner) {
   auto options = std::make_shared<EvalCommandOptions>();
   CLI::App* command = app.add_subcommand(
       "eval", "Score renders against held-out photographs (--views) or each photo predicted "
               "from the others (--leave-one-out): PSNR/SSIM over all and over covered pixels");
   AddProjectFlags(command, &options->project);
-  auto* views = command->add_option("--views", options->views_dir,
-                      "COLMAP model of the held-out views (e.g. truth/heldout/sparse/0); their "
-                      "photographs are read from the workspace it sits in (images/, masks/)");
-  command->add_option("--views-images", options->views_images,
-                      "Folder of the held-out photographs (default beside the --views model)");
+  CLI::Option* views = AddViewFlags(command, &options->views,
+                                    "COLMAP model of the held-out views (e.g. "
+                                    "truth/heldout/sparse/0)");
   command->add_flag("--leave-one-out", options->leave_one_out,
                     "Predict every photo of the project from all the others")
       ->excludes(views);
   command->add_option("-o,--output", options->output,
                       "Report folder: eval.csv, eval.json, eval.md, best_*.png, worst_*.png")
       ->capture_default_str();
-  auto* size = command->add_option("--size", options->size,
-                                   "Evaluate at WxH (the truth is resized; default the camera's)");
-  command->add_option("--scale", options->scale, "Evaluate at this factor of the camera's size")
-      ->check(CLI::Range(0.01, 16.0))
-      ->excludes(size);
   AddRenderFlags(command, &options->flags);
   command->callback([runner, options] { *runner = [options] { return RunEval(*options); }; });
 }
