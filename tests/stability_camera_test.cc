@@ -15,6 +15,7 @@
 #include "importers/colmap/colmap_io.h"
 #include "render/coverage.h"
 #include "render/project_render.h"
+#include "render/source_view.h"
 #include "stability_test_util.h"
 
 namespace vdtm {
@@ -185,7 +186,7 @@ Camera MakeCamera(CameraModelId model, std::vector<double> params, int w = 96, i
 void ExpectDistortedPhotosRenderTrue(const Camera& camera, double radius, const char* what,
                                      bool expect_failures) {
   const TriangleMesh mesh = testing::MakeBox({-1, -0.7, -0.8}, {1, 0.7, 0.8});
-  const double texture_scale = 0.35;
+  const double texture_scale = 1.0;  // smooth: the resampling, not aliasing, is under test
   const std::vector<Rigid3d> poses = testing::RingOfCameras(6, radius, -0.3 * radius);
   std::vector<FloatImage> photos;
   int converged = 0, failed = 0, wrong = 0;
@@ -198,15 +199,46 @@ void ExpectDistortedPhotosRenderTrue(const Camera& camera, double radius, const 
   }
   const Renderer renderer = MakeRenderer(mesh, camera, poses, photos);
   const PinholeIntrinsics k = IdealPinholeOf(camera);
+  // The renderer's resampling map: every pinhole pixel it fills must come from the photo pixel
+  // whose own ray it is (past a fold of the distortion the forward projection lands on a pixel
+  // that shows another ray: a ghost).
+  const UndistortionMap map = UndistortionMap::Make(camera);
+  int mapped = 0, ghosts = 0;
+  for (int y = 0; y < k.height; ++y) {
+    for (int x = 0; x < k.width; ++x) {
+      const size_t i = static_cast<size_t>(y) * k.width + x;
+      if (map.map_x[i] < -1.0f) continue;
+      ++mapped;
+      const glm::dvec2 ray((x + 0.5 - k.cx) / k.fx, (y + 0.5 - k.cy) / k.fy);
+      const auto back = camera.CamFromImage({map.map_x[i] + 0.5, map.map_y[i] + 0.5});
+      ghosts += !back || glm::length(glm::dvec2(back->x, back->y) - ray) > 1e-4 * (1 + glm::length(ray));
+    }
+  }
   const RenderResult r = renderer.Render(k, poses[0]);
   ASSERT_TRUE(AllFinite(r)) << what;
-  const double psnr = ColouredPsnr(r, testing::RenderPhoto(mesh, k, poses[0], texture_scale));
+  // Scored away from the box's outline (2 px), where resampling blends box and background.
+  const FloatImage truth = testing::RenderPhoto(mesh, k, poses[0], texture_scale);
+  const double psnr = testing::PsnrSrgb(r.color, truth, [&](int x, int y) {
+    if (r.state[r.gbuffer.Index(x, y)] != PixelState::kColoured) return false;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int nx = x + dx, ny = y + dy;
+        if (nx < 0 || ny < 0 || nx >= k.width || ny >= k.height) return false;
+        if (!r.gbuffer.Covered(r.gbuffer.Index(nx, ny))) return false;
+      }
+    }
+    return true;
+  });
   std::printf("%s: unprojection converged at %d px, failed loudly at %d, wrong at %d; "
-              "resampled photo at its pose %.1f dB over %zu of %zu surface px\n",
-              what, converged, failed, wrong, psnr, CountState(r, PixelState::kColoured),
-              r.gbuffer.CoveredCount());
+              "resampling map fills %d of %d pinhole px, %d from another ray; resampled photo at "
+              "its pose %.1f dB over %zu of %zu surface px\n",
+              what, converged, failed, wrong, mapped, k.width * k.height, ghosts, psnr,
+              CountState(r, PixelState::kColoured), r.gbuffer.CoveredCount());
   EXPECT_EQ(wrong, 0) << what;
-  if (expect_failures) EXPECT_GT(failed, 0) << what;
+  EXPECT_EQ(ghosts, 0) << what;
+  if (expect_failures) {
+    EXPECT_GT(failed, 0) << what;
+  }
   EXPECT_GE(psnr, 30.0) << what;
   EXPECT_GT(CountState(r, PixelState::kColoured), r.gbuffer.CoveredCount() / 3) << what;
 }

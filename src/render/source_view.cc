@@ -53,6 +53,14 @@ UndistortionMap UndistortionMap::Make(const Camera& camera) {
       const glm::dvec3 ray(((x + 0.5) - k.cx) / k.fx, ((y + 0.5) - k.cy) / k.fy, 1.0);
       const std::optional<glm::dvec2> pixel = camera.ImageFromCam(ray);
       if (!pixel || !std::isfinite(pixel->x) || !std::isfinite(pixel->y)) continue;
+      // Past a fold of a strong distortion (OPENCV k1 = -0.5 beyond r = 0.816) the projection
+      // lands on a photo pixel that shows another ray (a ghost): keep the pixel only if the
+      // model's inverse, which stays on the branch through the principal point, gives it back.
+      const std::optional<glm::dvec3> back = camera.CamFromImage(*pixel);
+      if (!back || std::hypot(back->x - ray.x, back->y - ray.y) >
+                       1e-6 * (1.0 + std::hypot(ray.x, ray.y))) {
+        continue;
+      }
       const size_t i = static_cast<size_t>(y) * k.width + x;
       // cv::remap puts pixel centres at integer coordinates; COLMAP at +0.5.
       map.map_x[i] = static_cast<float>(pixel->x - 0.5);
