@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "render/render_options.h"
 #include "test_util.h"
 
 namespace vdtm {
@@ -100,6 +101,20 @@ TEST_F(Flyaround, RefusesToMixSettings) {
   EXPECT_EQ(other.err, "vdtm: error: " + (Out("mixed_frames") / "flyaround.json").string() +
                            ": the frames in this folder were rendered with other settings; use "
                            "--overwrite to replace them, or another --frames-dir\n");
+}
+
+TEST_F(Flyaround, CheaperModesAreSettingsToo) {
+  // Each cheaper mode (issue 6) changes the pixels, so it must not join frames rendered without
+  // it; the automatic pre-selection cap is recorded resolved, so naming it is the same setting.
+  const fs::path video = Out("modes.mp4");
+  ASSERT_EQ(RunCommand(Fly(video, "-q --frames-range 0:2")).exit_code, 0);
+  for (const char* flags : {"--weights vertex", "--weights subdivided --subdivide 2",
+                            "--preselect 3", "--supersample 2"}) {
+    EXPECT_EQ(RunCommand(Fly(video, std::string("-q --frames-range 0:2 ") + flags)).exit_code, 1)
+        << flags;
+  }
+  const std::string cap = std::to_string(RenderOptions{}.PreselectCap());
+  EXPECT_EQ(RunCommand(Fly(video, "-q --frames-range 0:2 --preselect " + cap)).exit_code, 0);
 }
 
 TEST_F(Flyaround, BadFlagsAreRefused) {

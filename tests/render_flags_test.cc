@@ -48,7 +48,8 @@ TEST(RenderFlags, CheaperModesParseToTheirOptions) {
   EXPECT_EQ(Parse({"--weights", "vertex"}).weights, WeightMode::kVertex);
   EXPECT_EQ(Parse({"--weights", "face"}).weights, WeightMode::kFace);
   EXPECT_EQ(Parse({"--preselect", "0"}).PreselectCap(), 0);
-  EXPECT_EQ(Parse({"--preselect", "auto", "-k", "2"}).PreselectCap(), 8);
+  EXPECT_EQ(Parse({"--preselect", "auto", "-k", "2"}).PreselectCap(), 16);
+  EXPECT_EQ(Parse({"--preselect", "auto", "-k", "8"}).PreselectCap(), 36);
 }
 
 TEST(RenderFlags, BadValuesNameTheFlag) {

@@ -105,7 +105,7 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
   command->add_option("--preselect", flags->preselect,
                       "Candidate photos kept per frame, chosen by frustum overlap and viewing "
                       "direction on a sparse sample of the seen surface: a cap N, 0 = all, "
-                      "auto = max(2(k+1), 8)")
+                      "auto = max(4(k+1), 16)")
       ->capture_default_str();
   command->add_option("--supersample", flags->render.supersample,
                       "Render s x s subsamples per output pixel and box-filter them (alpha-aware), "

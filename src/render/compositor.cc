@@ -210,15 +210,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                const std::vector<int32_t>& face_rank, RenderResult* out,
                const InterpolatedWeights* interpolated) {
   const int w = g.width, h = g.height;
-  const size_t pixels = static_cast<size_t>(w) * h;
-  out->color.width = w;
-  out->color.height = h;
-  out->color.channels = 4;
-  out->color.data.assign(pixels * 4, 0.0f);
-  out->state.assign(pixels, PixelState::kEmpty);
-  out->total_weight.assign(pixels, 0.0f);
-  out->top_source.assign(pixels, -1);
-  out->contributors.assign(pixels, 0);
+  out->ClearLayers(w, h);
   const int n = static_cast<int>(candidates.size());
   const int k = std::max(1, options.k);
   const BlendMode mode = options.blend;

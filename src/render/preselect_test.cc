@@ -29,12 +29,12 @@ TEST(Preselect, ACapOfAllPhotosIsBitIdenticalToNone) {
 }
 
 TEST(Preselect, TheDefaultCapStaysWithinATenthOfADecibelOfAllPhotos) {
-  // 36 photos, of which the default cap (k = 4: 10) keeps under a third per frame.
+  // 36 photos, of which the default cap (k = 4: 20) keeps 20 per frame.
   const BoxScene scene(36);
   RenderOptions off, preselect;
   off.preselect = 0;
   off.source.mipmaps = preselect.source.mipmaps = false;  // point-sampled truth
-  ASSERT_EQ(preselect.PreselectCap(), 10);
+  ASSERT_EQ(preselect.PreselectCap(), 20);
   const Renderer a = scene.MakeRenderer(off), b = scene.MakeRenderer(preselect);
   double exact = 0.0, cheap = 0.0;
   const std::vector<Rigid3d> novel = RingOfCameras(4, 4.5, -1.0, 0.21);
@@ -43,7 +43,7 @@ TEST(Preselect, TheDefaultCapStaysWithinATenthOfADecibelOfAllPhotos) {
     exact += BoxScene::CoveredPsnr(a.Render(scene.k, pose), truth) / novel.size();
     cheap += BoxScene::CoveredPsnr(b.Render(scene.k, pose), truth) / novel.size();
   }
-  std::printf("held-out PSNR: all 36 photos %.3f dB, pre-selected (cap 10) %.3f dB\n", exact, cheap);
+  std::printf("held-out PSNR: all 36 photos %.3f dB, pre-selected (cap 20) %.3f dB\n", exact, cheap);
   EXPECT_GE(cheap, exact - 0.1);
 }
 
@@ -76,10 +76,11 @@ TEST(Preselect, KeepsThePhotosFacingTheSeenSurface) {
 
 TEST(Preselect, ResolvedCapFollowsK) {
   RenderOptions options;
+  EXPECT_EQ(options.PreselectCap(), 20);
   options.k = 1;
-  EXPECT_EQ(options.PreselectCap(), 8);
+  EXPECT_EQ(options.PreselectCap(), 16);
   options.k = 8;
-  EXPECT_EQ(options.PreselectCap(), 18);
+  EXPECT_EQ(options.PreselectCap(), 36);
   options.preselect = 0;
   EXPECT_EQ(options.PreselectCap(), 0);
   options.preselect = 5;

@@ -59,7 +59,10 @@ struct RenderOptions {
   int supersample = 1;
 
   bool Validate(std::string* why) const;
-  // The resolved candidate cap: 0 = keep all; auto = max(2 (k + 1), 8).
+  // The resolved candidate cap: 0 = keep all; auto = max(4 (k + 1), 16). Measured on `vdtm synth`
+  // captures (k = 4, 8 held-out views): caps 8/12/16/20 lose 0.22/0.12/-0.03/0.00 dB of covered
+  // PSNR against all of 24 photos and 0.48/0.31/0.19/0.09 dB against all of 96 (wide views use
+  // 20-85 different photos), so the auto cap is 20 for k = 4.
   int PreselectCap() const;
 };
 
@@ -72,6 +75,20 @@ struct RenderResult {
   std::vector<int32_t> top_source;  // index of the most-weighted source, -1 where none
   std::vector<uint8_t> contributors;  // sources with non-zero weight
   GBuffer gbuffer;
+
+  // Every field but the G-buffer sized for `width` x `height` and emptied (transparent, kEmpty,
+  // no weight, no source), reusing the memory.
+  void ClearLayers(int width, int height) {
+    const size_t pixels = static_cast<size_t>(width) * height;
+    color.width = width;
+    color.height = height;
+    color.channels = 4;
+    color.data.assign(pixels * 4, 0.0f);
+    state.assign(pixels, PixelState::kEmpty);
+    total_weight.assign(pixels, 0.0f);
+    top_source.assign(pixels, -1);
+    contributors.assign(pixels, 0);
+  }
 };
 
 }  // namespace vdtm

@@ -90,7 +90,7 @@ bool RenderOptions::Validate(std::string* why) const {
 
 int RenderOptions::PreselectCap() const {
   if (preselect != kPreselectAuto) return preselect;
-  return std::max(2 * (k + 1), 8);
+  return std::max(4 * (k + 1), 16);
 }
 
 Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options)

@@ -13,15 +13,7 @@ void BoxDownsample(const RenderResult& fine, int s, RenderResult* out) {
   VDTM_CHECK(s >= 1 && fine.color.channels == 4 && fine.color.width % s == 0 &&
              fine.color.height % s == 0);
   const int w = fine.color.width / s, h = fine.color.height / s;
-  const size_t pixels = static_cast<size_t>(w) * h;
-  out->color.width = w;
-  out->color.height = h;
-  out->color.channels = 4;
-  out->color.data.assign(pixels * 4, 0.0f);
-  out->state.assign(pixels, PixelState::kEmpty);
-  out->total_weight.assign(pixels, 0.0f);
-  out->top_source.assign(pixels, -1);
-  out->contributors.assign(pixels, 0);
+  out->ClearLayers(w, h);
   const float inv_area = 1.0f / static_cast<float>(s * s);
   tbb::parallel_for(0, h, [&](int y) {
     int32_t tops[16];

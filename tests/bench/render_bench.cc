@@ -2,6 +2,9 @@
 // steady time per 1280x720 frame from 24 photos with k = 4 (target <= 40 ms). The scene is built
 // in memory (render_test_util.h): a box proxy whose faces fill the whole frame, photographed by
 // 24 cameras on two rings, so every output pixel runs the full per-pixel loop.
+// The cheaper modes (issue 6): frame time per weighting (pixel, vertex, face, subdivided), per
+// supersampling factor, and against the number of photos (24 vs 96, smaller photos) with and
+// without per-frame pre-selection (target: <= 1.2x from 24 to 96 with it).
 #include <benchmark/benchmark.h>
 
 #include "geometry/camera.h"
@@ -33,19 +36,51 @@ struct BenchScene {
   std::vector<Rigid3d> poses;
   std::vector<FloatImage> photos;
 
-  BenchScene() {
-    for (const auto& ring : {testing::RingOfCameras(12, 7.0, -1.5), testing::RingOfCameras(12, 6.0, -4.0, 0.26)}) {
+  // `count` photos on two rings; `scale` < 1 shrinks them (same field of view).
+  explicit BenchScene(int count = 24, double scale = 1.0) {
+    if (scale != 1.0) {
+      const PinholeIntrinsics k = IdealPinholeOf(camera).Resized(
+          static_cast<int>(kPhotoW * scale), static_cast<int>(kPhotoH * scale));
+      camera.width = k.width;
+      camera.height = k.height;
+      camera.params = {k.fx, k.fy, k.cx, k.cy};
+    }
+    for (const auto& ring : {testing::RingOfCameras(count / 2, 7.0, -1.5),
+                             testing::RingOfCameras(count - count / 2, 6.0, -4.0, 0.26)}) {
       poses.insert(poses.end(), ring.begin(), ring.end());
     }
     for (const Rigid3d& pose : poses) {
       photos.push_back(testing::RenderPhoto(mesh, IdealPinholeOf(camera), pose, 0.5));
     }
   }
+
+  Renderer MakeRenderer(const RenderOptions& options) const {
+    Renderer renderer(mesh, options);
+    std::vector<Renderer::SourceInput> inputs;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      inputs.push_back({"p", &camera, poses[i], &photos[i], nullptr});
+    }
+    renderer.AddSources(inputs);
+    return renderer;
+  }
 };
 
 const BenchScene& Scene() {
   static const BenchScene scene;
   return scene;
+}
+
+// The steady time of one 1280x720 frame (buffers allocated once, before the loop).
+void TimeFrames(benchmark::State& state, const Renderer& renderer) {
+  const PinholeIntrinsics k{800.0, 800.0, 640.0, 360.0, 1280, 720};
+  const Rigid3d pose = LookAt({1.0, -1.0, -4.2}, {0, 0, 0}, {0, -1, 0});
+  RenderResult r;
+  renderer.Render(k, pose, {}, &r);
+  for (auto _ : state) {
+    renderer.Render(k, pose, {}, &r);
+    benchmark::DoNotOptimize(r.color.data.data());
+  }
+  state.counters["photos"] = static_cast<double>(renderer.sources().size());
 }
 
 void BM_PrepareSource1MP(benchmark::State& state) {
@@ -125,6 +160,36 @@ void BM_Frame1280x720From24Photos(benchmark::State& state) {
   state.counters["photos"] = static_cast<double>(scene.poses.size());
 }
 BENCHMARK(BM_Frame1280x720From24Photos)->Arg(4)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+// Arg: WeightMode (0 pixel, 1 vertex, 2 face, 3 subdivided N = 4); all 24 photos (no
+// pre-selection), so the weighting alone differs.
+void BM_FrameWeights(benchmark::State& state) {
+  RenderOptions options;
+  options.weights = static_cast<WeightMode>(state.range(0));
+  options.preselect = 0;
+  TimeFrames(state, Scene().MakeRenderer(options));
+}
+BENCHMARK(BM_FrameWeights)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+// Arg: the supersampling factor (the frame is rendered at s^2 times the pixels).
+void BM_FrameSupersample(benchmark::State& state) {
+  RenderOptions options;
+  options.supersample = static_cast<int>(state.range(0));
+  options.preselect = 0;
+  TimeFrames(state, Scene().MakeRenderer(options));
+}
+BENCHMARK(BM_FrameSupersample)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+// Args: photos (24 or 96, 576x432 each to bound memory), pre-selection cap (0 = off, -1 = auto).
+void BM_FramePhotos(benchmark::State& state) {
+  const int count = static_cast<int>(state.range(0));
+  static const BenchScene photos24(24, 0.5), photos96(96, 0.5);
+  RenderOptions options;
+  options.preselect = static_cast<int>(state.range(1));
+  TimeFrames(state, (count == 96 ? photos96 : photos24).MakeRenderer(options));
+  state.counters["cap"] = options.PreselectCap();
+}
+BENCHMARK(BM_FramePhotos)->Args({24, 0})->Args({96, 0})->Args({24, kPreselectAuto})->Args({96, kPreselectAuto})->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace
 }  // namespace vdtm
