@@ -240,6 +240,29 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     }
   }
 
+  if (m > k_) {
+    // At most k photos per pixel, as in the exact mode: the k largest interpolated weights less
+    // the (k+1)-th, so that a photo enters or leaves the k with weight 0 (continuous, as ULR's
+    // threshold). Ties go to the lower candidate index: deterministic.
+    int order[3 * 64];
+    for (int e = 0; e < m; ++e) order[e] = e;
+    std::partial_sort(order, order + k_ + 1, order + m, [&](int a, int b) {
+      return weights[a] > weights[b] || (weights[a] == weights[b] && ids[a] < ids[b]);
+    });
+    const float thresh = weights[order[k_]];
+    int32_t kept_ids[64];
+    float kept_weights[64];
+    for (int r = 0; r < k_; ++r) {
+      kept_ids[r] = ids[order[r]];
+      kept_weights[r] = weights[order[r]] - thresh;
+    }
+    m = k_;
+    for (int r = 0; r < m; ++r) {
+      ids[r] = kept_ids[r];
+      weights[r] = kept_weights[r];
+    }
+  }
+
   PixelBlend blend;
   for (int e = 0; e < m; ++e) {
     if (!(weights[e] > 0.0f)) continue;

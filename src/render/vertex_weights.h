@@ -5,7 +5,9 @@
 //   kVertex      the face's three corners (per face-corner: the face's own normal and id);
 //   kFace        its centroid, one set of weights for the whole face;
 //   kSubdivided  the (N+1)(N+2)/2 vertices of an N x N barycentric subdivision of the face.
-// Each weighted photo is then sampled at the pixel's own projection, with the per-pixel frame and
+// Of the photos the pixel's corners weight, the k with the largest interpolated weights are kept,
+// less the (k+1)-th's weight (so weights stay continuous where the k change, as with ULR's
+// threshold). Each is then sampled at the pixel's own projection, with the per-pixel frame and
 // visibility tests (weight 0 where it fails) times the sample's feather, and renormalised. A
 // pixel left without weight is blended exactly (Composite's per-pixel path), so the cheaper modes
 // never leave holes the exact one fills.

@@ -189,7 +189,7 @@ void BM_FramePhotos(benchmark::State& state) {
   TimeFrames(state, (count == 96 ? photos96 : photos24).MakeRenderer(options));
   state.counters["cap"] = options.PreselectCap();
 }
-BENCHMARK(BM_FramePhotos)->Args({24, 0})->Args({96, 0})->Args({24, kPreselectAuto})->Args({96, kPreselectAuto})->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_FramePhotos)->Args({24, 0})->Args({96, 0})->Args({24, kPreselectAuto})->Args({96, kPreselectAuto})->Args({24, 8})->Args({96, 8})->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace
 }  // namespace vdtm
