@@ -233,20 +233,8 @@ int RunBench(const BenchCommandOptions& options) {
   std::vector<std::string> skipped;
   const std::vector<ResolvedMode> modes = ResolveModes(options.modes, &skipped);
 
-  EvalSize size;
-  if (!options.views.size.empty()) {
-    ParseSize(options.views.size, "--size", &size.width, &size.height);
-  }
-  size.scale = options.views.scale;
-  const Project project = LoadProject(options.project);
-  if (!project.mesh) {
-    throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
-  }
-  const EvalViewSet views =
-      options.views.views_dir.empty()
-          ? LoadLeaveOneOutViews(project, size, options.sample)
-          : LoadHeldOutViews(options.views.views_dir, options.views.views_images, size);
+  const Project project = LoadProjectWithMesh(options.project);
+  const EvalViewSet views = LoadScoredViews(options.views, project, options.sample);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
   std::printf("views     %zu %s views at %dx%d from %zu photos; 1 warm-up, median of %d\n",
               views.views.size(), views.kind.c_str(), views.views[0].width,

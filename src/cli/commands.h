@@ -2,11 +2,18 @@
 // runs it. main() is the only place exceptions become exit codes.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <string>
 
 #include <CLI/CLI.hpp>
+
+namespace vdtm {
+struct EvalViewSet;
+struct Project;
+struct ProjectOptions;
+}  // namespace vdtm
 
 namespace vdtm::cli {
 
@@ -31,5 +38,10 @@ struct ViewFlags {
 };
 // Adds --views (described by `views_help`), --views-images, --size and --scale; returns --views.
 CLI::Option* AddViewFlags(CLI::App* command, ViewFlags* flags, const std::string& views_help);
+// The held-out views of --views or, without it, leave-one-out over `sample` photos (0 = all).
+// Throws InputError for a malformed --size or a missing view.
+EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size_t sample);
+// LoadProject, and an InputError when the project has no proxy mesh (rendering needs one).
+Project LoadProjectWithMesh(const ProjectOptions& options);
 
 }  // namespace vdtm::cli

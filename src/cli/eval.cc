@@ -30,21 +30,8 @@ int RunEval(const EvalCommandOptions& options) {
                              "--leave-one-out");
   }
   const RenderOptions render_options = options.flags.Resolve();
-  EvalSize size;
-  if (!options.views.size.empty()) {
-    ParseSize(options.views.size, "--size", &size.width, &size.height);
-  }
-  size.scale = options.views.scale;
-
-  const Project project = LoadProject(options.project);
-  if (!project.mesh) {
-    throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
-  }
-  const EvalViewSet views = options.leave_one_out
-                                ? LoadLeaveOneOutViews(project, size)
-                                : LoadHeldOutViews(options.views.views_dir,
-                                                   options.views.views_images, size);
+  const Project project = LoadProjectWithMesh(options.project);
+  const EvalViewSet views = LoadScoredViews(options.views, project, 0);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
   if (sources->names.empty()) {
     throw InputError(project.paths.sparse_dir.string(), "no source photographs to render from");
@@ -62,6 +49,23 @@ int RunEval(const EvalCommandOptions& options) {
 }
 
 }  // namespace
+
+EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size_t sample) {
+  EvalSize size;
+  if (!flags.size.empty()) ParseSize(flags.size, "--size", &size.width, &size.height);
+  size.scale = flags.scale;
+  return flags.views_dir.empty() ? LoadLeaveOneOutViews(project, size, sample)
+                                 : LoadHeldOutViews(flags.views_dir, flags.views_images, size);
+}
+
+Project LoadProjectWithMesh(const ProjectOptions& options) {
+  Project project = LoadProject(options);
+  if (!project.mesh) {
+    throw InputError(options.project_dir.string(),
+                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+  }
+  return project;
+}
 
 CLI::Option* AddViewFlags(CLI::App* command, ViewFlags* flags, const std::string& views_help) {
   CLI::Option* views = command->add_option(
