@@ -5,9 +5,11 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.h"
+#include "core/allocator.h"
 #include "core/error.h"
 
 int main(int argc, char** argv) {
+  vdtm::KeepFreedMemoryForReuse();
   CLI::App app{"vdtm: novel views and fly-arounds from photographs by view-dependent texture mapping"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vdtm 0.1.0");
