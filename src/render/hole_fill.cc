@@ -1,55 +1,75 @@
 #include "render/hole_fill.h"
 
+#include <algorithm>
+
 #include "core/error.h"
 
 namespace vdtm {
 namespace {
 
-// One pass over the remaining holes; returns whether any was filled. `same_face`: only
-// neighbours on the hole's own face count.
-bool FillRing(const std::vector<int32_t>& face_id, bool same_face, FloatImage* color,
-              std::vector<PixelState>* state, std::vector<size_t>* holes) {
+bool IsColour(PixelState s) { return s == PixelState::kColoured || s == PixelState::kFilled; }
+
+// One phase of ring passes. `front` holds the holes that may have a qualifying coloured
+// neighbour (`same_face`: on the hole's own face). A pass computes the new colour of every hole
+// in the front from the state before the pass, then applies them all; a hole that none of its
+// neighbours' changes can reach keeps its outcome, so the next front is the holes beside the
+// pixels just filled. Each hole is looked at O(1) times per phase: linear in the holes, where a
+// rescan of all holes per ring costs their count times the hole's radius.
+void FillPhase(const std::vector<int32_t>& face_id, bool same_face, FloatImage* color,
+               std::vector<PixelState>* state, std::vector<size_t> front) {
   const int w = color->width, h = color->height, channels = color->channels;
   struct Update {
     size_t index;
     float rgb[3];
   };
   std::vector<Update> updates;
-  std::vector<size_t> remaining;
-  for (size_t i : *holes) {
+  std::vector<uint8_t> queued(static_cast<size_t>(w) * h, 0);
+  const auto for_neighbours = [&](size_t i, auto&& visit) {
     const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
-    float sum[3] = {0.0f, 0.0f, 0.0f};
-    int count = 0;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx, ny = y + dy;
         if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const size_t n = static_cast<size_t>(ny) * w + nx;
-        const PixelState s = (*state)[n];
-        if (s != PixelState::kColoured && s != PixelState::kFilled) continue;
-        if (same_face && face_id[n] != face_id[i]) continue;
+        visit(static_cast<size_t>(ny) * w + nx);
+      }
+    }
+  };
+  while (!front.empty()) {
+    // Increasing pixel order: the passes, and so the floating-point sums, are the same
+    // whichever way the front was found.
+    std::sort(front.begin(), front.end());
+    updates.clear();
+    for (size_t i : front) {
+      queued[i] = 0;
+      float sum[3] = {0.0f, 0.0f, 0.0f};
+      int count = 0;
+      for_neighbours(i, [&](size_t n) {
+        if (!IsColour((*state)[n]) || (same_face && face_id[n] != face_id[i])) return;
         const float* c = &color->data[n * channels];
         sum[0] += c[0];
         sum[1] += c[1];
         sum[2] += c[2];
         ++count;
-      }
+      });
+      if (count > 0) updates.push_back({i, {sum[0] / count, sum[1] / count, sum[2] / count}});
     }
-    if (count == 0) {
-      remaining.push_back(i);
-      continue;
+    for (const Update& u : updates) {
+      float* c = &color->data[u.index * channels];
+      c[0] = u.rgb[0];
+      c[1] = u.rgb[1];
+      c[2] = u.rgb[2];
+      (*state)[u.index] = PixelState::kFilled;
     }
-    updates.push_back({i, {sum[0] / count, sum[1] / count, sum[2] / count}});
+    front.clear();
+    for (const Update& u : updates) {
+      for_neighbours(u.index, [&](size_t n) {
+        if ((*state)[n] != PixelState::kHole || queued[n]) return;
+        if (same_face && face_id[n] != face_id[u.index]) return;
+        queued[n] = 1;
+        front.push_back(n);
+      });
+    }
   }
-  for (const Update& u : updates) {
-    float* c = &color->data[u.index * channels];
-    c[0] = u.rgb[0];
-    c[1] = u.rgb[1];
-    c[2] = u.rgb[2];
-    (*state)[u.index] = PixelState::kFilled;
-  }
-  holes->swap(remaining);
-  return !updates.empty();
 }
 
 }  // namespace
@@ -58,13 +78,13 @@ void FillHoles(const std::vector<int32_t>& face_id, FloatImage* color,
                std::vector<PixelState>* state) {
   const size_t pixels = static_cast<size_t>(color->width) * color->height;
   VDTM_CHECK(color->channels >= 3 && face_id.size() == pixels && state->size() == pixels);
-  std::vector<size_t> holes;
-  for (size_t i = 0; i < pixels; ++i) {
-    if ((*state)[i] == PixelState::kHole) holes.push_back(i);
-  }
-  while (!holes.empty() && FillRing(face_id, true, color, state, &holes)) {
-  }
-  while (!holes.empty() && FillRing(face_id, false, color, state, &holes)) {
+  for (const bool same_face : {true, false}) {
+    std::vector<size_t> holes;
+    for (size_t i = 0; i < pixels; ++i) {
+      if ((*state)[i] == PixelState::kHole) holes.push_back(i);
+    }
+    if (holes.empty()) return;
+    FillPhase(face_id, same_face, color, state, std::move(holes));
   }
 }
 
