@@ -54,7 +54,7 @@ const std::vector<BenchMode>& DefaultBenchModes() {
   // that each row differs from the exact method in one option only.
   static const std::vector<BenchMode> kModes = {
       {"exact", "--preselect 0", "every photo at every pixel, k = 4, thesis fitness (the method)"},
-      {"defaults", "", "vdtm render's defaults (pre-selection auto: max(2(k+1), 8) photos)"},
+      {"defaults", "", "vdtm render's defaults (pre-selection auto: max(4(k+1), 16) photos)"},
       {"k1", "--preselect 0 -k 1", "one photo per pixel"},
       {"k2", "--preselect 0 -k 2", "two photos per pixel"},
       {"k8", "--preselect 0 -k 8", "eight photos per pixel"},
@@ -70,6 +70,11 @@ const std::vector<BenchMode>& DefaultBenchModes() {
       {"preselect", "--preselect 8", "8 candidate photos pre-selected per frame"},
       {"preselect4", "--preselect 4", "4 candidate photos pre-selected per frame"},
       {"k2_depth_half", "--preselect 0 -k 2 --depth-scale 0.5", "k = 2, depth maps at 1/2"},
+      {"k2_face", "--preselect 0 -k 2 --weights face", "k = 2, weights per face centre"},
+      {"k2_subdivided", "--preselect 0 -k 2 --weights subdivided --subdivide 4",
+       "k = 2, weights on a 4 x 4 subdivision"},
+      {"fast", "-k 2 --depth-scale 0.5 --weights face --preselect 8",
+       "k = 2, depth 1/2, face weights, 8 pre-selected photos"},
       {"cheap", "-k 2 --depth-scale 0.5 --weights vertex --preselect 8",
        "k = 2, depth 1/2, vertex weights, 8 pre-selected photos"},
       {"cheapest", "-k 1 --depth-scale 0.25 --weights face --preselect 4",
