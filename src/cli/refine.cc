@@ -71,6 +71,7 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
                       {"heldout_robust", t.heldout_robust},
                       {"reprojection_rms_px", t.reprojection_rms_pixels},
                       {"improvement", t.improvement},
+                      {"reprojection_improvement", t.reprojection_improvement},
                       {"kept", t.kept}});
   }
   nlohmann::json stages = nlohmann::json::array();
@@ -118,7 +119,10 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
     std::printf(
         "  level %-14s held-out photometric robust %.4e (RMS %.5f), reprojection RMS %.3f px",
         RefineFreedomName(t.freedom), t.heldout_robust, t.heldout_rms, t.reprojection_rms_pixels);
-    if (&t != &report.trials.front()) std::printf(", improvement %+.1f%%", 100.0 * t.improvement);
+    if (&t != &report.trials.front()) {
+      std::printf(", improvement %+.1f%% photometric, %+.1f%% reprojection", 100.0 * t.improvement,
+                  100.0 * t.reprojection_improvement);
+    }
     std::printf("%s\n", t.kept ? "  (kept)" : "");
   }
   for (const std::string& line : report.freed_parameters) std::printf("  freed %s\n", line.c_str());
@@ -247,13 +251,14 @@ void RegisterRefine(CLI::App& app, Runner* runner) {
   command
       ->add_option("--free", options->free,
                    "Parameters freed besides the poses: poses (none), focal, all (every "
-                   "intrinsic and distortion parameter), auto (the simplest level whose "
-                   "held-out photometric error improves by more than --auto-threshold)")
+                   "intrinsic and distortion parameter), auto (a richer level when it improves the "
+                   "held-out photometric error or the reprojection RMS by more than "
+                   "--auto-threshold without worsening the held-out photometric error by more)")
       ->check(CLI::IsMember({"poses", "focal", "all", "auto"}))
       ->capture_default_str();
   command
       ->add_option("--auto-threshold", r.auto_threshold,
-                   "Relative held-out improvement a richer level must bring (--free auto)")
+                   "Relative improvement a richer level must bring (--free auto)")
       ->capture_default_str();
   command->add_flag("--fix-points", r.fix_points,
                     "Hold the sparse points fixed (they define the frame)");

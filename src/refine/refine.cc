@@ -669,7 +669,7 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     }
   }
   State kept = initial;
-  double kept_error = 0.0;
+  double kept_error = 0.0, kept_reprojection = 0.0;
   for (size_t t = 0; t < levels.size(); ++t) {
     State state = kept;
     SolveLevelOfFreedom(&state, levels[t], &report);
@@ -687,11 +687,18 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     } else {
       trial.improvement =
           kept_error > 0.0 ? (kept_error - residuals.heldout_robust) / kept_error : 0.0;
-      trial.kept = trial.improvement > options_.auto_threshold;
+      trial.reprojection_improvement =
+          kept_reprojection > 0.0
+              ? (kept_reprojection - residuals.reprojection_rms_pixels) / kept_reprojection
+              : 0.0;
+      const double t_min = options_.auto_threshold;
+      trial.kept = trial.improvement > -t_min &&
+                   (trial.improvement > t_min || trial.reprojection_improvement > t_min);
     }
     if (trial.kept) {
       kept = std::move(state);
       kept_error = residuals.heldout_robust;
+      kept_reprojection = residuals.reprojection_rms_pixels;
       report.freedom = levels[t];
     }
     report.trials.push_back(trial);

@@ -20,8 +20,13 @@
 //                  towards the proxy's missing relief (on the synthetic capture, whose sparse
 //                  observations are exact, weight 0.1 already costs a factor 4 in accuracy);
 //   5. model       levels of freedom poses < poses + focal < all intrinsics; `auto_freedom` fits
-//                  each in turn and keeps the simplest whose held-out photometric error improves
-//                  on the simpler one's by more than `auto_threshold` (relative).
+//                  each in turn and keeps a richer level when, relative to the level kept before
+//                  it, it improves the held-out photometric error or the sparse reprojection RMS
+//                  by more than `auto_threshold` without worsening the held-out photometric error
+//                  by more than that. The photometric score alone is blind where the proxy lacks
+//                  the relief (a 2 % focal error moved it by 0.1 %, inside its noise, while the
+//                  reprojection RMS fell 0.178 -> 0.006 px); the reprojection score alone would
+//                  reward parameters that only fit the points.
 //
 // Gauge. The reprojection term alone is blind to a similarity of cameras and points together.
 // With --fix-points the points hold the frame. Otherwise every level of freedom starts with a
@@ -128,6 +133,7 @@ struct RefineTrial {
   double heldout_robust = 0.0;  // the score that decides (RefineResiduals::heldout_robust)
   double reprojection_rms_pixels = 0.0;
   double improvement = 0.0;  // of heldout_robust, relative to the level kept before it
+  double reprojection_improvement = 0.0;  // of reprojection_rms_pixels, likewise
   bool kept = false;
 };
 
