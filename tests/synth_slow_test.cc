@@ -167,7 +167,12 @@ TEST(SampleProject, ColmapRecoversThePoses) {
       << Tail(dir.path() / "matcher.log");
   ASSERT_EQ(RunShell(colmap + "mapper --database_path " + Quote(db) + " --image_path " +
                     Quote(kSample / "images") + " --output_path " + Quote(sparse) +
-                    " --Mapper.num_threads 2",
+                    " --Mapper.num_threads 2"
+                    // Wide baselines give fewer inliers per photo: with COLMAP's defaults (30
+                    // inliers, ratio 0.25) the ring split into models of 14 and 24 photos in 3 of
+                    // 3 mapper runs on the pipeline's database of these photos, with these in 0 of 3.
+                    " --Mapper.abs_pose_min_num_inliers 15"
+                    " --Mapper.abs_pose_min_inlier_ratio 0.15",
                 dir.path() / "mapper.log"),
             0)
       << Tail(dir.path() / "mapper.log");
