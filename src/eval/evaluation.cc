@@ -179,38 +179,12 @@ EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size, s
 
 std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
   auto sources = std::make_unique<ProjectSources>();
-  const Reconstruction& model = project.model;
-  const size_t n = model.images.size();
-  sources->photos.resize(n);
-  sources->validity.resize(n);
-  std::vector<std::exception_ptr> errors(n);
-  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-    try {
-      const Image& image = model.images[i];
-      const Camera& camera = model.CameraOf(image);
-      const fs::path path = project.ImagePath(image);
-      sources->photos[i] = ReadImageLinear(path);
-      if (sources->photos[i].width != static_cast<int>(camera.width) ||
-          sources->photos[i].height != static_cast<int>(camera.height)) {
-        throw InputError(path.string(), "photo is " + std::to_string(sources->photos[i].width) +
-                                            "x" + std::to_string(sources->photos[i].height) +
-                                            "; its camera is " + std::to_string(camera.width) +
-                                            "x" + std::to_string(camera.height));
-      }
-      sources->validity[i] = LoadValidity(project, image, sources->photos[i]);
-    } catch (...) {
-      errors[i] = std::current_exception();
-    }
-  });
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-  for (size_t i = 0; i < n; ++i) {
-    const Image& image = model.images[i];
-    sources->names.push_back(image.name);
-    sources->inputs.push_back({image.name, &model.CameraOf(image), image.cam_from_world,
-                               &sources->photos[i], &sources->validity[i]});
-  }
+  ProjectPhotos loaded = LoadProjectPhotos(project, {});
+  for (const Image* image : loaded.images) sources->names.push_back(image->name);
+  sources->inputs = loaded.Inputs(project.model);
+  // Moving a vector keeps its elements where they are, so the inputs stay valid.
+  sources->photos = std::move(loaded.photos);
+  sources->validity = std::move(loaded.validity);
   return sources;
 }
 

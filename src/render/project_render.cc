@@ -13,34 +13,35 @@
 
 namespace vdtm {
 
-std::vector<std::string> AddProjectSources(const Project& project,
-                                           const std::vector<std::string>& exclude,
-                                           Renderer* renderer) {
+ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude) {
   const Reconstruction& model = project.model;
-  std::vector<const Image*> images;
+  ProjectPhotos loaded;
   for (const Image& image : model.images) {
     if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
-      images.push_back(&image);
+      loaded.images.push_back(&image);
     }
   }
-  std::vector<FloatImage> photos(images.size()), validity(images.size());
-  std::vector<std::exception_ptr> errors(images.size());
+  const size_t n = loaded.images.size();
+  loaded.photos.resize(n);
+  loaded.validity.resize(n);
+  std::vector<std::exception_ptr> errors(n);
   // Exceptions are caught inside the parallel region and rethrown after it, first one first.
-  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
     try {
-      const Image& image = *images[i];
+      const Image& image = *loaded.images[i];
       const Camera& camera = model.CameraOf(image);
       const std::filesystem::path path = project.ImagePath(image);
-      photos[i] = ReadImageLinear(path);
-      if (photos[i].width != static_cast<int>(camera.width) ||
-          photos[i].height != static_cast<int>(camera.height)) {
-        throw InputError(path.string(), "photo is " + std::to_string(photos[i].width) + "x" +
-                                            std::to_string(photos[i].height) + "; its camera " +
+      FloatImage& photo = loaded.photos[i];
+      photo = ReadImageLinear(path);
+      if (photo.width != static_cast<int>(camera.width) ||
+          photo.height != static_cast<int>(camera.height)) {
+        throw InputError(path.string(), "photo is " + std::to_string(photo.width) + "x" +
+                                            std::to_string(photo.height) + "; its camera " +
                                             std::to_string(camera.camera_id) + " is " +
                                             std::to_string(camera.width) + "x" +
                                             std::to_string(camera.height));
       }
-      validity[i] = LoadValidity(project, image, photos[i]);
+      loaded.validity[i] = LoadValidity(project, image, photo);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -48,14 +49,25 @@ std::vector<std::string> AddProjectSources(const Project& project,
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }
+  return loaded;
+}
+
+std::vector<Renderer::SourceInput> ProjectPhotos::Inputs(const Reconstruction& model) const {
   std::vector<Renderer::SourceInput> inputs;
-  std::vector<std::string> names;
   for (size_t i = 0; i < images.size(); ++i) {
     inputs.push_back({images[i]->name, &model.CameraOf(*images[i]), images[i]->cam_from_world,
                       &photos[i], &validity[i]});
-    names.push_back(images[i]->name);
   }
-  renderer->AddSources(inputs);
+  return inputs;
+}
+
+std::vector<std::string> AddProjectSources(const Project& project,
+                                           const std::vector<std::string>& exclude,
+                                           Renderer* renderer) {
+  const ProjectPhotos loaded = LoadProjectPhotos(project, exclude);
+  renderer->AddSources(loaded.Inputs(project.model));
+  std::vector<std::string> names;
+  for (const Image* image : loaded.images) names.push_back(image->name);
   return names;
 }
 

@@ -12,10 +12,24 @@
 
 namespace vdtm {
 
-// Loads every registered photograph of `project` (linear light, masks and pure blue as
-// validity) except those named in `exclude`, in parallel, and adds them to `renderer` in model
-// order. Throws InputError for a missing or unreadable photo, or one whose size differs from its
-// camera's. Returns the names added, in source order.
+// The registered photographs of a project, decoded: linear light, and validity from masks and
+// pure blue (1 channel, 1 = usable).
+struct ProjectPhotos {
+  std::vector<const Image*> images;  // model order
+  std::vector<FloatImage> photos;
+  std::vector<FloatImage> validity;
+
+  // The renderer's inputs; they point into this object and the project's model.
+  std::vector<Renderer::SourceInput> Inputs(const Reconstruction& model) const;
+};
+
+// Loads every registered photograph of `project` except those named in `exclude`, in parallel.
+// Throws InputError for a missing or unreadable photo, or one whose size differs from its
+// camera's.
+ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude);
+
+// LoadProjectPhotos, then adds them to `renderer` in model order. Returns the names added, in
+// source order.
 std::vector<std::string> AddProjectSources(const Project& project,
                                            const std::vector<std::string>& exclude,
                                            Renderer* renderer);
