@@ -54,7 +54,9 @@ const std::vector<BenchMode>& DefaultBenchModes() {
   // that each row differs from the exact method in one option only.
   static const std::vector<BenchMode> kModes = {
       {"exact", "--preselect 0", "every photo at every pixel, k = 4, thesis fitness (the method)"},
-      {"defaults", "", "vdtm render's defaults (pre-selection auto: max(4(k+1), 16) photos)"},
+      {"defaults", "",
+       "vdtm render's defaults (pre-selection auto: " +
+           std::to_string(RenderOptions().PreselectCap()) + " photos)"},
       {"k1", "--preselect 0 -k 1", "one photo per pixel"},
       {"k2", "--preselect 0 -k 2", "two photos per pixel"},
       {"k8", "--preselect 0 -k 8", "eight photos per pixel"},
