@@ -111,6 +111,45 @@ FloatImage ReadImageLinear(const std::filesystem::path& path) {
   return image;
 }
 
+Image8 ReadImageSrgb8(const std::filesystem::path& path) {
+  auto input = OpenInput(path);
+  const OIIO::ImageSpec& spec = input->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+    throw InputError(path.string(), "image has no pixels");
+  }
+  const int source_channels = spec.nchannels >= 3 ? 3 : 1;
+  const size_t count = static_cast<size_t>(spec.width) * spec.height;
+  Image8 image(spec.width, spec.height, 3);
+  const OIIO::TypeDesc format = spec.format;
+  const bool is_float = format.basetype == OIIO::TypeDesc::FLOAT ||
+                        format.basetype == OIIO::TypeDesc::HALF ||
+                        format.basetype == OIIO::TypeDesc::DOUBLE;
+  const auto expand = [&](auto&& code_of) {
+    tbb::parallel_for(size_t{0}, count, size_t{4096}, [&](size_t begin) {
+      const size_t end = std::min(count, begin + 4096);
+      for (size_t i = begin; i < end; ++i) {
+        for (int c = 0; c < 3; ++c) {
+          image.data[i * 3 + c] = code_of(i * source_channels + (source_channels == 3 ? c : 0));
+        }
+      }
+    });
+  };
+  if (!is_float) {
+    // OIIO scales integer formats to 8 bits (a 16-bit code c becomes round(c / 257)), which keeps
+    // the sRGB encoding.
+    if (source_channels == 3) {
+      image.data = ReadPixels<uint8_t>(*input, path, OIIO::TypeDesc::UINT8, 3);
+    } else {
+      const auto pixels = ReadPixels<uint8_t>(*input, path, OIIO::TypeDesc::UINT8, 1);
+      expand([&](size_t i) { return pixels[i]; });
+    }
+  } else {
+    const auto pixels = ReadPixels<float>(*input, path, OIIO::TypeDesc::FLOAT, source_channels);
+    expand([&](size_t i) { return EncodeSrgb8(pixels[i]); });
+  }
+  return image;
+}
+
 FloatImage ReadImageRaw1(const std::filesystem::path& path) {
   auto input = OpenInput(path);
   const OIIO::ImageSpec& spec = input->spec();

@@ -21,6 +21,11 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path);
 // RGB in linear light (grey images are expanded to RGB, alpha dropped).
 FloatImage ReadImageLinear(const std::filesystem::path& path);
 
+// RGB as 8-bit sRGB codes (grey expanded, alpha dropped): 8-bit files as stored, 16-bit ones
+// rounded to 8 bits, float formats (linear) encoded. Photos are kept so for rendering
+// (render/source_view.h): 3 bytes per pixel where ReadImageLinear takes 12.
+Image8 ReadImageSrgb8(const std::filesystem::path& path);
+
 // Raw channel values in [0, 1] without colour conversion (first channel only), for masks.
 FloatImage ReadImageRaw1(const std::filesystem::path& path);
 

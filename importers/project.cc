@@ -173,4 +173,32 @@ FloatImage LoadValidity(const Project& project, const Image& image, const FloatI
   return validity;
 }
 
+std::vector<uint8_t> LoadValidity8(const Project& project, const Image& image, const Image8& photo) {
+  VDTM_CHECK(photo.channels == 3);
+  const size_t count = static_cast<size_t>(photo.width) * photo.height;
+  std::vector<uint8_t> validity;
+  const auto invalidate = [&](size_t i) {
+    if (validity.empty()) validity.assign(count, 1);
+    validity[i] = 0;
+  };
+  const fs::path mask_path = project.MaskPath(image);
+  if (!mask_path.empty()) {
+    const FloatImage mask = ReadImageRaw1(mask_path);
+    if (mask.width != photo.width || mask.height != photo.height) {
+      throw InputError(mask_path.string(),
+                       "mask is " + std::to_string(mask.width) + "x" + std::to_string(mask.height) +
+                           "; expected the photograph's size " + std::to_string(photo.width) +
+                           "x" + std::to_string(photo.height));
+    }
+    for (size_t i = 0; i < count; ++i) {
+      if (mask.data[i] < 0.5f) invalidate(i);
+    }
+  }
+  for (size_t i = 0; i < count; ++i) {
+    const uint8_t* rgb = &photo.data[3 * i];
+    if (rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 255) invalidate(i);
+  }
+  return validity;
+}
+
 }  // namespace vdtm

@@ -77,5 +77,8 @@ std::vector<ImageFileStatus> CheckImageFiles(const Project& project);
 // photograph's pixel pure blue (0,0,255), the reserved colour of thesis §6.5.2; pure blue is
 // exactly (0, 0, 1) in sRGB and in linear light, so `photo_linear` is tested directly).
 FloatImage LoadValidity(const Project& project, const Image& image, const FloatImage& photo_linear);
+// The same for a photo decoded as 8-bit sRGB (ReadImageSrgb8): 1 byte per pixel, 1 = usable;
+// empty when every pixel is usable (no mask, no pure blue).
+std::vector<uint8_t> LoadValidity8(const Project& project, const Image& image, const Image8& photo);
 
 }  // namespace vdtm

@@ -198,7 +198,7 @@ TEST(RenderIntegration, LundDoorLeaveOneOutOnAFittedPlane) {
   const Project project = LoadProject(options);
   const TriangleMesh plane = FitPlaneProxy(project.model);
   Renderer renderer(plane, RenderOptions{});
-  const std::vector<std::string> names = AddProjectSources(project, {}, &renderer);
+  const std::vector<std::string> names = AddProjectSources(project, {}, &renderer).names;
   ASSERT_EQ(names.size(), project.model.images.size());
   double mean_psnr = 0.0, mean_ssim = 0.0;
   int scored = 0;

@@ -182,7 +182,7 @@ int RunFlyaround(FlyaroundOptions options) {
   if (!todo.empty()) {
     const auto prepare_start = std::chrono::steady_clock::now();
     Renderer renderer(*project.mesh, render_options);
-    source_count = AddProjectSources(project, {}, &renderer).size();
+    source_count = AddProjectSources(project, {}, &renderer).names.size();
     if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
     prepare_seconds = Seconds(prepare_start);
 

@@ -75,7 +75,7 @@ int RunRender(RenderCommandOptions options) {
   std::vector<std::string> exclude;
   if (options.leave_out) exclude.push_back(options.view);
   const auto load_start = std::chrono::steady_clock::now();
-  const std::vector<std::string> names = AddProjectSources(project, exclude, &renderer);
+  const std::vector<std::string> names = AddProjectSources(project, exclude, &renderer).names;
   if (names.empty()) throw InputError(views_where, "no source photographs left to render from");
   const double load_seconds = Seconds(load_start);
 

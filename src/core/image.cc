@@ -1,5 +1,7 @@
 #include "core/image.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace vdtm {
@@ -12,6 +14,36 @@ float SrgbToLinear(float v) {
 float LinearToSrgb(float v) {
   if (v <= 0.0031308f) return 12.92f * v;
   return 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+const float* SrgbDecodeTable() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int c = 0; c < 256; ++c) t[c] = SrgbToLinear(static_cast<float>(c) / 255.0f);
+    return t;
+  }();
+  return table.data();
+}
+
+namespace {
+
+// Code c is chosen for linear values between the decoded values of c - 1 and c + 1, split at
+// the midpoint of the codes' sRGB values (rounding in the encoded domain).
+std::array<uint8_t, 65536> MakeEncodeTable() {
+  std::array<uint8_t, 65536> t{};
+  for (int i = 0; i < 65536; ++i) {
+    const float encoded = LinearToSrgb(static_cast<float>(i) / 65535.0f) * 255.0f;
+    t[i] = static_cast<uint8_t>(std::clamp(std::lround(encoded), 0L, 255L));
+  }
+  return t;
+}
+
+}  // namespace
+
+uint8_t EncodeSrgb8(float linear) {
+  static const std::array<uint8_t, 65536> table = MakeEncodeTable();
+  const float clamped = linear > 0.0f ? (linear < 1.0f ? linear : 1.0f) : 0.0f;
+  return table[static_cast<size_t>(clamped * 65535.0f + 0.5f)];
 }
 
 }  // namespace vdtm

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "core/error.h"
@@ -29,8 +30,34 @@ struct FloatImage {
   const float* pixel(int x, int y) const { return &data[Index(x, y)]; }
 };
 
+// An 8-bit image, interleaved channels, row-major, row 0 at the top (same pixel convention).
+struct Image8 {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::vector<uint8_t> data;
+
+  Image8() = default;
+  Image8(int w, int h, int c, uint8_t fill = 0)
+      : width(w), height(h), channels(c), data(static_cast<size_t>(w) * h * c, fill) {}
+  bool empty() const { return data.empty(); }
+};
+
 // sRGB transfer functions (IEC 61966-2-1).
 float SrgbToLinear(float v);
 float LinearToSrgb(float v);
+
+// An 8-bit texel: sRGB-encoded colour and a linear alpha (straight, not premultiplied).
+struct Rgba8 {
+  uint8_t r = 0, g = 0, b = 0, a = 0;
+};
+
+// The linear value of each 8-bit sRGB code, exactly SrgbToLinear(code / 255).
+const float* SrgbDecodeTable();
+
+// The nearest 8-bit sRGB code of a linear value (clamped to [0, 1]), through a 65536-entry
+// table on the linear value: within 0.06 of a code of the exact encoding, and exact for the
+// decoded value of every code (EncodeSrgb8(SrgbDecodeTable()[c]) == c).
+uint8_t EncodeSrgb8(float linear);
 
 }  // namespace vdtm

@@ -35,13 +35,13 @@ bool SeenBy(const Candidate& candidate, const LocalMesh& mesh, const glm::vec3& 
   if (!(u >= 0.0 && v >= 0.0 && u < k.width && v < k.height)) return false;
   const int px = std::min(k.width - 1, static_cast<int>(u));
   const int py = std::min(k.height - 1, static_cast<int>(v));
-  if (view.texels[static_cast<size_t>(py) * k.width + px].w < min_feather) return false;
+  if (view.color[0].texels[static_cast<size_t>(py) * k.width + px].a < min_feather * 255.0f) return false;
   const glm::vec3 d = p - view.camera.center;
   const float cos_incidence =
       std::abs(glm::dot(mesh.face_normals[static_cast<size_t>(face)], d)) / glm::length(d);
   const float tan_incidence = std::sqrt(std::max(0.0f, 1.0f - cos_incidence * cos_incidence)) /
                               std::max(cos_incidence, 1e-6f);
-  return VisibleIn(candidate, static_cast<float>(u), static_cast<float>(v), pc.z, face,
+  return VisibleIn(candidate, p, static_cast<float>(u), static_cast<float>(v), pc.z, face,
                    tan_incidence);
 }
 
@@ -81,7 +81,7 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
     inputs[i] = {image.name, &model.CameraOf(image), image.cam_from_world, photos[i], validity[i]};
   }
   renderer.AddSources(inputs);
-  const std::vector<SourceView>& views = renderer.sources();
+  const auto& views = renderer.sources();
   const LocalMesh& local_mesh = renderer.mesh();
   const LocalFrame& frame = renderer.frame();
   std::vector<Candidate> candidates_of;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #if defined(__SSE2__)
 #include <immintrin.h>
@@ -176,7 +177,28 @@ bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi) 
   return true;
 }
 
-Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options) {
+namespace {
+
+void SetDepthLevel(const SourceView& view, int level, const RenderOptions& options, Candidate* c) {
+  const DepthLevel& d = view.depth[level];
+  VDTM_CHECK_MSG(d.resident(), "depth level " + std::to_string(level) + " of " + view.name +
+                                   " is not resident");
+  VDTM_CHECK(view.face_planes != nullptr);
+  c->depth_face16 = d.face16.empty() ? nullptr : d.face16.data();
+  c->depth_face32 = d.face32.empty() ? nullptr : d.face32.data();
+  c->face_planes = view.face_planes->data();
+  c->depth_w = d.width;
+  c->depth_h = d.height;
+  c->depth_sx = static_cast<float>(d.width) / view.width();
+  c->depth_sy = static_cast<float>(d.height) / view.height();
+  const PinholeIntrinsics& k = view.camera.intrinsics;
+  const double focal = std::min(k.fx * d.width / k.width, k.fy * d.height / k.height);
+  c->bias_per_depth = static_cast<float>(options.depth_bias_pixels / focal);
+}
+
+}  // namespace
+
+Candidate MakeCoarseCandidate(const SourceView& view, int32_t source, const RenderOptions& options) {
   Candidate c;
   c.view = &view;
   c.source = source;
@@ -184,24 +206,47 @@ Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOpti
   c.center = view.camera.center;
   c.width = static_cast<float>(view.width());
   c.height = static_cast<float>(view.height());
-  const PinholeIntrinsics& dk = view.depth_camera.intrinsics;
-  c.depth_w = dk.width;
-  c.depth_h = dk.height;
-  c.depth_sx = static_cast<float>(dk.width) / view.width();
-  c.depth_sy = static_cast<float>(dk.height) / view.height();
-  c.bias_per_depth = static_cast<float>(options.depth_bias_pixels / std::min(dk.fx, dk.fy));
   c.focal = static_cast<float>(std::sqrt(view.camera.intrinsics.fx * view.camera.intrinsics.fy));
+  c.first_level = view.color_levels();  // samples nothing
+  SetDepthLevel(view, view.depth_levels() - 1, options, &c);
   return c;
 }
 
-bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence) {
+Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options,
+                        int first_level) {
+  VDTM_CHECK(first_level >= 0 && first_level < view.color_levels());
+  VDTM_CHECK_MSG(first_level >= view.first_resident,
+                 "colour level " + std::to_string(first_level) + " of " + view.name +
+                     " is not resident");
+  Candidate c = MakeCoarseCandidate(view, source, options);
+  c.first_level = first_level;
+  SetDepthLevel(view, view.DepthLevelFor(first_level), options, &c);
+  return c;
+}
+
+Candidate WithCoarsestDepth(const Candidate& c, const RenderOptions& options) {
+  Candidate coarse = c;
+  SetDepthLevel(*c.view, c.view->depth_levels() - 1, options, &coarse);
+  return coarse;
+}
+
+bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
+               float tan_incidence) {
   const int x = std::min(c.depth_w - 1, std::max(0, static_cast<int>(u * c.depth_sx)));
   const int y = std::min(c.depth_h - 1, std::max(0, static_cast<int>(v * c.depth_sy)));
-  const size_t i = static_cast<size_t>(y) * c.depth_w + x;
-  if (c.view->depth_face[i] == face) return true;
+  const int32_t seen = DepthFaceAt(c, static_cast<size_t>(y) * c.depth_w + x);
+  if (seen == face) return true;
+  if (seen == kNoFace) return false;
+  // The ray c + t (p - c) meets the seen face's plane n . q = w at t = (w - n . c) / n . (p - c),
+  // at camera depth t z.
+  const glm::vec4 plane = c.face_planes[seen];
+  const glm::vec3 n(plane);
+  const float denominator = glm::dot(n, p - c.center);
+  if (denominator == 0.0f) return false;
+  const float seen_z = z * (plane.w - glm::dot(n, c.center)) / denominator;
   const float tolerance =
       z * c.bias_per_depth * (1.0f + std::min(tan_incidence, kMaxTanIncidence));
-  return std::abs(c.view->depth[i] - z) <= tolerance;
+  return std::abs(seen_z - z) <= tolerance;
 }
 
 void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
@@ -352,7 +397,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   const float tan_incidence =
                       std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
                       std::abs(pr.n_dot_d);
-                  if (VisibleIn(candidates[pr.candidate], pr.u, pr.v, pr.z, face, tan_incidence)) {
+                  if (VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) {
                     // Source pixels per output pixel: the surface patch one output pixel
                     // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
                     const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
@@ -374,7 +419,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   const Sample& sample = chosen[s];
                   const Candidate& c = candidates[sample.candidate];
                   const glm::vec4 texel =
-                      SampleFiltered(*c.view, sample.u, sample.v, sample.footprint);
+                      SampleFiltered(*c.view, c.first_level, sample.u, sample.v, sample.footprint);
                   const float feather = texel.w;
                   if (!(feather > 0.0f)) continue;
                   float weight = feather;

@@ -21,19 +21,45 @@ struct Candidate {
   glm::vec4 rows[3];    // P = K [R | t] in the local frame; rows[2] gives the camera depth
   glm::vec3 center{0.0f};
   float width = 0.0f, height = 0.0f;
+  // The depth level the visibility test reads (SourceView::DepthLevelFor(first_level)): face
+  // ids, 16- or 32-bit, and the proxy's face planes that turn them into depths.
+  const uint16_t* depth_face16 = nullptr;
+  const int32_t* depth_face32 = nullptr;
+  const glm::vec4* face_planes = nullptr;
   float depth_sx = 1.0f, depth_sy = 1.0f;  // prepared-image pixel -> depth-map pixel
   int depth_w = 0, depth_h = 0;
   float bias_per_depth = 0.0f;  // depth_bias_pixels / depth-map focal length
   float focal = 1.0f;           // the prepared image's focal length, pixels (geometric mean)
+  int first_level = 0;          // the finest colour level the frame samples (SampleFiltered)
 };
 
-Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options);
+// The candidate for a frame that samples colour levels >= `first_level` of `view` and tests
+// visibility at the matching depth level; those levels must be resident.
+Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options,
+                        int first_level = 0);
 
-// Is the local point, at camera depth `z` and pixel (u, v) of the candidate, on the first
-// surface the candidate sees there? Same face as the depth map's texel, or a depth within the
-// depth- and slope-scaled bias. The texel is the one containing (u, v): no interpolation across
-// silhouettes, so a far surface never borrows a near one's depth.
-bool VisibleIn(const Candidate& c, float u, float v, float z, int32_t face, float tan_incidence);
+// The face id of the candidate's depth-map texel i (kNoFace where empty).
+inline int32_t DepthFaceAt(const Candidate& c, size_t i) {
+  if (c.depth_face16 != nullptr) {
+    const uint16_t f = c.depth_face16[i];
+    return f == kNoFace16 ? kNoFace : static_cast<int32_t>(f);
+  }
+  return c.depth_face32[i];
+}
+// A candidate with the geometry of `view` testing visibility at its coarsest depth level
+// (always resident), sampling no colour: what preselection and level planning read.
+Candidate MakeCoarseCandidate(const SourceView& view, int32_t source, const RenderOptions& options);
+// The same candidate testing visibility at the coarsest depth level (always resident), for
+// preselection; it samples no colour.
+Candidate WithCoarsestDepth(const Candidate& c, const RenderOptions& options);
+
+// Is the local point p, at camera depth `z` and pixel (u, v) of the candidate, on the first
+// surface the candidate sees there? Same face as the depth map's texel, or the depth of that
+// texel's face along the ray to p within the depth- and slope-scaled bias. The texel is the one
+// containing (u, v): no interpolation across silhouettes, so a far surface never borrows a near
+// one's depth; an empty texel sees nothing.
+bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
+               float tan_incidence);
 
 // The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,
 // y >= 0, x <= W z, y <= H z, z >= 0, from the rows of P.

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <mutex>
 #include <numeric>
 #include <utility>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "render/vertex_weights.h"
@@ -44,6 +47,11 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
   std::iota(keep.begin(), keep.end(), size_t{0});
   if (cap <= 0 || static_cast<size_t>(cap) >= n) return keep;
 
+  // Visibility at the coarsest depth level, resident for every photo whatever the budget: the
+  // ranking reads every candidate, the frame later only the kept ones (source_store.h).
+  std::vector<Candidate> coarse;
+  coarse.reserve(n);
+  for (const Candidate& c : candidates) coarse.push_back(WithCoarsestDepth(c, options));
   const std::vector<size_t> samples = SurfaceSamples(g);
   const int slots = options.k + 1;
   std::vector<WeightEntry> chosen(samples.size() * slots);
@@ -53,7 +61,7 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
     scratch.reserve(n);
     const size_t i = samples[s];
     const glm::vec3 p = g.position[i], normal = g.normal[i];
-    EvaluateSelection(candidates, p, normal, g.face_id[i], virtual_center, options, true, p,
+    EvaluateSelection(coarse, p, normal, g.face_id[i], virtual_center, options, true, p,
                       &scratch, &chosen[s * slots]);
     const float n_dot_v = glm::dot(normal, p - virtual_center);
     for (size_t j = 0; j < n; ++j) {
@@ -93,6 +101,64 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
   keep.resize(cap);
   std::sort(keep.begin(), keep.end());
   return keep;
+}
+
+std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,
+                              const glm::vec3& virtual_center, float virtual_focal) {
+  const size_t n = candidates.size();
+  std::vector<int> levels(n, 0);
+  if (n == 0) return levels;
+  const std::vector<size_t> samples = SurfaceSamples(g);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::vector<float> smallest(n, kInf);
+  std::mutex mutex;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 64),
+                    [&](const tbb::blocked_range<size_t>& range) {
+    std::vector<float> local(n, kInf);
+    for (size_t s = range.begin(); s != range.end(); ++s) {
+      const size_t i = samples[s];
+      const glm::vec3 p = g.position[i], normal = g.normal[i];
+      const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
+      const float cos_v = std::max(std::abs(glm::dot(normal, virtual_ray)), 1e-3f);
+      const float pixel_footprint = g.depth[i] / virtual_focal;
+      const float n_dot_v = glm::dot(normal, virtual_ray);
+      for (size_t j = 0; j < n; ++j) {
+        const Candidate& c = candidates[j];
+        const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
+        const float hx = glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w;
+        const float hy = glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w;
+        const glm::vec3 d = p - c.center;
+        const float n_dot_d = glm::dot(normal, d);
+        if (!(hz > 0.0f && hx >= 0.0f && hy >= 0.0f && hx <= c.width * hz &&
+              hy <= c.height * hz && n_dot_d * n_dot_v > 0.0f)) {
+          continue;
+        }
+        const float cos_r = std::abs(n_dot_d) / glm::length(d);
+        local[j] = std::min(local[j], SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    for (size_t j = 0; j < n; ++j) smallest[j] = std::min(smallest[j], local[j]);
+  });
+  constexpr float kSqrt2 = 1.41421356f;
+  int finest_seen = std::numeric_limits<int>::max();
+  for (size_t j = 0; j < n; ++j) {
+    const int last = candidates[j].view->color_levels() - 1;
+    if (smallest[j] == kInf) {
+      levels[j] = -1;
+      continue;
+    }
+    int level = 0;
+    if (smallest[j] > kSqrt2) level = static_cast<int>(std::floor(std::log2(smallest[j]) - 0.5f)) - 1;
+    levels[j] = std::clamp(level, 0, std::max(0, last));
+    finest_seen = std::min(finest_seen, levels[j]);
+  }
+  for (size_t j = 0; j < n; ++j) {
+    if (levels[j] >= 0) continue;
+    const int last = candidates[j].view->color_levels() - 1;
+    levels[j] = finest_seen == std::numeric_limits<int>::max() ? 0 : std::min(finest_seen, last);
+  }
+  return levels;
 }
 
 }  // namespace vdtm

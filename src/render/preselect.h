@@ -33,4 +33,14 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
                                         const GBuffer& g, const glm::vec3& virtual_center,
                                         const RenderOptions& options, int cap);
 
+// The finest colour level each candidate is sampled at in the frame `g` (seen from
+// `virtual_center`, focal length `virtual_focal` pixels): from the smallest footprint
+// (SourceFootprint, source pixels per output pixel) over the same sparse surface samples, the
+// level SampleFiltered would pick there, one level finer as a margin for the pixels between
+// samples; 0 without mip levels. A candidate no sample falls into gets the finest level of the
+// others. The frame then samples no level finer than this (SampleFiltered's first_level), so what
+// it loads, and its pixels, depend only on the frame, never on what happens to be resident.
+std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,
+                              const glm::vec3& virtual_center, float virtual_focal);
+
 }  // namespace vdtm

@@ -1,17 +1,33 @@
 #include "render/project_render.h"
 
 #include <algorithm>
+#include <chrono>
+#include <optional>
 #include <cmath>
 #include <exception>
 
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "core/error.h"
 #include "importers/image_io.h"
 #include "render/camera_warp.h"
 
 namespace vdtm {
+namespace {
+
+void CheckPhotoSize(const std::filesystem::path& path, int width, int height, const Camera& camera) {
+  if (width != static_cast<int>(camera.width) || height != static_cast<int>(camera.height)) {
+    throw InputError(path.string(), "photo is " + std::to_string(width) + "x" +
+                                        std::to_string(height) + "; its camera " +
+                                        std::to_string(camera.camera_id) + " is " +
+                                        std::to_string(camera.width) + "x" +
+                                        std::to_string(camera.height));
+  }
+}
+
+}  // namespace
 
 ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude) {
   const Reconstruction& model = project.model;
@@ -33,14 +49,7 @@ ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::s
       const std::filesystem::path path = project.ImagePath(image);
       FloatImage& photo = loaded.photos[i];
       photo = ReadImageLinear(path);
-      if (photo.width != static_cast<int>(camera.width) ||
-          photo.height != static_cast<int>(camera.height)) {
-        throw InputError(path.string(), "photo is " + std::to_string(photo.width) + "x" +
-                                            std::to_string(photo.height) + "; its camera " +
-                                            std::to_string(camera.camera_id) + " is " +
-                                            std::to_string(camera.width) + "x" +
-                                            std::to_string(camera.height));
-      }
+      CheckPhotoSize(path, photo.width, photo.height, camera);
       loaded.validity[i] = LoadValidity(project, image, photo);
     } catch (...) {
       errors[i] = std::current_exception();
@@ -61,14 +70,95 @@ std::vector<Renderer::SourceInput> ProjectPhotos::Inputs(const Reconstruction& m
   return inputs;
 }
 
-std::vector<std::string> AddProjectSources(const Project& project,
-                                           const std::vector<std::string>& exclude,
-                                           Renderer* renderer) {
-  const ProjectPhotos loaded = LoadProjectPhotos(project, exclude);
-  renderer->AddSources(loaded.Inputs(project.model));
-  std::vector<std::string> names;
-  for (const Image* image : loaded.images) names.push_back(image->name);
-  return names;
+PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
+                                Renderer* renderer) {
+  const auto start = std::chrono::steady_clock::now();
+  const Reconstruction& model = project.model;
+  std::vector<const Image*> images;
+  for (const Image& image : model.images) {
+    if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
+      images.push_back(&image);
+    }
+  }
+  PrepareReport report;
+  const bool cached = renderer->store().has_cache();
+  // Photos are prepared a batch at a time, in parallel, and added in model order. The batch is
+  // as large as the budget allows: a photo being prepared costs about kPrepareBytesPerPixel per
+  // pixel (8-bit photo, validity, colour levels, distance transform, depth map; twice the
+  // resampling buffers for a distorted camera).
+  constexpr size_t kPrepareBytesPerPixel = 48;
+  size_t largest = 1;
+  for (const Image* image : images) {
+    const Camera& camera = model.CameraOf(*image);
+    largest = std::max<size_t>(largest, camera.width * camera.height);
+  }
+  const size_t budget = renderer->store().options().budget_bytes;
+  size_t batch = std::max<size_t>(1, static_cast<size_t>(tbb::this_task_arena::max_concurrency()));
+  if (budget > 0) batch = std::clamp<size_t>(budget / (2 * kPrepareBytesPerPixel * largest), 1, batch);
+
+  struct Item {
+    SourceView view;
+    std::optional<SourceKey> key;
+    bool hit = false;
+    std::exception_ptr error;
+  };
+  for (size_t first = 0; first < images.size(); first += batch) {
+    const size_t count = std::min(batch, images.size() - first);
+    std::vector<Item> items(count);
+    // Exceptions are caught inside the parallel region and rethrown after it, first one first.
+    tbb::parallel_for(size_t{0}, count, [&](size_t b) {
+      Item& item = items[b];
+      try {
+        const Image& image = *images[first + b];
+        const Camera& camera = model.CameraOf(image);
+        const std::filesystem::path path = project.ImagePath(image);
+        if (cached) {
+          SourceKeyHasher hasher;
+          hasher.AddFile(path);
+          const std::filesystem::path mask = project.MaskPath(image);
+          hasher.AddString(mask.empty() ? "no mask" : "mask");
+          if (!mask.empty()) hasher.AddFile(mask);
+          renderer->AddToKey(camera, image.cam_from_world, &hasher);
+          item.key = hasher.Finish();
+          item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
+          std::string why;
+          const std::filesystem::path file =
+              SourceCachePath(renderer->store().options().cache_dir, *item.key);
+          if (ReadSourceShell(file, *item.key, &item.view, &why)) {
+            item.hit = true;
+            return;
+          }
+        }
+        const Image8 photo = ReadImageSrgb8(path);
+        CheckPhotoSize(path, photo.width, photo.height, camera);
+        const std::vector<uint8_t> validity = LoadValidity8(project, image, photo);
+        item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world, photo, validity);
+        if (cached) {
+          WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
+                          *item.key, item.view);
+        }
+      } catch (...) {
+        item.error = std::current_exception();
+      }
+    });
+    for (const Item& item : items) {
+      if (item.error) std::rethrow_exception(item.error);
+    }
+    for (Item& item : items) {
+      report.names.push_back(item.view.name);
+      if (item.hit) {
+        ++report.cache_hits;
+        renderer->AddCachedShell(std::move(item.view), *item.key);
+      } else {
+        ++report.prepared;
+        report.megapixels += item.view.width() * static_cast<double>(item.view.height()) * 1e-6;
+        renderer->AddPreparedSource(std::move(item.view), item.key);
+      }
+    }
+  }
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
 }
 
 ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,

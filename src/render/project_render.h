@@ -28,11 +28,20 @@ struct ProjectPhotos {
 // camera's.
 ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude);
 
-// LoadProjectPhotos, then adds them to `renderer` in model order. Returns the names added, in
-// source order.
-std::vector<std::string> AddProjectSources(const Project& project,
-                                           const std::vector<std::string>& exclude,
-                                           Renderer* renderer);
+struct PrepareReport {
+  std::vector<std::string> names;  // the sources added, in source order
+  size_t prepared = 0, cache_hits = 0;
+  double megapixels = 0.0;  // of the photos prepared (not those found in the cache)
+  double seconds = 0.0;     // loading, preparing and caching, wall
+};
+
+// Adds every registered photograph of `project` except those named in `exclude` to `renderer`
+// in model order. With the renderer's cache, a photo whose key (its file's and mask's bytes,
+// camera, pose, proxy, options) is cached is only opened there; the others are decoded as 8-bit
+// sRGB, prepared (a batch at a time within the memory budget) and written to the cache. Throws
+// InputError for a missing or unreadable photo, or one whose size differs from its camera's.
+PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
+                                Renderer* renderer);
 
 struct ViewRender {
   FloatImage rgba;      // linear RGB + alpha at the requested size

@@ -181,6 +181,13 @@ LocalMesh LocalMesh::Make(const TriangleMesh& mesh, const LocalFrame& frame) {
     }
     local.face_normals.push_back(normal);
   }
+  auto planes = std::make_shared<std::vector<glm::vec4>>(mesh.faces.size(), glm::vec4(0.0f));
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const glm::vec3 n = local.face_normals[f];
+    if (n == glm::vec3(0.0f)) continue;
+    (*planes)[f] = glm::vec4(n, glm::dot(n, local.vertices[mesh.faces[f][0]]));
+  }
+  local.face_planes = std::move(planes);
   return local;
 }
 

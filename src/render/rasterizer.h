@@ -17,6 +17,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -32,6 +33,10 @@ struct LocalMesh {
   std::vector<glm::vec3> vertices;
   std::vector<std::array<uint32_t, 3>> faces;
   std::vector<glm::vec3> face_normals;
+  // Each face's plane n . p = w (n = face_normals[f]; zero for a degenerate face), shared by the
+  // copies of the mesh and the sources prepared on it: a face id and a ray give the depth of the
+  // surface exactly (depth maps store face ids only; source_view.h).
+  std::shared_ptr<const std::vector<glm::vec4>> face_planes;
 
   static LocalMesh Make(const TriangleMesh& mesh, const LocalFrame& frame);
 };

@@ -47,7 +47,7 @@ std::vector<int32_t> RankPhotosPerFace(const LocalMesh& mesh, const std::vector<
             std::sqrt(std::max(0.0f, 1.0f - cos_incidence * cos_incidence)) /
             std::max(cos_incidence, 1e-6f);
         const bool sees_centroid = u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height &&
-                                   VisibleIn(c, u, v, hz, static_cast<int32_t>(f), tan_incidence);
+                                   VisibleIn(c, p, u, v, hz, static_cast<int32_t>(f), tan_incidence);
         if (sees_centroid) score += 1e30f;  // those first, by area among themselves
       }
       scored[j] = {-score, static_cast<int32_t>(j)};
@@ -93,14 +93,78 @@ int RenderOptions::PreselectCap() const {
   return std::max(4 * (k + 1), 16);
 }
 
-Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options)
-    : options_(std::move(options)), frame_(LocalFrameFor(mesh)), mesh_(LocalMesh::Make(mesh, frame_)) {
+Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options, SourceStoreOptions store)
+    : options_(std::move(options)),
+      frame_(LocalFrameFor(mesh)),
+      mesh_(LocalMesh::Make(mesh, frame_)),
+      store_(std::make_unique<SourceStore>(std::move(store))) {
   std::string why;
   VDTM_CHECK_MSG(options_.Validate(&why), why);
+  SourceKeyHasher key;
+  key.AddString("proxy");
+  key.AddValue(frame_.origin);
+  key.Add(mesh_.vertices.data(), sizeof(glm::vec3) * mesh_.vertices.size());
+  key.Add(mesh_.faces.data(), sizeof(mesh_.faces[0]) * mesh_.faces.size());
+  mesh_key_ = key.Finish();
+}
+
+void Renderer::AddToKey(const Camera& camera, const Rigid3d& cam_from_world,
+                        SourceKeyHasher* key) const {
+  key->AddString("camera");
+  key->AddValue(static_cast<int>(camera.model));
+  key->AddValue(camera.width);
+  key->AddValue(camera.height);
+  key->Add(camera.params.data(), sizeof(double) * camera.params.size());
+  key->AddString("pose");
+  const glm::dvec3 t = cam_from_world.translation;
+  const glm::dquat q = cam_from_world.rotation;
+  key->AddValue(t);
+  key->AddValue(q);
+  key->AddValue(mesh_key_);
+  key->AddString("options");
+  const SourceViewOptions& o = options_.source;
+  key->AddValue(o.feather_fraction);
+  key->AddValue(o.feather_silhouettes);
+  key->AddValue(o.depth_map_scale);
+  key->AddValue(o.mipmaps);
+  key->AddValue(kPreselectDepthSize);
+}
+
+SourceView Renderer::ShellOf(const std::string& name, const Camera& camera,
+                            const Rigid3d& cam_from_world) const {
+  SourceView shell;
+  shell.name = name;
+  shell.camera = ViewCamera::Make(IdealPinholeOf(camera), cam_from_world, frame_);
+  shell.face_planes = mesh_.face_planes;
+  shell.short_face_ids = UsesShortFaceIds(mesh_.faces.size());
+  return shell;
+}
+
+bool Renderer::AddCachedSource(const std::string& name, const Camera& camera,
+                               const Rigid3d& cam_from_world, const SourceKey& key,
+                               std::string* why) {
+  return store_->AddCached(ShellOf(name, camera, cam_from_world), key, why);
+}
+
+void Renderer::AddCachedShell(SourceView shell, const SourceKey& key) {
+  store_->AddShell(std::move(shell), key);
+}
+
+SourceView Renderer::PrepareSource(const std::string& name, const Camera& camera,
+                                   const Rigid3d& cam_from_world, const Image8& photo,
+                                   const std::vector<uint8_t>& validity) {
+  const UndistortionMap* map = MapFor(camera);
+  return PrepareSourceView(name, camera, cam_from_world, photo, validity, map, mesh_, frame_,
+                           options_.source);
+}
+
+void Renderer::AddPreparedSource(SourceView view, const std::optional<SourceKey>& key) {
+  store_->Add(std::move(view), key);
 }
 
 const UndistortionMap* Renderer::MapFor(const Camera& camera) {
   if (IsPinholeModel(camera)) return nullptr;
+  std::lock_guard<std::mutex> lock(*maps_mutex_);
   for (const auto& [known, map] : maps_) {
     if (SameCamera(known, camera)) return &map;
   }
@@ -123,16 +187,15 @@ void Renderer::AddSources(const std::vector<SourceInput>& inputs) {
     maps[i] = MapFor(*inputs[i].camera);  // maps_ is a deque: the pointers stay valid
   }
 
-  const size_t first = sources_.size();
-  sources_.resize(first + inputs.size());
+  std::vector<SourceView> prepared(inputs.size());
   // PrepareSourceView only aborts (VDTM_CHECK) on broken invariants; it throws nothing, so no
   // exception can leave the parallel region.
   tbb::parallel_for(size_t{0}, inputs.size(), [&](size_t i) {
     const SourceInput& in = inputs[i];
-    sources_[first + i] = PrepareSourceView(in.name, *in.camera, in.cam_from_world,
-                                            *in.photo_linear, in.validity, maps[i], mesh_,
-                                            frame_, options_.source);
+    prepared[i] = PrepareSourceView(in.name, *in.camera, in.cam_from_world, *in.photo_linear,
+                                    in.validity, maps[i], mesh_, frame_, options_.source);
   });
+  for (SourceView& view : prepared) store_->Add(std::move(view), std::nullopt);
 }
 
 RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
@@ -144,7 +207,7 @@ RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d
 
 void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                       const std::vector<bool>& enabled, RenderResult* out) const {
-  VDTM_CHECK(enabled.empty() || enabled.size() == sources_.size());
+  VDTM_CHECK(enabled.empty() || enabled.size() == sources().size());
   const int s = options_.supersample;
   if (s == 1) {
     RenderAtSize(intrinsics, cam_from_world, enabled, out);
@@ -163,11 +226,14 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
                             const std::vector<bool>& enabled, RenderResult* out) const {
   const ViewCamera virtual_camera = ViewCamera::Make(intrinsics, cam_from_world, frame_);
 
+  // Candidates first test visibility at the coarsest depth level (always resident); those the
+  // frame keeps are then made resident from the finest level it samples, and rebuilt on it.
+  const std::deque<SourceView>& views = sources();
   std::vector<Candidate> candidates;
-  candidates.reserve(sources_.size());
-  for (size_t s = 0; s < sources_.size(); ++s) {
+  candidates.reserve(views.size());
+  for (size_t s = 0; s < views.size(); ++s) {
     if (!enabled.empty() && !enabled[s]) continue;
-    candidates.push_back(MakeCandidate(sources_[s], static_cast<int32_t>(s), options_));
+    candidates.push_back(MakeCoarseCandidate(views[s], static_cast<int32_t>(s), options_));
   }
   if (options_.blend == BlendMode::kNearestPhoto && !candidates.empty()) {
     size_t nearest = 0;
@@ -181,12 +247,9 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
     }
     candidates = {candidates[nearest]};
   }
-  std::vector<int32_t> face_rank;
-  if (options_.blend == BlendMode::kBestPerFace) face_rank = RankPhotosPerFace(mesh_, candidates);
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
-  std::optional<InterpolatedWeights> interpolated;
   if (options_.blend == BlendMode::kViewDependent) {
     const std::vector<size_t> keep = PreselectCandidates(
         candidates, result.gbuffer, virtual_camera.center, options_, options_.PreselectCap());
@@ -196,13 +259,27 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
       for (size_t j : keep) kept.push_back(candidates[j]);
       candidates = std::move(kept);
     }
-    if (options_.weights != WeightMode::kPixel) {
-      interpolated = InterpolatedWeights::Build(candidates, mesh_, result.gbuffer,
-                                                virtual_camera.center, options_);
-    }
   }
-  Composite(candidates, mesh_, result.gbuffer, virtual_camera.center,
-            static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy)), options_, face_rank,
+  const float virtual_focal = static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy));
+  const std::vector<int> levels =
+      FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal);
+  std::vector<std::pair<int32_t, int>> requests;
+  requests.reserve(candidates.size());
+  for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});
+  const SourceStore::Lease lease = store_->Acquire(requests);
+  for (size_t j = 0; j < candidates.size(); ++j) {
+    candidates[j] = MakeCandidate(views[candidates[j].source], candidates[j].source, options_, levels[j]);
+  }
+
+  std::vector<int32_t> face_rank;
+  if (options_.blend == BlendMode::kBestPerFace) face_rank = RankPhotosPerFace(mesh_, candidates);
+
+  std::optional<InterpolatedWeights> interpolated;
+  if (options_.blend == BlendMode::kViewDependent && options_.weights != WeightMode::kPixel) {
+    interpolated = InterpolatedWeights::Build(candidates, mesh_, result.gbuffer,
+                                              virtual_camera.center, options_);
+  }
+  Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, virtual_focal, options_, face_rank,
             &result, interpolated ? &*interpolated : nullptr);
   if (options_.fill_holes) {
     FillHoles(result.gbuffer.face_id, &result.color, &result.state);

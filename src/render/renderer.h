@@ -2,9 +2,13 @@
 // Architecture from Photographs", ch. 6; Debevec, Yu, Borshukov 1998; Buehler et al. 2001,
 // "Unstructured Lumigraph Rendering"). The algorithm, in the order Render() runs it:
 //
-//   once per photo    PrepareSourceView: linear pinhole image, feather weight, depth map
+//   once per photo    PrepareSourceView: 8-bit pinhole image with the feather weight, mip
+//                     levels, depth maps; kept by a SourceStore (source_store.h) within a
+//                     memory budget, prepared once into a disk cache (source_cache.h)
 //   per frame         Rasterize the proxy from the virtual camera -> G-buffer;
-//                     PreselectCandidates (preselect.h): the photos the frame may use, capped
+//                     PreselectCandidates (preselect.h): the photos the frame may use, capped;
+//                     FinestLevels (preselect.h): the finest mip level the frame samples of
+//                     each, which the store makes resident for the frame
 //   per face (option) the selection at a few points per seen face (vertex_weights.h), which
 //                     the pixels then interpolate instead of the per-pixel selection below
 //   per pixel         for every candidate photo: project the surface point, check frame and
@@ -20,6 +24,9 @@
 
 #include <cstdint>
 #include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
 #include <utility>
 #include <string>
 #include <vector>
@@ -30,6 +37,8 @@
 #include "geometry/rigid3.h"
 #include "render/rasterizer.h"
 #include "render/render_options.h"
+#include "render/source_cache.h"
+#include "render/source_store.h"
 #include "render/source_view.h"
 #include "render/view_geometry.h"
 
@@ -38,7 +47,9 @@ namespace vdtm {
 class Renderer {
  public:
   // Throws nothing; VDTM_CHECKs that `options` validate (callers validate user options first).
-  Renderer(const TriangleMesh& mesh, RenderOptions options);
+  // `store`: the sources' memory budget and disk cache (none by default: every source stays
+  // resident).
+  Renderer(const TriangleMesh& mesh, RenderOptions options, SourceStoreOptions store = {});
 
   const RenderOptions& options() const { return options_; }
   const LocalFrame& frame() const { return frame_; }
@@ -60,7 +71,26 @@ class Renderer {
   // Prepares many photographs in parallel, in order.
   void AddSources(const std::vector<SourceInput>& inputs);
 
-  const std::vector<SourceView>& sources() const { return sources_; }
+  const std::deque<SourceView>& sources() const { return store_->views(); }
+  const SourceStore& store() const { return *store_; }
+  SourceStore& store() { return *store_; }
+
+  // Adds to `key` what determines a prepared source besides its photo's and mask's content
+  // (which the caller adds): the camera, the pose, the proxy and the preparation options.
+  void AddToKey(const Camera& camera, const Rigid3d& cam_from_world, SourceKeyHasher* key) const;
+  // Adds the source from the cache if it holds `key`; false (and the reason) otherwise.
+  bool AddCachedSource(const std::string& name, const Camera& camera,
+                       const Rigid3d& cam_from_world, const SourceKey& key, std::string* why);
+  // Prepares a photo decoded as 8-bit sRGB (source_view.h). Thread-safe.
+  SourceView PrepareSource(const std::string& name, const Camera& camera,
+                           const Rigid3d& cam_from_world, const Image8& photo,
+                           const std::vector<uint8_t>& validity);
+  // Adds a prepared source as number sources().size(); with a key, the store caches it.
+  void AddPreparedSource(SourceView view, const std::optional<SourceKey>& key);
+  // The shell of a source (name and camera set, no levels), for ReadSourceShell.
+  SourceView ShellOf(const std::string& name, const Camera& camera, const Rigid3d& cam_from_world) const;
+  // Adds a shell read from the cache file of `key`.
+  void AddCachedShell(SourceView shell, const SourceKey& key);
 
   // Renders the view of an ideal pinhole camera. `enabled` (one flag per source, or empty for
   // all) selects the sources, e.g. to leave a photo out.
@@ -84,7 +114,9 @@ class Renderer {
   RenderOptions options_;
   LocalFrame frame_;
   LocalMesh mesh_;
-  std::vector<SourceView> sources_;
+  SourceKey mesh_key_;  // the proxy as the sources were prepared on it
+  std::unique_ptr<SourceStore> store_;
+  std::unique_ptr<std::mutex> maps_mutex_ = std::make_unique<std::mutex>();
   std::deque<std::pair<Camera, UndistortionMap>> maps_;  // one per distinct camera
 };
 

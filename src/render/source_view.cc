@@ -70,82 +70,140 @@ UndistortionMap UndistortionMap::Make(const Camera& camera) {
   return map;
 }
 
-SourceView PrepareSourceView(const std::string& name, const Camera& camera,
-                             const Rigid3d& cam_from_world, const FloatImage& photo_linear,
-                             const FloatImage* validity, const UndistortionMap* undistortion,
-                             const LocalMesh& mesh, const LocalFrame& frame,
-                             const SourceViewOptions& options) {
-  VDTM_CHECK(photo_linear.channels >= 3);
-  VDTM_CHECK(photo_linear.width == static_cast<int>(camera.width) &&
-             photo_linear.height == static_cast<int>(camera.height));
-  VDTM_CHECK(validity == nullptr || (validity->width == photo_linear.width &&
-                                     validity->height == photo_linear.height &&
-                                     validity->channels == 1));
-  const bool distorted = !IsPinholeModel(camera);
-  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
+size_t SourceView::BytesFrom(int level) const {
+  size_t bytes = 0;
+  for (int l = level; l < color_levels(); ++l) {
+    bytes += sizeof(Rgba8) * static_cast<size_t>(color[l].width) * color[l].height;
+  }
+  const size_t id_bytes = short_face_ids ? sizeof(uint16_t) : sizeof(int32_t);
+  for (int l = DepthLevelFor(level); l < depth_levels(); ++l) {
+    bytes += id_bytes * static_cast<size_t>(depth[l].width) * depth[l].height;
+  }
+  return bytes;
+}
 
-  SourceView view;
-  view.name = name;
-  const PinholeIntrinsics k = IdealPinholeOf(camera);
-  view.camera = ViewCamera::Make(k, cam_from_world, frame);
+namespace {
+
+// Linear 16-bit value of each 8-bit sRGB code, for resampling distorted photos in linear light.
+const uint16_t* LinearU16Table() {
+  static const std::vector<uint16_t> table = [] {
+    std::vector<uint16_t> t(256);
+    const float* lut = SrgbDecodeTable();
+    for (int c = 0; c < 256; ++c) t[c] = static_cast<uint16_t>(std::lround(lut[c] * 65535.0f));
+    return t;
+  }();
+  return table.data();
+}
+
+// Resamples a photo given as linear 16-bit RGB + validity (CV_16UC4, validity 65535 or 0) onto
+// the pinhole grid: colour in 8-bit sRGB, alpha 255 where every tap blended was usable.
+void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, TexelLevel* level0) {
+  const int w = map.pinhole.width, h = map.pinhole.height;
+  const cv::Mat map_x(h, w, CV_32F, const_cast<float*>(map.map_x.data()));
+  const cv::Mat map_y(h, w, CV_32F, const_cast<float*>(map.map_y.data()));
+  cv::Mat dst;
+  cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  ParallelRows(h, [&](int y) {
+    const uint16_t* in = dst.ptr<uint16_t>(y);
+    Rgba8* out = &level0->texels[static_cast<size_t>(y) * w];
+    for (int x = 0; x < w; ++x) {
+      const uint16_t* q = in + 4 * x;
+      constexpr float kInv = 1.0f / 65535.0f;
+      out[x] = {EncodeSrgb8(q[0] * kInv), EncodeSrgb8(q[1] * kInv), EncodeSrgb8(q[2] * kInv),
+                static_cast<uint8_t>(q[3] >= 65470 ? 255 : 0)};
+    }
+  });
+}
+
+// The next coarser colour level: premultiplied 2x2 means in linear light, re-encoded.
+TexelLevel Downsample(const TexelLevel& fine) {
+  TexelLevel level;
+  level.width = (fine.width + 1) / 2;
+  level.height = (fine.height + 1) / 2;
+  level.texels.resize(static_cast<size_t>(level.width) * level.height);
+  const float* lut = SrgbDecodeTable();
+  const int pw = fine.width, ph = fine.height;
+  ParallelRows(level.height, [&](int y) {
+    const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
+    for (int x = 0; x < level.width; ++x) {
+      const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
+      const Rgba8* taps[4] = {&fine.texels[static_cast<size_t>(y0) * pw + x0],
+                              &fine.texels[static_cast<size_t>(y0) * pw + x1],
+                              &fine.texels[static_cast<size_t>(y1) * pw + x0],
+                              &fine.texels[static_cast<size_t>(y1) * pw + x1]};
+      float r = 0.0f, g = 0.0f, b = 0.0f, a = 0.0f;
+      for (const Rgba8* t : taps) {
+        const float ta = static_cast<float>(t->a);
+        r += lut[t->r] * ta;
+        g += lut[t->g] * ta;
+        b += lut[t->b] * ta;
+        a += ta;
+      }
+      Rgba8& out = level.texels[static_cast<size_t>(y) * level.width + x];
+      if (a > 0.0f) {
+        const float inv = 1.0f / a;
+        out = {EncodeSrgb8(r * inv), EncodeSrgb8(g * inv), EncodeSrgb8(b * inv),
+               static_cast<uint8_t>(std::lround(a * 0.25f))};
+      } else {
+        out = {0, 0, 0, 0};
+      }
+    }
+  });
+  return level;
+}
+
+// The next coarser depth level: the texel nearest each coarse texel's centre (point sampling
+// keeps depth and face of one real surface; a mean would invent depths across silhouettes).
+DepthLevel DownsampleDepth(const DepthLevel& fine) {
+  DepthLevel level;
+  level.width = (fine.width + 1) / 2;
+  level.height = (fine.height + 1) / 2;
+  const size_t n = static_cast<size_t>(level.width) * level.height;
+  const auto sample = [&](const auto& from, auto* to) {
+    to->resize(n);
+    for (int y = 0; y < level.height; ++y) {
+      const int fy = std::min(2 * y + 1, fine.height - 1);
+      for (int x = 0; x < level.width; ++x) {
+        const int fx = std::min(2 * x + 1, fine.width - 1);
+        (*to)[static_cast<size_t>(y) * level.width + x] = from[static_cast<size_t>(fy) * fine.width + fx];
+      }
+    }
+  };
+  if (!fine.face16.empty()) {
+    sample(fine.face16, &level.face16);
+  } else {
+    sample(fine.face32, &level.face32);
+  }
+  return level;
+}
+
+// Steps 2-5 of the preparation, once level 0 holds the pinhole colour with alpha 255 where the
+// photo is usable (inside the frame, unmasked) and 0 elsewhere.
+void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
+                      const LocalFrame& frame, const SourceViewOptions& options,
+                      SourceView* view_out) {
+  SourceView& view = *view_out;
+  const PinholeIntrinsics& k = view.camera.intrinsics;
   const int w = k.width, h = k.height;
   const size_t pixels = static_cast<size_t>(w) * h;
-  view.texels.assign(pixels, glm::vec4(0.0f));
+  TexelLevel& level0 = view.color[0];
 
-  // 1. Colour and validity on the ideal pinhole grid.
   cv::Mat valid(h + 2, w + 2, CV_8U, cv::Scalar(0));  // one pixel of 0 border: the frame edge
-  if (!distorted) {
-    ParallelRows(h, [&](int y) {
-      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
-      for (int x = 0; x < w; ++x) {
-        const float* rgb = photo_linear.pixel(x, y);
-        const size_t i = static_cast<size_t>(y) * w + x;
-        view.texels[i] = glm::vec4(rgb[0], rgb[1], rgb[2], 0.0f);
-        valid_row[x] = (validity == nullptr || validity->at(x, y) >= 0.5f) ? 1 : 0;
-      }
-    });
-  } else {
-    VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
-    // One 4-channel remap, colour + binary validity, straight into the texels: a pinhole pixel
-    // is valid only if every tap it blends is inside the photo and unmasked.
-    cv::Mat src(photo_linear.height, photo_linear.width, CV_32FC4);
-    ParallelRows(photo_linear.height, [&](int y) {
-      float* out = src.ptr<float>(y);
-      for (int x = 0; x < photo_linear.width; ++x) {
-        const float* rgb = photo_linear.pixel(x, y);
-        out[4 * x] = rgb[0];
-        out[4 * x + 1] = rgb[1];
-        out[4 * x + 2] = rgb[2];
-        out[4 * x + 3] = (validity == nullptr || validity->at(x, y) >= 0.5f) ? 1.0f : 0.0f;
-      }
-    });
-    const cv::Mat map_x(h, w, CV_32F, const_cast<float*>(undistortion->map_x.data()));
-    const cv::Mat map_y(h, w, CV_32F, const_cast<float*>(undistortion->map_y.data()));
-    cv::Mat dst(h, w, CV_32FC4, view.texels.data());
-    cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-    VDTM_CHECK(dst.data == reinterpret_cast<uchar*>(view.texels.data()));
-    ParallelRows(h, [&](int y) {
-      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
-      glm::vec4* texel = &view.texels[static_cast<size_t>(y) * w];
-      for (int x = 0; x < w; ++x) {
-        valid_row[x] = texel[x].w >= 0.999f ? 1 : 0;
-        texel[x].w = 0.0f;
-      }
-    });
-  }
-
-  // Usable pixels (inside the frame, unmasked), before silhouettes join the feather's zeros.
   std::vector<uint8_t> usable(pixels);
   ParallelRows(h, [&](int y) {
-    const uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
-    std::copy(valid_row, valid_row + w, usable.begin() + static_cast<size_t>(y) * w);
+    uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
+    const Rgba8* texel = &level0.texels[static_cast<size_t>(y) * w];
+    for (int x = 0; x < w; ++x) {
+      valid_row[x] = texel[x].a != 0 ? 1 : 0;
+      usable[static_cast<size_t>(y) * w + x] = valid_row[x];
+    }
   });
 
   // 2. Depth map ("shadow map", thesis §6.3.1) with face ids.
   const int dw = std::max(1, static_cast<int>(std::lround(w * options.depth_map_scale)));
   const int dh = std::max(1, static_cast<int>(std::lround(h * options.depth_map_scale)));
-  view.depth_camera = ViewCamera::Make(k.Resized(dw, dh), cam_from_world, frame);
-  GBuffer depth = Rasterize(mesh, view.depth_camera, GBufferContents::kDepthAndFace);
+  const ViewCamera depth_camera = ViewCamera::Make(k.Resized(dw, dh), cam_from_world, frame);
+  GBuffer depth = Rasterize(mesh, depth_camera, GBufferContents::kDepthAndFace);
 
   // 3. Silhouettes and depth jumps of the proxy in this photo become zeros of the feather.
   if (options.feather_silhouettes) {
@@ -153,7 +211,7 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
     // on a jump only if it is also off the continuation of this pixel's plane: at grazing
     // incidence the depth of one plane changes by far more than kDepthJump from pixel to pixel,
     // and the seams between its faces are no occlusion edges.
-    const ViewCamera& dc = view.depth_camera;
+    const ViewCamera& dc = depth_camera;
     const PinholeIntrinsics& dk = dc.intrinsics;
     std::vector<glm::dvec4> planes(mesh.faces.size());
     for (size_t f = 0; f < mesh.faces.size(); ++f) {
@@ -203,9 +261,12 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
   // over feather_fraction of the diagonal by t (2 - t): continuous, and flat where it reaches 1.
   // Silhouette pixels lie on the proxy and are usable by their own camera, so the edge counts
   // as half a pixel away (the distance is taken + 0.5): a photo still reproduces itself to its
-  // outline (epipole consistency) while its weight near the outline is small.
+  // outline (epipole consistency) while its weight near the outline is small. The feather is
+  // stored in alpha, 8 bits; samples premultiply by it (SampleLevel), so neither an occluder's
+  // colour nor pure blue leaks into a sample.
   cv::Mat distance;
   cv::distanceTransform(valid, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
+  valid.release();
   const double ramp = std::max(1.0, options.feather_fraction * std::hypot(w, h));
   const float inv_ramp = static_cast<float>(1.0 / ramp);
   ParallelRows(h, [&](int y) {
@@ -213,41 +274,148 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
     for (int x = 0; x < w; ++x) {
       const size_t i = static_cast<size_t>(y) * w + x;
       const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
-      // Colour premultiplied by the feather: bilinear taps on masked or outside texels then
-      // add nothing, so neither an occluder's colour nor pure blue leaks into a sample.
       const float feather = t * (2.0f - t);
-      glm::vec4& texel = view.texels[i];
-      texel = glm::vec4(glm::vec3(texel) * feather, feather);
+      level0.texels[i].a = static_cast<uint8_t>(std::lround(feather * 255.0f));
     }
   });
+  distance.release();
 
-  view.depth = std::move(depth.depth);
-  view.depth_face = std::move(depth.face_id);
+  // Depth levels, down to the size preselection reads.
+  view.depth.clear();
+  view.face_planes = mesh.face_planes;
+  view.short_face_ids = UsesShortFaceIds(mesh.faces.size());
+  DepthLevel base;
+  base.width = dw;
+  base.height = dh;
+  if (view.short_face_ids) {
+    base.face16.resize(depth.face_id.size());
+    for (size_t i = 0; i < depth.face_id.size(); ++i) {
+      base.face16[i] = depth.face_id[i] == kNoFace ? kNoFace16 : static_cast<uint16_t>(depth.face_id[i]);
+    }
+  } else {
+    base.face32 = std::move(depth.face_id);
+  }
+  depth = GBuffer();
+  view.depth.push_back(std::move(base));
+  while (std::max(view.depth.back().width, view.depth.back().height) > kPreselectDepthSize) {
+    view.depth.push_back(DownsampleDepth(view.depth.back()));
+  }
 
-  // 5. Mip pyramid of the premultiplied texels (premultiplied averages stay correct colours).
+  // 5. Mip pyramid of the colour (premultiplied averages stay correct colours).
   if (options.mipmaps) {
-    const glm::vec4* prev = view.texels.data();
-    int pw = w, ph = h;
-    while (pw > 1 || ph > 1) {
-      SourceView::Level level;
-      level.width = (pw + 1) / 2;
-      level.height = (ph + 1) / 2;
-      level.texels.resize(static_cast<size_t>(level.width) * level.height);
-      ParallelRows(level.height, [&](int y) {
-        const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
-        for (int x = 0; x < level.width; ++x) {
-          const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
-          level.texels[static_cast<size_t>(y) * level.width + x] =
-              0.25f * (prev[static_cast<size_t>(y0) * pw + x0] + prev[static_cast<size_t>(y0) * pw + x1] +
-                       prev[static_cast<size_t>(y1) * pw + x0] + prev[static_cast<size_t>(y1) * pw + x1]);
-        }
-      });
-      view.pyramid.push_back(std::move(level));
-      prev = view.pyramid.back().texels.data();
-      pw = view.pyramid.back().width;
-      ph = view.pyramid.back().height;
+    while (view.color.back().width > 1 || view.color.back().height > 1) {
+      view.color.push_back(Downsample(view.color.back()));
     }
   }
+  view.first_resident = 0;
+}
+
+SourceView StartSourceView(const std::string& name, const Camera& camera,
+                           const Rigid3d& cam_from_world, const LocalFrame& frame) {
+  SourceView view;
+  view.name = name;
+  const PinholeIntrinsics k = IdealPinholeOf(camera);
+  view.camera = ViewCamera::Make(k, cam_from_world, frame);
+  view.color.resize(1);
+  view.color[0].width = k.width;
+  view.color[0].height = k.height;
+  view.color[0].texels.resize(static_cast<size_t>(k.width) * k.height);
+  return view;
+}
+
+}  // namespace
+
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const FloatImage& photo_linear,
+                             const FloatImage* validity, const UndistortionMap* undistortion,
+                             const LocalMesh& mesh, const LocalFrame& frame,
+                             const SourceViewOptions& options) {
+  VDTM_CHECK(photo_linear.channels >= 3);
+  VDTM_CHECK(photo_linear.width == static_cast<int>(camera.width) &&
+             photo_linear.height == static_cast<int>(camera.height));
+  VDTM_CHECK(validity == nullptr || (validity->width == photo_linear.width &&
+                                     validity->height == photo_linear.height &&
+                                     validity->channels == 1));
+  const bool distorted = !IsPinholeModel(camera);
+  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
+
+  SourceView view = StartSourceView(name, camera, cam_from_world, frame);
+  const int w = view.width(), h = view.height();
+  const auto usable_at = [&](int x, int y) {
+    return validity == nullptr || validity->at(x, y) >= 0.5f;
+  };
+  if (!distorted) {
+    ParallelRows(h, [&](int y) {
+      Rgba8* out = &view.color[0].texels[static_cast<size_t>(y) * w];
+      for (int x = 0; x < w; ++x) {
+        const float* rgb = photo_linear.pixel(x, y);
+        out[x] = {EncodeSrgb8(rgb[0]), EncodeSrgb8(rgb[1]), EncodeSrgb8(rgb[2]),
+                  static_cast<uint8_t>(usable_at(x, y) ? 255 : 0)};
+      }
+    });
+  } else {
+    VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
+    cv::Mat src(photo_linear.height, photo_linear.width, CV_16UC4);
+    ParallelRows(photo_linear.height, [&](int y) {
+      uint16_t* out = src.ptr<uint16_t>(y);
+      for (int x = 0; x < photo_linear.width; ++x) {
+        const float* rgb = photo_linear.pixel(x, y);
+        for (int c = 0; c < 3; ++c) {
+          out[4 * x + c] = static_cast<uint16_t>(std::clamp(rgb[c], 0.0f, 1.0f) * 65535.0f + 0.5f);
+        }
+        out[4 * x + 3] = usable_at(x, y) ? 65535 : 0;
+      }
+    });
+    RemapToPinhole(src, *undistortion, &view.color[0]);
+  }
+  FinishSourceView(cam_from_world, mesh, frame, options, &view);
+  return view;
+}
+
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const Image8& photo,
+                             const std::vector<uint8_t>& validity,
+                             const UndistortionMap* undistortion, const LocalMesh& mesh,
+                             const LocalFrame& frame, const SourceViewOptions& options) {
+  VDTM_CHECK(photo.width == static_cast<int>(camera.width) &&
+             photo.height == static_cast<int>(camera.height));
+  const size_t pixels = static_cast<size_t>(photo.width) * photo.height;
+  VDTM_CHECK(photo.channels == 3 && photo.data.size() == 3 * pixels);
+  VDTM_CHECK(validity.empty() || validity.size() == pixels);
+  const bool distorted = !IsPinholeModel(camera);
+  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
+
+  SourceView view = StartSourceView(name, camera, cam_from_world, frame);
+  const int w = view.width(), h = view.height();
+  const auto usable_at = [&](size_t i) { return validity.empty() || validity[i] != 0; };
+  if (!distorted) {
+    ParallelRows(h, [&](int y) {
+      const size_t row = static_cast<size_t>(y) * w;
+      const uint8_t* in = &photo.data[3 * row];
+      Rgba8* out = &view.color[0].texels[row];
+      for (int x = 0; x < w; ++x) {
+        out[x] = {in[3 * x], in[3 * x + 1], in[3 * x + 2],
+                  static_cast<uint8_t>(usable_at(row + x) ? 255 : 0)};
+      }
+    });
+  } else {
+    VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
+    const uint16_t* linear = LinearU16Table();
+    cv::Mat src(photo.height, photo.width, CV_16UC4);
+    ParallelRows(photo.height, [&](int y) {
+      const size_t row = static_cast<size_t>(y) * photo.width;
+      const uint8_t* in = &photo.data[3 * row];
+      uint16_t* out = src.ptr<uint16_t>(y);
+      for (int x = 0; x < photo.width; ++x) {
+        out[4 * x] = linear[in[3 * x]];
+        out[4 * x + 1] = linear[in[3 * x + 1]];
+        out[4 * x + 2] = linear[in[3 * x + 2]];
+        out[4 * x + 3] = usable_at(row + x) ? 65535 : 0;
+      }
+    });
+    RemapToPinhole(src, *undistortion, &view.color[0]);
+  }
+  FinishSourceView(cam_from_world, mesh, frame, options, &view);
   return view;
 }
 

@@ -8,7 +8,9 @@
 //      visibility test.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,7 +31,10 @@ struct SourceViewOptions {
   // Also feather away from the proxy's silhouettes and depth discontinuities in the photo, where
   // a rough proxy and the real edge disagree (thesis §6.5.2's treatment of occlusion edges).
   bool feather_silhouettes = true;
-  // Depth-map resolution relative to the prepared photo, in (0, 1].
+  // Depth-map resolution relative to the prepared photo, in (0, 1]. At 0.5 a photo's own
+  // silhouette pixels test against a neighbour's face and rendering at a source camera drops
+  // from 59 to 40 dB (renderer_test), so full resolution is the default: the maps hold 2-byte
+  // face ids, not depths (DepthLevel).
   double depth_map_scale = 1.0;
   // Build a mip pyramid so that minified photos are sampled without aliasing.
   bool mipmaps = true;
@@ -47,25 +52,67 @@ struct UndistortionMap {
   static UndistortionMap Make(const Camera& camera);
 };
 
+// One level of a source's colour pyramid: sRGB 8-bit colour with the feather weight in alpha.
+struct TexelLevel {
+  int width = 0, height = 0;
+  std::vector<Rgba8> texels;  // row-major; empty when the level is not resident
+};
+
+inline constexpr uint16_t kNoFace16 = 0xFFFF;
+
+// One level of a source's depth map ("shadow map"), stored as the id of the nearest proxy face
+// per texel: with the face's plane (LocalMesh::face_planes) a ray gives that surface's depth
+// exactly, so the map is lossless in 2 bytes per texel (4 for meshes of 65535 faces or more).
+struct DepthLevel {
+  int width = 0, height = 0;
+  std::vector<uint16_t> face16;  // kNoFace16 where empty; used when the mesh is small
+  std::vector<int32_t> face32;   // kNoFace where empty; used otherwise
+
+  bool resident() const { return !face16.empty() || !face32.empty(); }
+  int32_t FaceAt(size_t i) const {
+    if (!face16.empty()) return face16[i] == kNoFace16 ? kNoFace : static_cast<int32_t>(face16[i]);
+    return face32[i];
+  }
+  void Release() {
+    std::vector<uint16_t>().swap(face16);
+    std::vector<int32_t>().swap(face32);
+  }
+};
+// Whether face ids of a mesh with `faces` faces fit the 16-bit maps.
+inline bool UsesShortFaceIds(size_t faces) { return faces < kNoFace16; }
+
+// A prepared source, compact (issue 13: ~8 bytes per photo pixel with every level resident):
+//   colour   level 0 is the prepared pinhole photo in 8-bit sRGB, feather in alpha; level l + 1
+//            is the premultiplied 2x2 mean of level l (sizes round up, the last row/column
+//            repeated), down to 1x1 (a single level without mip-maps);
+//   depth    face ids (DepthLevel), level 0 at depth_map_scale of the photo, level l + 1
+//            point-sampled from level l,
+//            down to the first level no side of which exceeds kPreselectDepthSize. Depth level
+//            l serves the visibility test of a frame that samples colour levels >= l.
+// Levels below `first_resident` are not in memory (SourceStore loads them for the frames that
+// need them); every field above them is.
 struct SourceView {
   std::string name;
-  ViewCamera camera;              // the prepared image's ideal pinhole, local frame
-  // Linear RGB premultiplied by the feather weight, and the feather weight in [0, 1]; row-major.
-  std::vector<glm::vec4> texels;
-  // Coarser levels for minified sampling (level l + 1 is the 2x2 mean of level l; sizes round
-  // up, the last row/column repeated); pyramid[0] is level 1. Empty when not built.
-  struct Level {
-    int width = 0, height = 0;
-    std::vector<glm::vec4> texels;
-  };
-  std::vector<Level> pyramid;
-  ViewCamera depth_camera;        // the depth map's camera (same pose, scaled intrinsics)
-  std::vector<float> depth;       // camera z of the nearest proxy surface, +inf where empty
-  std::vector<int32_t> depth_face;
+  ViewCamera camera;  // the prepared image's ideal pinhole, local frame
+  std::vector<TexelLevel> color;
+  std::vector<DepthLevel> depth;
+  int first_resident = 0;
+  std::shared_ptr<const std::vector<glm::vec4>> face_planes;  // the proxy's, LocalMesh
+  bool short_face_ids = true;  // DepthLevel::face16 (else face32)
 
   int width() const { return camera.intrinsics.width; }
   int height() const { return camera.intrinsics.height; }
+  int color_levels() const { return static_cast<int>(color.size()); }
+  int depth_levels() const { return static_cast<int>(depth.size()); }
+  // The depth level for a frame whose finest colour level is `level`.
+  int DepthLevelFor(int level) const { return std::min(level, depth_levels() - 1); }
+  // Bytes of the levels >= `level` (colour and depth): what a frame at that level keeps resident.
+  size_t BytesFrom(int level) const;
 };
+
+// The depth level preselection tests against, the coarsest, always resident: no side longer
+// than this many pixels (about 0.2 MB per photo).
+inline constexpr int kPreselectDepthSize = 256;
 
 // `photo_linear` is RGB (or more channels; the first three are used) at the camera's size;
 // `validity` is 1 channel (1 usable, 0 masked) or null for all-valid. `undistortion` must be
@@ -76,9 +123,22 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const LocalMesh& mesh, const LocalFrame& frame,
                              const SourceViewOptions& options);
 
-// Bilinear sample of a texel grid at continuous pixel coordinates (u, v) (pixel centres at
-// +0.5), clamped to the edge.
-inline glm::vec4 SampleGrid(const glm::vec4* texels, int w, int h, float u, float v) {
+// A photo as a project's photos are decoded (ReadImageSrgb8): 8-bit sRGB RGB at the camera's
+// size, 3 bytes per pixel instead of 12 as floats; `validity` 1 byte per pixel (1 = usable) or
+// empty for all-valid. The colour of a pinhole photo is stored as decoded, so rendering at a
+// source camera gives back the file's values.
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const Image8& photo,
+                             const std::vector<uint8_t>& validity,
+                             const UndistortionMap* undistortion, const LocalMesh& mesh,
+                             const LocalFrame& frame, const SourceViewOptions& options);
+
+// Bilinear sample of a colour level at continuous pixel coordinates (u, v) of that level (pixel
+// centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
+// feather. Each tap is linearised through the sRGB table and premultiplied before the taps are
+// blended, so a masked texel's colour never leaks into a sample.
+inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v) {
+  const int w = level.width, h = level.height;
   const float x = u - 0.5f, y = v - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = x - fx0, ay = y - fy0;
@@ -88,36 +148,44 @@ inline glm::vec4 SampleGrid(const glm::vec4* texels, int w, int h, float u, floa
   x1 = x1 < 0 ? 0 : (x1 >= w ? w - 1 : x1);
   y0 = y0 < 0 ? 0 : (y0 >= h ? h - 1 : y0);
   y1 = y1 < 0 ? 0 : (y1 >= h ? h - 1 : y1);
-  const glm::vec4* row0 = &texels[static_cast<size_t>(y0) * w];
-  const glm::vec4* row1 = &texels[static_cast<size_t>(y1) * w];
-  const glm::vec4 top = row0[x0] + ax * (row0[x1] - row0[x0]);
-  const glm::vec4 bottom = row1[x0] + ax * (row1[x1] - row1[x0]);
-  return top + ay * (bottom - top);
+  const Rgba8* row0 = &level.texels[static_cast<size_t>(y0) * w];
+  const Rgba8* row1 = &level.texels[static_cast<size_t>(y1) * w];
+  const float* lut = SrgbDecodeTable();
+  const auto tap = [lut](const Rgba8& t, float weight) {
+    const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);
+    return glm::vec4(lut[t.r] * a, lut[t.g] * a, lut[t.b] * a, a);
+  };
+  return tap(row0[x0], (1.0f - ax) * (1.0f - ay)) + tap(row0[x1], ax * (1.0f - ay)) +
+         tap(row1[x0], (1.0f - ax) * ay) + tap(row1[x1], ax * ay);
 }
 
 inline glm::vec4 SampleBilinear(const SourceView& view, float u, float v) {
-  return SampleGrid(view.texels.data(), view.width(), view.height(), u, v);
+  return SampleLevel(view.color[0], u, v);
 }
 
 // Trilinear sample for a footprint of `footprint` source pixels per output pixel: level
 // log2(footprint) - 0.5 of the pyramid (a half-level bias towards sharpness: bilinear taps
 // already average over about a pixel), blended between the two nearest levels; plain bilinear
 // on the full-resolution image below footprint sqrt(2) (so a coincident view samples exactly).
-inline glm::vec4 SampleFiltered(const SourceView& view, float u, float v, float footprint) {
+// Levels finer than `first_level` are not used: the frame sampling at that level or coarser
+// (Renderer picks it per frame and photo, so the result does not depend on what is resident).
+inline glm::vec4 SampleFiltered(const SourceView& view, int first_level, float u, float v,
+                                float footprint) {
   constexpr float kSqrt2 = 1.41421356f;
-  if (!(footprint > kSqrt2) || view.pyramid.empty()) return SampleBilinear(view, u, v);
-  const float level =
-      std::min(std::log2(footprint) - 0.5f, static_cast<float>(view.pyramid.size()));
+  const int last = view.color_levels() - 1;
+  float level = 0.0f;
+  if (footprint > kSqrt2 && last > 0) {
+    level = std::min(std::log2(footprint) - 0.5f, static_cast<float>(last));
+  }
+  if (level < static_cast<float>(first_level)) level = static_cast<float>(first_level);
   const int l0 = static_cast<int>(level);
-  const float t = level - l0;
+  const float t = level - static_cast<float>(l0);
   const auto at = [&](int l) {
-    if (l == 0) return SampleBilinear(view, u, v);
-    const SourceView::Level& p = view.pyramid[l - 1];
     const float s = 1.0f / static_cast<float>(1 << l);
-    return SampleGrid(p.texels.data(), p.width, p.height, u * s, v * s);
+    return SampleLevel(view.color[l], u * s, v * s);
   };
   const glm::vec4 a = at(l0);
-  if (t <= 0.0f || l0 >= static_cast<int>(view.pyramid.size())) return a;
+  if (t <= 0.0f || l0 >= last) return a;
   return a + t * (at(l0 + 1) - a);
 }
 

@@ -29,12 +29,12 @@ int LatticeIndex(int a, int b, int n) { return b * (n + 1) - b * (b - 1) / 2 + a
 // photo, and a face seen at a grazing angle may cover no texel centre near it.
 bool VisibleNear(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
                  float tan_incidence, const glm::vec3& inside) {
-  if (VisibleIn(c, u, v, z, face, tan_incidence)) return true;
+  if (VisibleIn(c, p, u, v, z, face, tan_incidence)) return true;
   const int x = std::min(c.depth_w - 1, std::max(0, static_cast<int>(u * c.depth_sx)));
   const int y = std::min(c.depth_h - 1, std::max(0, static_cast<int>(v * c.depth_sy)));
   for (int yy = std::max(0, y - 1); yy <= std::min(c.depth_h - 1, y + 1); ++yy) {
     for (int xx = std::max(0, x - 1); xx <= std::min(c.depth_w - 1, x + 1); ++xx) {
-      if (c.view->depth_face[static_cast<size_t>(yy) * c.depth_w + xx] == face) return true;
+      if (DepthFaceAt(c, static_cast<size_t>(yy) * c.depth_w + xx) == face) return true;
     }
   }
   const float hz = glm::dot(glm::vec3(c.rows[2]), inside) + c.rows[2].w;
@@ -50,7 +50,7 @@ bool VisibleNear(const Candidate& c, const glm::vec3& p, float u, float v, float
     const float qu = (glm::dot(glm::vec3(c.rows[0]), q) + c.rows[0].w) / qz;
     const float qv = (glm::dot(glm::vec3(c.rows[1]), q) + c.rows[1].w) / qz;
     if (!(qu >= 0.0f && qv >= 0.0f && qu <= c.width && qv <= c.height)) continue;
-    if (VisibleIn(c, qu, qv, qz, face, tan_incidence)) return true;
+    if (VisibleIn(c, q, qu, qv, qz, face, tan_incidence)) return true;
   }
   return false;
 }
@@ -80,7 +80,7 @@ void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3
     if (in_frame) {
       const float tan_incidence =
           std::sqrt(std::max(0.0f, glm::dot(d, d) - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-      if (!(at_pixel ? VisibleIn(c, u, v, hz, face, tan_incidence)
+      if (!(at_pixel ? VisibleIn(c, p, u, v, hz, face, tan_incidence)
                      : VisibleNear(c, p, u, v, hz, face, tan_incidence, inside))) {
         continue;
       }
@@ -276,10 +276,10 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     const float n_dot_d = glm::dot(normal, d), d2 = glm::dot(d, d);
     const float tan_incidence =
         std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-    if (!VisibleIn(c, u, v, hz, face, tan_incidence)) continue;
+    if (!VisibleIn(c, p, u, v, hz, face, tan_incidence)) continue;
     const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
     const glm::vec4 texel =
-        SampleFiltered(*c.view, u, v, SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
+        SampleFiltered(*c.view, c.first_level, u, v, SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
     if (!(texel.w > 0.0f)) continue;
     const float weight = weights[e] * texel.w;
     if (!(weight > 0.0f)) continue;

@@ -91,7 +91,7 @@ void BM_PrepareSource1MP(benchmark::State& state) {
   for (auto _ : state) {
     SourceView view = PrepareSourceView("p", scene.camera, scene.poses[0], scene.photos[0],
                                         &validity, nullptr, mesh, frame, SourceViewOptions{});
-    benchmark::DoNotOptimize(view.texels.data());
+    benchmark::DoNotOptimize(view.color[0].texels.data());
   }
   state.counters["MP"] = kPhotoW * kPhotoH / 1e6;
 }
@@ -108,7 +108,7 @@ void BM_PrepareSource1MPDistorted(benchmark::State& state) {
   for (auto _ : state) {
     SourceView view = PrepareSourceView("p", camera, scene.poses[0], scene.photos[0], &validity,
                                         &map, mesh, frame, SourceViewOptions{});
-    benchmark::DoNotOptimize(view.texels.data());
+    benchmark::DoNotOptimize(view.color[0].texels.data());
   }
 }
 BENCHMARK(BM_PrepareSource1MPDistorted)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();

@@ -1,0 +1,166 @@
+#include "render/source_store.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+#include "core/error.h"
+
+namespace vdtm {
+
+std::string FormatBytes(size_t bytes) {
+  char text[32];
+  const double b = static_cast<double>(bytes);
+  if (b >= 1e9) {
+    std::snprintf(text, sizeof(text), "%.2f GB", b / 1e9);
+  } else if (b >= 1e6) {
+    std::snprintf(text, sizeof(text), "%.1f MB", b / 1e6);
+  } else {
+    std::snprintf(text, sizeof(text), "%.1f kB", b / 1e3);
+  }
+  return text;
+}
+
+SourceStore::SourceStore(SourceStoreOptions options) : options_(std::move(options)) {}
+
+SourceStore::Lease::~Lease() {
+  if (store_ == nullptr) return;
+  std::lock_guard<std::mutex> lock(store_->mutex_);
+  for (int32_t j : sources_) --store_->entries_[j].pins;
+}
+
+void SourceStore::Account(long long delta) {
+  stats_.resident_bytes = static_cast<size_t>(static_cast<long long>(stats_.resident_bytes) + delta);
+  stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, stats_.resident_bytes);
+}
+
+void SourceStore::Evict(size_t j) {
+  SourceView& view = views_[j];
+  const size_t before = ResidentBytes(j);
+  for (TexelLevel& level : view.color) std::vector<Rgba8>().swap(level.texels);
+  for (int l = 0; l + 1 < view.depth_levels(); ++l) view.depth[l].Release();
+  view.first_resident = view.color_levels();
+  Account(static_cast<long long>(ResidentBytes(j)) - static_cast<long long>(before));
+  ++stats_.evictions;
+}
+
+bool SourceStore::MakeRoom(size_t incoming) {
+  if (options_.budget_bytes == 0) return true;
+  while (stats_.resident_bytes + incoming > options_.budget_bytes) {
+    size_t victim = views_.size();
+    for (size_t j = 0; j < views_.size(); ++j) {
+      const SourceView& v = views_[j];
+      if (entries_[j].pins > 0 || !entries_[j].key || v.first_resident == v.color_levels()) continue;
+      if (victim == views_.size() || entries_[j].last_used < entries_[victim].last_used) victim = j;
+    }
+    if (victim == views_.size()) return false;
+    Evict(victim);
+  }
+  return true;
+}
+
+size_t SourceStore::Add(SourceView view, const std::optional<SourceKey>& key) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  VDTM_CHECK(view.first_resident == 0);
+  const bool cached = has_cache() && key.has_value();
+  if (cached) {
+    const std::filesystem::path path = SourceCachePath(options_.cache_dir, *key);
+    std::string why;
+    SourceView probe;
+    probe.name = view.name;
+    probe.camera = view.camera;
+    if (!ReadSourceShell(path, *key, &probe, &why)) WriteSourceFile(path, *key, view);
+  }
+  views_.push_back(std::move(view));
+  entries_.push_back(Entry{cached ? key : std::nullopt, 0, ++clock_});
+  const size_t j = views_.size() - 1;
+  const size_t bytes = ResidentBytes(j);
+  Account(static_cast<long long>(bytes));
+  if (cached && options_.budget_bytes > 0 && stats_.resident_bytes > options_.budget_bytes) {
+    // Older sources make room first; the new one leaves memory if that is not enough.
+    Account(-static_cast<long long>(bytes));
+    const bool fits = MakeRoom(bytes);
+    Account(static_cast<long long>(bytes));
+    if (!fits) Evict(j);
+  }
+  return j;
+}
+
+bool SourceStore::AddCached(SourceView shell, const SourceKey& key, std::string* why) {
+  VDTM_CHECK(has_cache());
+  const std::filesystem::path path = SourceCachePath(options_.cache_dir, key);
+  if (!ReadSourceShell(path, key, &shell, why)) return false;
+  AddShell(std::move(shell), key);
+  return true;
+}
+
+size_t SourceStore::AddShell(SourceView shell, const SourceKey& key) {
+  VDTM_CHECK(has_cache() && shell.first_resident == shell.color_levels());
+  std::lock_guard<std::mutex> lock(mutex_);
+  views_.push_back(std::move(shell));
+  entries_.push_back(Entry{key, 0, ++clock_});
+  Account(static_cast<long long>(ResidentBytes(views_.size() - 1)));
+  return views_.size() - 1;
+}
+
+SourceStore::Lease SourceStore::Acquire(const std::vector<std::pair<int32_t, int>>& source_levels) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Lease lease;
+  lease.store_ = this;
+  // Pin first, so that making room for one never evicts another of the same frame.
+  size_t needed = 0, total = 0;
+  for (const auto& [j, level] : source_levels) {
+    VDTM_CHECK(j >= 0 && static_cast<size_t>(j) < views_.size());
+    ++entries_[j].pins;
+    entries_[j].last_used = ++clock_;
+    lease.sources_.push_back(j);
+    const SourceView& v = views_[j];
+    total += v.BytesFrom(level) - v.BytesFrom(v.color_levels());
+    if (level < v.first_resident) needed += v.BytesFrom(level) - v.BytesFrom(v.first_resident);
+  }
+  if (needed == 0) return lease;
+  // On failure the pins go before the lock does (the lease's destructor would take the lock).
+  const auto unpin = [&] {
+    for (int32_t j : lease.sources_) --entries_[j].pins;
+    lease.store_ = nullptr;
+  };
+  if (!MakeRoom(needed)) {
+    unpin();
+    size_t shells = 0;
+    for (size_t j = 0; j < views_.size(); ++j) shells += views_[j].BytesFrom(views_[j].color_levels());
+    char text[512];
+    std::snprintf(text, sizeof(text),
+                  "one frame needs %s of prepared sources resident at once (%zu photos at the "
+                  "levels it samples) and every photo keeps %s, but --memory-budget leaves %s for "
+                  "sources; raise --memory-budget, or lower -k, --preselect or the frame size",
+                  FormatBytes(total).c_str(), source_levels.size(), FormatBytes(shells).c_str(),
+                  FormatBytes(options_.budget_bytes).c_str());
+    throw std::runtime_error(text);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  for (const auto& [j, level] : source_levels) {
+    SourceView& v = views_[j];
+    if (level >= v.first_resident) continue;
+    VDTM_CHECK_MSG(entries_[j].key.has_value(), "a source without a cache entry was evicted");
+    const size_t before = ResidentBytes(j);
+    try {
+      ReadSourceLevels(SourceCachePath(options_.cache_dir, *entries_[j].key), level, &v);
+    } catch (...) {
+      unpin();
+      throw;
+    }
+    Account(static_cast<long long>(ResidentBytes(j)) - static_cast<long long>(before));
+    ++stats_.loads;
+  }
+  stats_.load_ms +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return lease;
+}
+
+SourceStore::Stats SourceStore::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+}  // namespace vdtm
