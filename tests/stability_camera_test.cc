@@ -294,13 +294,17 @@ TEST(StabilityCamera, OneByOneAndSixteenThousandPixelCamerasAsMetadata) {
   const Renderer from_one = MakeRenderer(box.mesh, one, {pose}, {pixel});
   const RenderResult r = from_one.Render(box.intrinsics(), box.poses[0]);
   ASSERT_TRUE(AllFinite(r));
+  // Sources are stored as 8-bit sRGB: the pixel's colour comes back as its nearest code.
+  const float* decode = SrgbDecodeTable();
+  const float stored[3] = {decode[EncodeSrgb8(0.2f)], decode[EncodeSrgb8(0.5f)],
+                           decode[EncodeSrgb8(0.7f)]};
   size_t coloured = 0, exact = 0;
   for (size_t i = 0; i < r.state.size(); ++i) {
     if (r.state[i] == PixelState::kHole || r.state[i] == PixelState::kEmpty) continue;
     ++coloured;
-    exact += std::abs(r.color.data[4 * i] - 0.2f) < 1e-5f &&
-             std::abs(r.color.data[4 * i + 1] - 0.5f) < 1e-5f &&
-             std::abs(r.color.data[4 * i + 2] - 0.7f) < 1e-5f;
+    exact += std::abs(r.color.data[4 * i] - stored[0]) < 1e-5f &&
+             std::abs(r.color.data[4 * i + 1] - stored[1]) < 1e-5f &&
+             std::abs(r.color.data[4 * i + 2] - stored[2]) < 1e-5f;
   }
   std::printf("1 x 1 photo as the only source: %zu px coloured or filled, %zu with its colour\n",
               coloured, exact);
