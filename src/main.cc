@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterRefine(app, &runner);
   vdtm::cli::RegisterEval(app, &runner);
   vdtm::cli::RegisterBench(app, &runner);
+  vdtm::cli::RegisterPrepare(app, &runner);
 
   try {
     app.parse(argc, argv);

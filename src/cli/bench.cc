@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
+#include "cli/source_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "eval/bench.h"
@@ -35,6 +36,7 @@ struct BenchCommandOptions {
   size_t sample = 8;
   bool scaling = false;
   bool list_modes = false;
+  SourceFlags sources;
 };
 
 // A mode's flags parsed as `vdtm render` parses them; false with CLI11's or Validate's reason
@@ -216,7 +218,7 @@ std::vector<ScalingRow> Scaling(const Project& project, const ProjectSources& so
   return rows;
 }
 
-int RunBench(const BenchCommandOptions& options) {
+int RunBench(BenchCommandOptions& options) {
   if (options.list_modes) {
     for (const BenchMode& m : DefaultBenchModes()) {
       std::printf("%-18s %-55s %s\n", m.name.c_str(), m.flags.empty() ? "(defaults)" : m.flags.c_str(),
@@ -243,7 +245,10 @@ int RunBench(const BenchCommandOptions& options) {
 
   std::vector<BenchRow> rows;
   for (const ResolvedMode& mode : modes) {
-    const PreparedRenderer prepared = PrepareRenderer(*project.mesh, mode.options, *sources);
+    const PreparedRenderer prepared = PrepareRenderer(
+        *project.mesh, mode.options, *sources,
+        options.sources.Resolve(project, views.views[0].width, views.views[0].height,
+                                mode.options.supersample));
     std::vector<ViewScore> scores;
     for (const EvalView& view : views.views) {
       scores.push_back(EvaluateView(prepared, view, 1, options.repeats));
@@ -316,6 +321,7 @@ void RegisterBench(CLI::App& app, Runner* runner) {
   command->add_flag("--scaling", options->scaling,
                     "Also time exact and preselect against output pixels (0.25-4 MP) and photos "
                     "(12-96, synthetic captures generated under -o)");
+  AddSourceFlags(command, &options->sources);
   command->callback([runner, options] { *runner = [options] { return RunBench(*options); }; });
 }
 

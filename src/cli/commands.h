@@ -28,6 +28,7 @@ void RegisterFlyaround(CLI::App& app, Runner* runner);
 void RegisterRefine(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
+void RegisterPrepare(CLI::App& app, Runner* runner);
 
 // The views `eval` and `bench` score and the size they are scored at (defined in eval.cc).
 struct ViewFlags {

@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
+#include "cli/source_flags.h"
 #include "core/error.h"
 #include "eval/evaluation.h"
 #include "eval/report.h"
@@ -22,9 +23,10 @@ struct EvalCommandOptions {
   bool leave_one_out = false;
   std::filesystem::path output = "eval";
   RenderFlags flags;
+  SourceFlags sources;
 };
 
-int RunEval(const EvalCommandOptions& options) {
+int RunEval(EvalCommandOptions& options) {
   if (options.views.views_dir.empty() && !options.leave_one_out) {
     throw InputError("eval", "nothing to score against: give --views DIR (held-out views) or "
                              "--leave-one-out");
@@ -32,11 +34,20 @@ int RunEval(const EvalCommandOptions& options) {
   const RenderOptions render_options = options.flags.Resolve();
   const Project project = LoadProjectWithMesh(options.project);
   const EvalViewSet views = LoadScoredViews(options.views, project, 0);
-  const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
-  if (sources->names.empty()) {
+  int width = 1, height = 1;
+  for (const EvalView& view : views.views) {
+    if (static_cast<size_t>(view.width) * view.height > static_cast<size_t>(width) * height) {
+      width = view.width;
+      height = view.height;
+    }
+  }
+  PrepareReport sources;
+  const PreparedRenderer prepared = PrepareProjectRenderer(
+      project, render_options,
+      options.sources.Resolve(project, width, height, render_options.supersample), &sources);
+  if (prepared.names.empty()) {
     throw InputError(project.paths.sparse_dir.string(), "no source photographs to render from");
   }
-  const PreparedRenderer prepared = PrepareRenderer(*project.mesh, render_options, *sources);
   const EvalReport report = Evaluate(prepared, views);
   WriteEvalReport(options.output, report, prepared, views);
 
@@ -45,6 +56,7 @@ int RunEval(const EvalCommandOptions& options) {
   std::printf("\n%s: %zu views from %zu photos (sources prepared in %.0f ms); report in %s\n",
               report.kind.c_str(), report.views.size(), report.sources, report.prepare_ms,
               options.output.string().c_str());
+  std::printf("%s\n", DescribeSources(sources, prepared.renderer->store()).c_str());
   return 0;
 }
 
@@ -97,6 +109,7 @@ void RegisterEval(CLI::App& app, Runner* runner) {
                       "Report folder: eval.csv, eval.json, eval.md, best_*.png, worst_*.png")
       ->capture_default_str();
   AddRenderFlags(command, &options->flags);
+  AddSourceFlags(command, &options->sources);
   command->callback([runner, options] { *runner = [options] { return RunEval(*options); }; });
 }
 

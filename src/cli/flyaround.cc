@@ -12,6 +12,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
+#include "cli/source_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/progress.h"
@@ -43,6 +44,7 @@ struct FlyaroundOptions {
   bool quiet = false;
   int progress_every = 0;
   RenderFlags render;
+  SourceFlags sources;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -118,7 +120,7 @@ void CheckOrWriteManifest(const fs::path& frames_dir, const nlohmann::json& mani
   WriteFileAtomically(file, [&](std::ostream& out) { out << manifest.dump(2) << "\n"; });
 }
 
-int RunFlyaround(FlyaroundOptions options) {
+int RunFlyaround(FlyaroundOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const RenderOptions render_options = options.render.Resolve();
   int width = 0, height = 0;
@@ -181,10 +183,13 @@ int RunFlyaround(FlyaroundOptions options) {
   progress.Skip(static_cast<int>(frames.size() - todo.size()));
   if (!todo.empty()) {
     const auto prepare_start = std::chrono::steady_clock::now();
-    Renderer renderer(*project.mesh, render_options);
-    source_count = AddProjectSources(project, {}, &renderer).names.size();
+    Renderer renderer(*project.mesh, render_options,
+                      options.sources.Resolve(project, width, height, render_options.supersample));
+    const PrepareReport prepared = AddProjectSources(project, {}, &renderer);
+    source_count = prepared.names.size();
     if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
     prepare_seconds = Seconds(prepare_start);
+    if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
 
     const auto render_start = std::chrono::steady_clock::now();
     for (int frame : todo) {
@@ -271,6 +276,7 @@ void RegisterFlyaround(CLI::App& app, Runner* runner) {
   command->add_option("--progress-every", options->progress_every,
                       "When stderr is not a terminal, print progress every N frames (default 10%)");
   AddRenderFlags(command, &options->render);
+  AddSourceFlags(command, &options->sources);
   command->callback([runner, options] { *runner = [options] { return RunFlyaround(*options); }; });
 }
 

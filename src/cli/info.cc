@@ -8,6 +8,7 @@
 
 #include "cli/commands.h"
 #include "cli/project_flags.h"
+#include "cli/source_flags.h"
 #include "render/coverage.h"
 
 namespace vdtm::cli {
@@ -17,6 +18,7 @@ struct InfoOptions {
   ProjectOptions project;
   bool json = false;
   int coverage_resolution = 256;
+  SourceFlags sources;
 };
 
 nlohmann::json BoxJson(const BoundingBox& box) {
@@ -44,7 +46,7 @@ const char* StateName(ImageFileStatus::State state) {
   return "?";
 }
 
-int RunInfo(const InfoOptions& options) {
+int RunInfo(InfoOptions& options) {
   const Project project = LoadProject(options.project);
   const Reconstruction& model = project.model;
   const std::vector<ImageFileStatus> files = CheckImageFiles(project);
@@ -81,8 +83,23 @@ int RunInfo(const InfoOptions& options) {
     if (status.state != ImageFileStatus::State::kOk && first_problem == nullptr) first_problem = &status;
   }
 
+  // What rendering this project will hold in memory and where its prepared sources go.
+  const size_t budget = options.sources.Budget();
+  const std::filesystem::path cache_dir = options.sources.CacheDir();
+  const CacheUsage cache = MeasureCache(cache_dir);
+  size_t largest_source = 0;
+  for (const Camera& camera : model.cameras) {
+    const double per_pixel = SourceBytesPerPixel(project.mesh ? project.mesh->faces.size() : 0);
+    largest_source = std::max(largest_source,
+                              static_cast<size_t>(per_pixel * camera.width * camera.height));
+  }
+
   if (options.json) {
     nlohmann::json out;
+    out["memory"] = {{"budget_bytes", budget},
+                     {"physical_bytes", PhysicalMemoryBytes()},
+                     {"largest_source_bytes", largest_source}};
+    out["cache"] = {{"dir", cache_dir.string()}, {"files", cache.files}, {"bytes", cache.bytes}};
     out["usable"] = first_problem == nullptr;
     if (first_problem) out["error"] = first_problem->message;
     out["paths"] = {{"images", project.paths.images_dir.string()},
@@ -171,6 +188,12 @@ int RunInfo(const InfoOptions& options) {
     std::printf("bounds    cameras  %s\n", BoxText(camera_box).c_str());
     std::printf("          points3D %s\n", BoxText(point_box).c_str());
     std::printf("          scene    %s\n", BoxText(scene_box).c_str());
+    std::printf("memory    budget %s (%s; machine %s), a whole prepared source up to %s\n",
+                FormatBytes(budget).c_str(),
+                options.sources.memory_budget.empty() ? "default, half the machine's" : "--memory-budget",
+                FormatBytes(PhysicalMemoryBytes()).c_str(), FormatBytes(largest_source).c_str());
+    std::printf("cache     %s: %zu prepared sources, %s\n", cache_dir.string().c_str(), cache.files,
+                FormatBytes(cache.bytes).c_str());
     for (const std::string& warning : project.warnings) std::printf("warning   %s\n", warning.c_str());
     std::printf("photos\n");
     for (size_t i = 0; i < model.images.size(); ++i) {
@@ -198,6 +221,7 @@ void RegisterInfo(CLI::App& app, Runner* runner) {
       "info", "Load and validate a project; print cameras, images, masks, mesh, bounds and coverage");
   AddProjectFlags(command, &options->project);
   command->add_flag("--json", options->json, "Print the report as JSON");
+  AddSourceFlags(command, &options->sources);
   command->add_option("--coverage-resolution", options->coverage_resolution,
                       "Larger side, in pixels, of the rasterisation that measures proxy coverage")
       ->check(CLI::Range(16, 8192));

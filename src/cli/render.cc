@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
+#include "cli/source_flags.h"
 #include "core/error.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
@@ -28,13 +29,14 @@ struct RenderCommandOptions {
   std::string size;
   double scale = 1.0;
   RenderFlags flags;
+  SourceFlags sources;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-int RunRender(RenderCommandOptions options) {
+int RunRender(RenderCommandOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const RenderOptions render_options = options.flags.Resolve();
 
@@ -71,11 +73,13 @@ int RunRender(RenderCommandOptions options) {
     options.output = std::filesystem::path(options.view).stem().string() + "_vdtm.png";
   }
 
-  Renderer renderer(*project.mesh, render_options);
+  Renderer renderer(*project.mesh, render_options,
+                    options.sources.Resolve(project, width, height, render_options.supersample));
   std::vector<std::string> exclude;
   if (options.leave_out) exclude.push_back(options.view);
   const auto load_start = std::chrono::steady_clock::now();
-  const std::vector<std::string> names = AddProjectSources(project, exclude, &renderer).names;
+  const PrepareReport prepared = AddProjectSources(project, exclude, &renderer);
+  const std::vector<std::string>& names = prepared.names;
   if (names.empty()) throw InputError(views_where, "no source photographs left to render from");
   const double load_seconds = Seconds(load_start);
 
@@ -99,6 +103,7 @@ int RunRender(RenderCommandOptions options) {
               100.0 * covered / frame.result.state.size(),
               covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
               load_seconds, render_seconds, Seconds(start));
+  std::printf("%s\n", DescribeSources(prepared, renderer.store()).c_str());
   return 0;
 }
 
@@ -124,6 +129,7 @@ void RegisterRender(CLI::App& app, Runner* runner) {
       ->check(CLI::Range(0.01, 16.0))
       ->excludes(size);
   AddRenderFlags(command, &options->flags);
+  AddSourceFlags(command, &options->sources);
   command->add_option("--layers", options->layers_dir,
                       "Also write diagnostic layers (weights, top photo + legend, photo count, "
                       "holes) into this folder");

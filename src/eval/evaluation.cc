@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <exception>
 
@@ -179,23 +180,50 @@ EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size, s
 
 std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
   auto sources = std::make_unique<ProjectSources>();
-  ProjectPhotos loaded = LoadProjectPhotos(project, {});
-  for (const Image* image : loaded.images) sources->names.push_back(image->name);
-  sources->inputs = loaded.Inputs(project.model);
-  // Moving a vector keeps its elements where they are, so the inputs stay valid.
-  sources->photos = std::move(loaded.photos);
-  sources->validity = std::move(loaded.validity);
+  sources->project = &project;
+  sources->photos = LoadProjectPhotos(project, {});
+  for (const ProjectPhoto& p : sources->photos) sources->names.push_back(p.image->name);
   return sources;
 }
 
 PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& options,
-                                 const ProjectSources& sources) {
+                                 const ProjectSources& sources, SourceStoreOptions store) {
   PreparedRenderer prepared;
   const auto start = std::chrono::steady_clock::now();
-  prepared.renderer = std::make_unique<Renderer>(mesh, options);
-  prepared.renderer->AddSources(sources.inputs);
+  prepared.renderer = std::make_unique<Renderer>(mesh, options, std::move(store));
+  Renderer& renderer = *prepared.renderer;
+  const size_t n = sources.photos.size();
+  std::vector<SourceView> views(n);
+  // PrepareSource aborts only on broken invariants; nothing throws out of the region.
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+    const ProjectPhoto& p = sources.photos[i];
+    views[i] = renderer.PrepareSource(p.image->name, sources.project->model.CameraOf(*p.image),
+                                      p.image->cam_from_world, p.photo, p.validity);
+  });
+  for (size_t i = 0; i < n; ++i) {
+    const ProjectPhoto& p = sources.photos[i];
+    std::optional<SourceKey> key;
+    if (renderer.store().has_cache()) {
+      key = SourceKeyOf(renderer, p.content, sources.project->model.CameraOf(*p.image),
+                        p.image->cam_from_world);
+    }
+    renderer.AddPreparedSource(std::move(views[i]), key);
+  }
   prepared.prepare_ms = MillisecondsSince(start);
   prepared.names = sources.names;
+  return prepared;
+}
+
+PreparedRenderer PrepareProjectRenderer(const Project& project, const RenderOptions& options,
+                                        SourceStoreOptions store, PrepareReport* report) {
+  VDTM_CHECK(project.mesh.has_value());
+  PreparedRenderer prepared;
+  const auto start = std::chrono::steady_clock::now();
+  prepared.renderer = std::make_unique<Renderer>(*project.mesh, options, std::move(store));
+  PrepareReport r = AddProjectSources(project, {}, prepared.renderer.get());
+  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.names = r.names;
+  if (report != nullptr) *report = std::move(r);
   return prepared;
 }
 

@@ -71,13 +71,12 @@ EvalViewSet LoadHeldOutViews(const std::filesystem::path& model_dir,
 EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size,
                                  size_t max_views = 0);
 
-// The photographs of a project loaded once (linear light, validity), to prepare renderers of
-// several option sets from.
+// The photographs of a project loaded once (8-bit sRGB, validity, content keys), to prepare
+// renderers of several option sets from.
 struct ProjectSources {
+  const Project* project = nullptr;
   std::vector<std::string> names;
-  std::vector<FloatImage> photos;
-  std::vector<FloatImage> validity;
-  std::vector<Renderer::SourceInput> inputs;  // point into the vectors above and the project
+  std::vector<ProjectPhoto> photos;
 };
 std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project);
 
@@ -86,9 +85,15 @@ struct PreparedRenderer {
   std::vector<std::string> names;  // source order
   double prepare_ms = 0.0;         // preparing the sources (depth maps, pyramids), not loading
 };
-// `options` must validate.
+// Prepares every photo of `sources` for `options` (which must validate), in parallel; with
+// `store`'s cache, each prepared source is written there and held within its budget.
 PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& options,
-                                 const ProjectSources& sources);
+                                 const ProjectSources& sources, SourceStoreOptions store = {});
+// A renderer of `project`'s photos through AddProjectSources: photos streamed a batch at a
+// time, prepared ones read from `store`'s cache; prepare_ms is the whole of it, decoding
+// included.
+PreparedRenderer PrepareProjectRenderer(const Project& project, const RenderOptions& options,
+                                        SourceStoreOptions store, PrepareReport* report = nullptr);
 
 struct ViewScore {
   std::string name;

@@ -35,7 +35,7 @@ bool SeenBy(const Candidate& candidate, const LocalMesh& mesh, const glm::vec3& 
   if (!(u >= 0.0 && v >= 0.0 && u < k.width && v < k.height)) return false;
   const int px = std::min(k.width - 1, static_cast<int>(u));
   const int py = std::min(k.height - 1, static_cast<int>(v));
-  if (view.color[0].texels[static_cast<size_t>(py) * k.width + px].a < min_feather * 255.0f) return false;
+  if (view.color[0].data()[static_cast<size_t>(py) * k.width + px].a < min_feather * 255.0f) return false;
   const glm::vec3 d = p - view.camera.center;
   const float cos_incidence =
       std::abs(glm::dot(mesh.face_normals[static_cast<size_t>(face)], d)) / glm::length(d);

@@ -184,8 +184,8 @@ void SetDepthLevel(const SourceView& view, int level, const RenderOptions& optio
   VDTM_CHECK_MSG(d.resident(), "depth level " + std::to_string(level) + " of " + view.name +
                                    " is not resident");
   VDTM_CHECK(view.face_planes != nullptr);
-  c->depth_face16 = d.face16.empty() ? nullptr : d.face16.data();
-  c->depth_face32 = d.face32.empty() ? nullptr : d.face32.data();
+  c->depth_face16 = d.data16();
+  c->depth_face32 = d.data32();
   c->face_planes = view.face_planes->data();
   c->depth_w = d.width;
   c->depth_h = d.height;

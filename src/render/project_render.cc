@@ -29,28 +29,40 @@ void CheckPhotoSize(const std::filesystem::path& path, int width, int height, co
 
 }  // namespace
 
-ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude) {
-  const Reconstruction& model = project.model;
-  ProjectPhotos loaded;
-  for (const Image& image : model.images) {
+SourceKey ProjectPhotoContentKey(const Project& project, const Image& image) {
+  SourceKeyHasher hasher;
+  hasher.AddFile(project.ImagePath(image));
+  const std::filesystem::path mask = project.MaskPath(image);
+  hasher.AddString(mask.empty() ? "no mask" : "mask");
+  if (!mask.empty()) hasher.AddFile(mask);
+  return hasher.Finish();
+}
+
+ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image) {
+  ProjectPhoto loaded;
+  loaded.image = &image;
+  const std::filesystem::path path = project.ImagePath(image);
+  loaded.content = ProjectPhotoContentKey(project, image);
+  loaded.photo = ReadImageSrgb8(path);
+  CheckPhotoSize(path, loaded.photo.width, loaded.photo.height, project.model.CameraOf(image));
+  loaded.validity = LoadValidity8(project, image, loaded.photo);
+  return loaded;
+}
+
+std::vector<ProjectPhoto> LoadProjectPhotos(const Project& project,
+                                            const std::vector<std::string>& exclude) {
+  std::vector<const Image*> images;
+  for (const Image& image : project.model.images) {
     if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
-      loaded.images.push_back(&image);
+      images.push_back(&image);
     }
   }
-  const size_t n = loaded.images.size();
-  loaded.photos.resize(n);
-  loaded.validity.resize(n);
-  std::vector<std::exception_ptr> errors(n);
+  std::vector<ProjectPhoto> loaded(images.size());
+  std::vector<std::exception_ptr> errors(images.size());
   // Exceptions are caught inside the parallel region and rethrown after it, first one first.
-  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
     try {
-      const Image& image = *loaded.images[i];
-      const Camera& camera = model.CameraOf(image);
-      const std::filesystem::path path = project.ImagePath(image);
-      FloatImage& photo = loaded.photos[i];
-      photo = ReadImageLinear(path);
-      CheckPhotoSize(path, photo.width, photo.height, camera);
-      loaded.validity[i] = LoadValidity(project, image, photo);
+      loaded[i] = LoadProjectPhoto(project, *images[i]);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -61,13 +73,12 @@ ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::s
   return loaded;
 }
 
-std::vector<Renderer::SourceInput> ProjectPhotos::Inputs(const Reconstruction& model) const {
-  std::vector<Renderer::SourceInput> inputs;
-  for (size_t i = 0; i < images.size(); ++i) {
-    inputs.push_back({images[i]->name, &model.CameraOf(*images[i]), images[i]->cam_from_world,
-                      &photos[i], &validity[i]});
-  }
-  return inputs;
+SourceKey SourceKeyOf(const Renderer& renderer, const SourceKey& content, const Camera& camera,
+                      const Rigid3d& cam_from_world) {
+  SourceKeyHasher hasher;
+  hasher.AddValue(content);
+  renderer.AddToKey(camera, cam_from_world, &hasher);
+  return hasher.Finish();
 }
 
 PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
@@ -111,15 +122,9 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
       try {
         const Image& image = *images[first + b];
         const Camera& camera = model.CameraOf(image);
-        const std::filesystem::path path = project.ImagePath(image);
         if (cached) {
-          SourceKeyHasher hasher;
-          hasher.AddFile(path);
-          const std::filesystem::path mask = project.MaskPath(image);
-          hasher.AddString(mask.empty() ? "no mask" : "mask");
-          if (!mask.empty()) hasher.AddFile(mask);
-          renderer->AddToKey(camera, image.cam_from_world, &hasher);
-          item.key = hasher.Finish();
+          item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image), camera,
+                                 image.cam_from_world);
           item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
           std::string why;
           const std::filesystem::path file =
@@ -129,10 +134,9 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
             return;
           }
         }
-        const Image8 photo = ReadImageSrgb8(path);
-        CheckPhotoSize(path, photo.width, photo.height, camera);
-        const std::vector<uint8_t> validity = LoadValidity8(project, image, photo);
-        item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world, photo, validity);
+        const ProjectPhoto loaded = LoadProjectPhoto(project, image);
+        item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world,
+                                            loaded.photo, loaded.validity);
         if (cached) {
           WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
                           *item.key, item.view);

@@ -12,21 +12,30 @@
 
 namespace vdtm {
 
-// The registered photographs of a project, decoded: linear light, and validity from masks and
-// pure blue (1 channel, 1 = usable).
-struct ProjectPhotos {
-  std::vector<const Image*> images;  // model order
-  std::vector<FloatImage> photos;
-  std::vector<FloatImage> validity;
-
-  // The renderer's inputs; they point into this object and the project's model.
-  std::vector<Renderer::SourceInput> Inputs(const Reconstruction& model) const;
+// One registered photograph of a project, decoded as 8-bit sRGB (ReadImageSrgb8) with its
+// validity from the mask and pure blue (LoadValidity8), and the key of its content (the
+// photo's and the mask's bytes; Renderer::AddToKey completes it).
+struct ProjectPhoto {
+  const Image* image = nullptr;
+  Image8 photo;
+  std::vector<uint8_t> validity;
+  SourceKey content;
 };
+// Throws InputError for a missing or unreadable photo or mask, or one whose size differs from
+// its camera's.
+ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image);
+// The content key alone (hashing the files, decoding nothing).
+SourceKey ProjectPhotoContentKey(const Project& project, const Image& image);
 
-// Loads every registered photograph of `project` except those named in `exclude`, in parallel.
-// Throws InputError for a missing or unreadable photo, or one whose size differs from its
-// camera's.
-ProjectPhotos LoadProjectPhotos(const Project& project, const std::vector<std::string>& exclude);
+// Every registered photograph of `project` except those named in `exclude`, in model order,
+// loaded in parallel; for preparing renderers of several option sets from (about 4 bytes per
+// pixel resident).
+std::vector<ProjectPhoto> LoadProjectPhotos(const Project& project,
+                                            const std::vector<std::string>& exclude);
+
+// The key of a prepared source: the photo's content and what the renderer adds.
+SourceKey SourceKeyOf(const Renderer& renderer, const SourceKey& content, const Camera& camera,
+                      const Rigid3d& cam_from_world);
 
 struct PrepareReport {
   std::vector<std::string> names;  // the sources added, in source order

@@ -1,12 +1,14 @@
 #include "render/source_cache.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <vector>
 
 #include <xxhash.h>
@@ -66,6 +68,7 @@ class File {
     }
     return true;
   }
+  int fd() const { return fd_; }
   uint64_t Size() const {
     const off_t end = ::lseek(fd_, 0, SEEK_END);
     return end < 0 ? 0 : static_cast<uint64_t>(end);
@@ -141,11 +144,11 @@ void WriteSourceFile(const std::filesystem::path& path, const SourceKey& key, co
   uint64_t offset = sizeof(Header) + sizeof(LevelEntry) * entries.size();
   for (int l = 0; l < c; ++l) {
     const TexelLevel& t = view.color[l];
-    entries[l] = {t.width, t.height, offset, Checksum(t.texels.data(), ColorBytes(t.width, t.height))};
+    entries[l] = {t.width, t.height, offset, Checksum(t.data(), ColorBytes(t.width, t.height))};
     offset += ColorBytes(t.width, t.height);
   }
   const auto ids = [&](const DepthLevel& z) -> const void* {
-    return view.short_face_ids ? static_cast<const void*>(z.face16.data()) : z.face32.data();
+    return view.short_face_ids ? static_cast<const void*>(z.data16()) : z.data32();
   };
   for (int l = 0; l < d; ++l) {
     const DepthLevel& z = view.depth[l];
@@ -158,7 +161,7 @@ void WriteSourceFile(const std::filesystem::path& path, const SourceKey& key, co
     out.write(reinterpret_cast<const char*>(entries.data()),
               static_cast<std::streamsize>(sizeof(LevelEntry) * entries.size()));
     for (const TexelLevel& t : view.color) {
-      out.write(reinterpret_cast<const char*>(t.texels.data()),
+      out.write(reinterpret_cast<const char*>(t.data()),
                 static_cast<std::streamsize>(ColorBytes(t.width, t.height)));
     }
     for (const DepthLevel& z : view.depth) {
@@ -292,22 +295,59 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
       static_cast<int>(header.depth_levels) != view->depth_levels()) {
     throw InputError(path.string(), "changed since it was opened");
   }
-  for (int l = level; l < view->first_resident; ++l) {
-    const LevelEntry& e = entries[l];
-    TexelLevel& t = view->color[l];
-    t.texels.resize(static_cast<size_t>(e.width) * e.height);
-    if (!file.ReadAt(t.texels.data(), ColorBytes(e.width, e.height), e.offset)) {
-      throw InputError(path.string(), "short read of colour level " + std::to_string(l));
+  // The missing levels are contiguous in the file (colour levels in order, then depth levels):
+  // one read-only mapping per kind, populated up front (one call instead of a page fault per
+  // 4 KiB, which dominated loading on this project's VM), kept by the view until eviction.
+  const auto map_range = [&](uint64_t begin, uint64_t end) -> const char* {
+    const uint64_t page = static_cast<uint64_t>(::sysconf(_SC_PAGE_SIZE));
+    const uint64_t start = begin / page * page;
+    auto mapping = std::make_shared<FileMapping>();
+    void* base = ::mmap(nullptr, end - start, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd(),
+                        static_cast<off_t>(start));
+    if (base == MAP_FAILED) {
+      throw InputError(path.string(), std::string("cannot map: ") + std::strerror(errno));
     }
-    if (Checksum(t.texels.data(), ColorBytes(e.width, e.height)) != e.checksum) {
-      throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
-                                          " (a damaged cache entry: delete it to prepare again)");
+    mapping->base = base;
+    mapping->length = end - start;
+    view->mappings.push_back(mapping);
+    return static_cast<const char*>(base) + (begin - start);
+  };
+  if (level < view->first_resident) {
+    const int last = view->first_resident - 1;
+    const uint64_t begin = entries[level].offset;
+    const char* bytes = map_range(begin, entries[last].offset + ColorBytes(entries[last].width, entries[last].height));
+    for (int l = level; l <= last; ++l) {
+      const LevelEntry& e = entries[l];
+      TexelLevel& t = view->color[l];
+      t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
+      if (Checksum(t.mapped, ColorBytes(e.width, e.height)) != e.checksum) {
+        t.mapped = nullptr;
+        throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
+                                            " (a damaged cache entry: delete it to prepare again)");
+      }
     }
   }
   const int first_depth = view->DepthLevelFor(level);
   const int resident_depth = view->DepthLevelFor(view->first_resident);
-  for (int l = first_depth; l < resident_depth; ++l) {
-    ReadDepthLevel(file, path, entries[c + l], header.face_id_bytes, l, &view->depth[l]);
+  if (first_depth < resident_depth) {
+    const uint32_t id_bytes = header.face_id_bytes;
+    const LevelEntry& last = entries[c + resident_depth - 1];
+    const uint64_t begin = entries[c + first_depth].offset;
+    const char* bytes = map_range(begin, last.offset + DepthBytes(last.width, last.height, id_bytes));
+    for (int l = first_depth; l < resident_depth; ++l) {
+      const LevelEntry& e = entries[c + l];
+      DepthLevel& z = view->depth[l];
+      const char* at = bytes + (e.offset - begin);
+      if (Checksum(at, DepthBytes(e.width, e.height, id_bytes)) != e.checksum) {
+        throw InputError(path.string(), "checksum mismatch in depth level " + std::to_string(l) +
+                                            " (a damaged cache entry: delete it to prepare again)");
+      }
+      if (id_bytes == 2) {
+        z.mapped16 = reinterpret_cast<const uint16_t*>(at);
+      } else {
+        z.mapped32 = reinterpret_cast<const int32_t*>(at);
+      }
+    }
   }
   view->first_resident = level;
 }

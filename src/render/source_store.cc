@@ -38,8 +38,10 @@ void SourceStore::Account(long long delta) {
 void SourceStore::Evict(size_t j) {
   SourceView& view = views_[j];
   const size_t before = ResidentBytes(j);
-  for (TexelLevel& level : view.color) std::vector<Rgba8>().swap(level.texels);
+  for (TexelLevel& level : view.color) level.Release();
   for (int l = 0; l + 1 < view.depth_levels(); ++l) view.depth[l].Release();
+  // The coarsest depth level was read, not mapped: the mappings go.
+  view.mappings.clear();
   view.first_resident = view.color_levels();
   Account(static_cast<long long>(ResidentBytes(j)) - static_cast<long long>(before));
   ++stats_.evictions;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <sys/mman.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
@@ -68,6 +70,10 @@ UndistortionMap UndistortionMap::Make(const Camera& camera) {
     }
   });
   return map;
+}
+
+FileMapping::~FileMapping() {
+  if (base != nullptr) ::munmap(base, length);
 }
 
 size_t SourceView::BytesFrom(int level) const {

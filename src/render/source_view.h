@@ -52,10 +52,31 @@ struct UndistortionMap {
   static UndistortionMap Make(const Camera& camera);
 };
 
+// A read-only mapping of part of a prepared-source file (source_cache.h); unmapped when the last
+// level reading it is released.
+struct FileMapping {
+  void* base = nullptr;
+  size_t length = 0;
+  FileMapping() = default;
+  FileMapping(const FileMapping&) = delete;
+  FileMapping& operator=(const FileMapping&) = delete;
+  ~FileMapping();
+};
+
 // One level of a source's colour pyramid: sRGB 8-bit colour with the feather weight in alpha.
+// Prepared in this process (`texels`) or mapped from the cache (`mapped`); neither when the level
+// is not resident.
 struct TexelLevel {
   int width = 0, height = 0;
-  std::vector<Rgba8> texels;  // row-major; empty when the level is not resident
+  std::vector<Rgba8> texels;
+  const Rgba8* mapped = nullptr;
+
+  const Rgba8* data() const { return mapped != nullptr ? mapped : texels.data(); }
+  bool resident() const { return mapped != nullptr || !texels.empty(); }
+  void Release() {
+    std::vector<Rgba8>().swap(texels);
+    mapped = nullptr;
+  }
 };
 
 inline constexpr uint16_t kNoFace16 = 0xFFFF;
@@ -67,15 +88,17 @@ struct DepthLevel {
   int width = 0, height = 0;
   std::vector<uint16_t> face16;  // kNoFace16 where empty; used when the mesh is small
   std::vector<int32_t> face32;   // kNoFace where empty; used otherwise
+  const uint16_t* mapped16 = nullptr;  // the same mapped from the cache
+  const int32_t* mapped32 = nullptr;
 
-  bool resident() const { return !face16.empty() || !face32.empty(); }
-  int32_t FaceAt(size_t i) const {
-    if (!face16.empty()) return face16[i] == kNoFace16 ? kNoFace : static_cast<int32_t>(face16[i]);
-    return face32[i];
-  }
+  const uint16_t* data16() const { return mapped16 != nullptr ? mapped16 : (face16.empty() ? nullptr : face16.data()); }
+  const int32_t* data32() const { return mapped32 != nullptr ? mapped32 : (face32.empty() ? nullptr : face32.data()); }
+  bool resident() const { return data16() != nullptr || data32() != nullptr; }
   void Release() {
     std::vector<uint16_t>().swap(face16);
     std::vector<int32_t>().swap(face32);
+    mapped16 = nullptr;
+    mapped32 = nullptr;
   }
 };
 // Whether face ids of a mesh with `faces` faces fit the 16-bit maps.
@@ -99,6 +122,7 @@ struct SourceView {
   int first_resident = 0;
   std::shared_ptr<const std::vector<glm::vec4>> face_planes;  // the proxy's, LocalMesh
   bool short_face_ids = true;  // DepthLevel::face16 (else face32)
+  std::vector<std::shared_ptr<const FileMapping>> mappings;  // of the mapped levels
 
   int width() const { return camera.intrinsics.width; }
   int height() const { return camera.intrinsics.height; }
@@ -109,6 +133,12 @@ struct SourceView {
   // Bytes of the levels >= `level` (colour and depth): what a frame at that level keeps resident.
   size_t BytesFrom(int level) const;
 };
+
+// Bytes per photo pixel of a prepared source with every level resident, on a mesh of `faces`
+// faces: 4 of colour and 2 (or 4) of face ids per texel, each with its pyramid (x 4/3).
+inline double SourceBytesPerPixel(size_t faces) {
+  return (4.0 + (UsesShortFaceIds(faces) ? 2.0 : 4.0)) * 4.0 / 3.0;
+}
 
 // The depth level preselection tests against, the coarsest, always resident: no side longer
 // than this many pixels (about 0.2 MB per photo).
@@ -148,8 +178,8 @@ inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v) {
   x1 = x1 < 0 ? 0 : (x1 >= w ? w - 1 : x1);
   y0 = y0 < 0 ? 0 : (y0 >= h ? h - 1 : y0);
   y1 = y1 < 0 ? 0 : (y1 >= h ? h - 1 : y1);
-  const Rgba8* row0 = &level.texels[static_cast<size_t>(y0) * w];
-  const Rgba8* row1 = &level.texels[static_cast<size_t>(y1) * w];
+  const Rgba8* row0 = level.data() + static_cast<size_t>(y0) * w;
+  const Rgba8* row1 = level.data() + static_cast<size_t>(y1) * w;
   const float* lut = SrgbDecodeTable();
   const auto tap = [lut](const Rgba8& t, float weight) {
     const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);

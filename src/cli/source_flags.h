@@ -1,0 +1,88 @@
+// --memory-budget and --cache, shared by the subcommands that render (render, flyaround, eval,
+// bench, prepare): where prepared sources are cached and how much of them may be resident.
+#pragma once
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "importers/project.h"
+#include "render/memory_budget.h"
+#include "render/project_render.h"
+#include "render/source_store.h"
+
+namespace vdtm::cli {
+
+struct SourceFlags {
+  std::string memory_budget;  // empty: DefaultMemoryBudget()
+  std::string cache;          // empty: DefaultCacheDir(); "none": a private folder removed at exit
+  std::filesystem::path temporary;
+
+  SourceFlags() = default;
+  SourceFlags(const SourceFlags&) = delete;
+  SourceFlags& operator=(const SourceFlags&) = delete;
+  ~SourceFlags() {
+    std::error_code error;
+    if (!temporary.empty()) std::filesystem::remove_all(temporary, error);
+  }
+
+  size_t Budget() const {
+    return memory_budget.empty() ? DefaultMemoryBudget() : ParseByteSize(memory_budget, "--memory-budget");
+  }
+
+  std::filesystem::path CacheDir() {
+    if (cache == "none") {
+      if (temporary.empty()) {
+        temporary = std::filesystem::temp_directory_path() /
+                    ("vdtm-sources-" + std::to_string(::getpid()));
+      }
+      return temporary;
+    }
+    return cache.empty() ? DefaultCacheDir() : std::filesystem::path(cache);
+  }
+
+  // The store for rendering `width` x `height` frames (supersample s) of `project`: the budget
+  // less the frame's reserve, the cache folder created (never inside an input).
+  SourceStoreOptions Resolve(const Project& project, int width, int height, int supersample) {
+    const std::filesystem::path dir = CacheDir();
+    CheckCacheOutsideInputs(dir, {project.paths.images_dir, project.paths.sparse_dir,
+                                  project.paths.masks_dir, project.paths.mesh_path});
+    std::error_code error;
+    std::filesystem::create_directories(dir, error);
+    if (error) throw InputError(dir.string(), "cannot create the source cache: " + error.message());
+    const size_t faces = project.mesh ? project.mesh->faces.size() : 0;
+    const size_t vertices = project.mesh ? project.mesh->vertices.size() : 0;
+    return StoreOptionsFor(Budget(), FrameReserveBytes(faces, vertices, width, height, supersample), dir);
+  }
+};
+
+inline void AddSourceFlags(CLI::App* command, SourceFlags* flags) {
+  command->add_option("--memory-budget", flags->memory_budget,
+                      "Memory for prepared sources and the frame, e.g. 2G (default half of the "
+                      "machine's memory; `vdtm info` prints it)");
+  command->add_option("--cache", flags->cache,
+                      "Folder of prepared sources, shared by runs, eval and shards (default "
+                      "$VDTM_CACHE_DIR, $XDG_CACHE_HOME/vdtm/sources or ~/.cache/vdtm/sources; "
+                      "`none`: a private folder removed at exit)");
+}
+
+// One line on how the sources were obtained and held, for a command's summary.
+inline std::string DescribeSources(const PrepareReport& report, const SourceStore& store) {
+  const SourceStore::Stats stats = store.stats();
+  char text[512];
+  std::snprintf(text, sizeof(text),
+                "sources: %zu photos, %zu prepared (%.1f MP) and %zu from the cache %s in %.2f s; "
+                "budget %s, peak resident %s, %zu loads (%.0f ms), %zu evictions",
+                report.names.size(), report.prepared, report.megapixels, report.cache_hits,
+                store.options().cache_dir.string().c_str(), report.seconds,
+                FormatBytes(store.options().budget_bytes).c_str(),
+                FormatBytes(stats.peak_resident_bytes).c_str(), stats.loads, stats.load_ms,
+                stats.evictions);
+  return text;
+}
+
+}  // namespace vdtm::cli
