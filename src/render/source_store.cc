@@ -35,14 +35,18 @@ void SourceStore::Account(long long delta) {
   stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, stats_.resident_bytes);
 }
 
-void SourceStore::Evict(size_t j) {
+void SourceStore::Release(size_t j) {
   SourceView& view = views_[j];
-  const size_t before = ResidentBytes(j);
   for (TexelLevel& level : view.color) level.Release();
   for (int l = 0; l + 1 < view.depth_levels(); ++l) view.depth[l].Release();
   // The coarsest depth level was read, not mapped: the mappings go.
   view.mappings.clear();
   view.first_resident = view.color_levels();
+}
+
+void SourceStore::Evict(size_t j) {
+  const size_t before = ResidentBytes(j);
+  Release(j);
   Account(static_cast<long long>(ResidentBytes(j)) - static_cast<long long>(before));
   ++stats_.evictions;
 }
@@ -78,14 +82,13 @@ size_t SourceStore::Add(SourceView view, const std::optional<SourceKey>& key) {
   entries_.push_back(Entry{cached ? key : std::nullopt, 0, ++clock_});
   const size_t j = views_.size() - 1;
   const size_t bytes = ResidentBytes(j);
-  Account(static_cast<long long>(bytes));
-  if (cached && options_.budget_bytes > 0 && stats_.resident_bytes > options_.budget_bytes) {
-    // Older sources make room first; the new one leaves memory if that is not enough.
-    Account(-static_cast<long long>(bytes));
-    const bool fits = MakeRoom(bytes);
-    Account(static_cast<long long>(bytes));
-    if (!fits) Evict(j);
+  // Older sources make room first; the new one stays only in its file if that is not enough.
+  if (cached && options_.budget_bytes > 0 && !MakeRoom(bytes)) {
+    Release(j);
+    Account(static_cast<long long>(ResidentBytes(j)));
+    return j;
   }
+  Account(static_cast<long long>(bytes));
   return j;
 }
 

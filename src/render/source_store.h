@@ -93,7 +93,8 @@ class SourceStore {
   // Evicts unpinned sources, least recently used first, until `incoming` more bytes fit; returns
   // whether they do.
   bool MakeRoom(size_t incoming);
-  void Evict(size_t j);
+  void Evict(size_t j);    // Release, accounted
+  void Release(size_t j);  // drops every level but the coarsest depth level
   void Account(long long delta);
 
   SourceStoreOptions options_;

@@ -1,0 +1,304 @@
+// Prepared sources at scale (issue 13): the cache round trip, damaged entries, the memory budget
+// (frames identical to the unbudgeted render, the store's peak under the budget), reuse across
+// runs, and the error when one frame cannot fit.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/image.h"
+#include "importers/project.h"
+#include "render/memory_budget.h"
+#include "render/project_render.h"
+#include "render/renderer.h"
+#include "render/source_cache.h"
+#include "synth/synth.h"
+#include "test_util.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+using test_util::TempDir;
+
+// A synthetic capture of `photos` photos at 320 x 240 with 4 held-out views, written once per
+// process into `dir`.
+Project MakeCapture(const fs::path& dir, int photos) {
+  SynthOptions synth;
+  synth.num_photos = photos;
+  synth.width = 320;
+  synth.height = 240;
+  synth.samples = 1;
+  synth.num_heldout = 4;
+  if (!fs::exists(dir / "proxy.ply")) GenerateSyntheticCapture(synth, dir);
+  ProjectOptions options;
+  options.project_dir = dir;
+  return LoadProject(options);
+}
+
+Reconstruction HeldOut(const fs::path& dir) {
+  Reconstruction heldout = ReadReconstruction(dir / "truth/heldout/sparse/0");
+  heldout.RebuildIndex();
+  return heldout;
+}
+
+std::vector<FloatImage> RenderHeldOut(const Renderer& renderer, const Reconstruction& views) {
+  std::vector<FloatImage> frames;
+  for (const Image& image : views.images) {
+    frames.push_back(RenderCameraView(renderer, views.CameraOf(image), image.cam_from_world, 0, 0).rgba);
+  }
+  return frames;
+}
+
+size_t ExactlyEqualPixels(const FloatImage& a, const FloatImage& b) {
+  EXPECT_EQ(a.data.size(), b.data.size());
+  size_t same = 0;
+  for (size_t i = 0; i + 3 < a.data.size(); i += 4) {
+    same += std::equal(&a.data[i], &a.data[i] + 4, &b.data[i]);
+  }
+  return same;
+}
+
+// One photo of `project` prepared by `renderer` and written to its cache file in `dir`.
+struct WrittenSource {
+  SourceView view;
+  SourceKey key;
+  fs::path file;
+};
+WrittenSource WriteOne(const Project& project, const Image& image, Renderer& renderer,
+                       const fs::path& dir) {
+  const Camera& camera = project.model.CameraOf(image);
+  const ProjectPhoto photo = LoadProjectPhoto(project, image);
+  WrittenSource out;
+  out.view = renderer.PrepareSource(image.name, camera, image.cam_from_world, photo.photo, photo.validity);
+  out.key = SourceKeyOf(renderer, photo.content, camera, image.cam_from_world);
+  out.file = SourceCachePath(dir, out.key);
+  WriteSourceFile(out.file, out.key, out.view);
+  return out;
+}
+
+TEST(SourceCache, RoundTripKeepsEveryLevelAndMapsThemBack) {
+  const TempDir dir("cache_roundtrip");
+  const Project project = MakeCapture(dir.path() / "capture", 6);
+  Renderer renderer(*project.mesh, RenderOptions{});
+  const Image& image = project.model.images[0];
+  const Camera& camera = project.model.CameraOf(image);
+  const WrittenSource written = WriteOne(project, image, renderer, dir.path());
+  const SourceView& view = written.view;
+  const SourceKey& key = written.key;
+  const fs::path& file = written.file;
+  EXPECT_EQ(fs::file_size(file),
+            40 + 24 * (view.color_levels() + view.depth_levels()) + view.BytesFrom(0));
+
+  SourceView back = renderer.ShellOf(image.name, camera, image.cam_from_world);
+  std::string why;
+  ASSERT_TRUE(ReadSourceShell(file, key, &back, &why)) << why;
+  EXPECT_EQ(back.first_resident, back.color_levels());
+  EXPECT_EQ(back.color_levels(), view.color_levels());
+  EXPECT_EQ(back.depth_levels(), view.depth_levels());
+  EXPECT_TRUE(back.depth.back().resident());
+  EXPECT_FALSE(back.color[0].resident());
+  // Coarse levels first, then the rest: two mappings, every byte as prepared.
+  ReadSourceLevels(file, 3, &back);
+  EXPECT_EQ(back.first_resident, 3);
+  EXPECT_FALSE(back.color[2].resident());
+  ReadSourceLevels(file, 0, &back);
+  for (int l = 0; l < view.color_levels(); ++l) {
+    const size_t n = static_cast<size_t>(view.color[l].width) * view.color[l].height;
+    ASSERT_EQ(back.color[l].width, view.color[l].width);
+    EXPECT_EQ(0, std::memcmp(back.color[l].data(), view.color[l].data(), 4 * n)) << "level " << l;
+  }
+  for (int l = 0; l < view.depth_levels(); ++l) {
+    const size_t n = static_cast<size_t>(view.depth[l].width) * view.depth[l].height;
+    EXPECT_EQ(0, std::memcmp(back.depth[l].data16(), view.depth[l].data16(), 2 * n)) << "level " << l;
+  }
+  // Colour twice, depth once: a 320 x 240 photo's depth maps are level 0 and the resident
+  // coarsest (160 x 120), which level 3 already uses.
+  ASSERT_EQ(back.depth_levels(), 2);
+  EXPECT_EQ(back.mappings.size(), 3u);
+
+  // Another key (another pose, say) is not this entry.
+  SourceKey other = key;
+  other.low ^= 1;
+  SourceView wrong = renderer.ShellOf(image.name, camera, image.cam_from_world);
+  EXPECT_FALSE(ReadSourceShell(file, other, &wrong, &why));
+  EXPECT_EQ(why, "key mismatch");
+}
+
+TEST(SourceCache, DamagedEntriesAreRefusedWithTheFileAndLevel) {
+  const TempDir dir("cache_damaged");
+  const Project project = MakeCapture(dir.path() / "capture", 6);
+  Renderer renderer(*project.mesh, RenderOptions{});
+  const Image& image = project.model.images[1];
+  const Camera& camera = project.model.CameraOf(image);
+  const WrittenSource written = WriteOne(project, image, renderer, dir.path());
+  const SourceView& view = written.view;
+  const SourceKey& key = written.key;
+  const fs::path& file = written.file;
+
+  // A bit flipped in colour level 0 (its first byte follows the level table).
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    const std::streamoff at = 40 + 24 * (view.color_levels() + view.depth_levels()) + 10;
+    f.seekg(at);
+    char c = 0;
+    f.read(&c, 1);
+    c ^= 0x10;
+    f.seekp(at);
+    f.write(&c, 1);
+  }
+  SourceView back = renderer.ShellOf(image.name, camera, image.cam_from_world);
+  std::string why;
+  ASSERT_TRUE(ReadSourceShell(file, key, &back, &why)) << why;
+  try {
+    ReadSourceLevels(file, 0, &back);
+    ADD_FAILURE() << "a damaged level was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), file.string() + ": checksum mismatch in colour level 0 (a "
+                                                      "damaged cache entry: delete it to prepare again)");
+  }
+
+  // Truncated (a copy cut short by a full disk): refused at open, so the caller prepares again.
+  fs::resize_file(file, fs::file_size(file) - 100);
+  SourceView cut = renderer.ShellOf(image.name, camera, image.cam_from_world);
+  EXPECT_FALSE(ReadSourceShell(file, key, &cut, &why));
+  EXPECT_NE(why.find("truncated"), std::string::npos) << why;
+
+  // And AddProjectSources does prepare it again, replacing the entry.
+  Renderer again(*project.mesh, RenderOptions{}, SourceStoreOptions{0, dir.path()});
+  const PrepareReport report = AddProjectSources(project, {}, &again);
+  EXPECT_EQ(report.prepared, project.model.images.size());
+  SourceView fixed = again.ShellOf(image.name, camera, image.cam_from_world);
+  EXPECT_TRUE(ReadSourceShell(file, key, &fixed, &why)) << why;
+}
+
+TEST(SourceStore, BudgetForTenOfFortyEightPhotosRendersTheSameFrames) {
+  const TempDir dir("store_budget");
+  const Project project = MakeCapture(dir.path() / "capture", 48);
+  const Reconstruction heldout = HeldOut(dir.path() / "capture");
+  // At most 8 photos per frame (preselection), so that one frame fits in a budget for 10.
+  RenderOptions options;
+  options.preselect = 8;
+
+  Renderer unbudgeted(*project.mesh, options);
+  AddProjectSources(project, {}, &unbudgeted);
+  const std::vector<FloatImage> expected = RenderHeldOut(unbudgeted, heldout);
+
+  size_t one_photo = 0, shells = 0;
+  for (const SourceView& v : unbudgeted.sources()) {
+    one_photo = std::max(one_photo, v.BytesFrom(0));
+    shells += v.BytesFrom(v.color_levels());
+  }
+  // Room for every photo's shell and ten whole photos: far less than all 48.
+  const size_t budget = shells + 10 * one_photo;
+  Renderer budgeted(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
+  fs::create_directories(dir.path() / "cache");
+  const PrepareReport report = AddProjectSources(project, {}, &budgeted);
+  EXPECT_EQ(report.prepared, 48u);
+  const std::vector<FloatImage> frames = RenderHeldOut(budgeted, heldout);
+  ASSERT_EQ(frames.size(), expected.size());
+  for (size_t v = 0; v < frames.size(); ++v) {
+    EXPECT_EQ(ExactlyEqualPixels(frames[v], expected[v]), expected[v].data.size() / 4) << "view " << v;
+  }
+  const SourceStore::Stats stats = budgeted.store().stats();
+  std::printf("48 photos, all sources %zu bytes, budget %zu: peak resident %zu, %zu loads, %zu evictions\n",
+              shells + 48 * one_photo, budget, stats.peak_resident_bytes, stats.loads, stats.evictions);
+  EXPECT_LE(stats.peak_resident_bytes, budget);
+  EXPECT_LT(budget, shells + 48 * one_photo / 3);
+  EXPECT_GT(stats.evictions, 0u);
+
+  // A second run reads every photo from the cache and renders the same frames.
+  Renderer warm(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
+  const PrepareReport second = AddProjectSources(project, {}, &warm);
+  EXPECT_EQ(second.cache_hits, 48u);
+  EXPECT_EQ(second.prepared, 0u);
+  const std::vector<FloatImage> again = RenderHeldOut(warm, heldout);
+  EXPECT_EQ(ExactlyEqualPixels(again[0], expected[0]), expected[0].data.size() / 4);
+}
+
+TEST(SourceStore, AFrameThatCannotFitNamesTheFlag) {
+  const TempDir dir("store_too_small");
+  const Project project = MakeCapture(dir.path() / "capture", 12);
+  const Reconstruction heldout = HeldOut(dir.path() / "capture");
+  fs::create_directories(dir.path() / "cache");
+  Renderer renderer(*project.mesh, RenderOptions{}, SourceStoreOptions{1 << 20, dir.path() / "cache"});
+  AddProjectSources(project, {}, &renderer);
+  const Image& view = heldout.images[0];
+  try {
+    RenderCameraView(renderer, heldout.CameraOf(view), view.cam_from_world, 0, 0);
+    ADD_FAILURE() << "a frame over the budget rendered";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("one frame needs ", 0), 0u) << what;
+    EXPECT_NE(what.find("but --memory-budget leaves 1.0 MB for sources; raise --memory-budget, or "
+                        "lower -k, --preselect or the frame size"),
+              std::string::npos)
+        << what;
+  }
+  // The store is usable afterwards: nothing stays pinned.
+  EXPECT_LE(renderer.store().stats().resident_bytes, size_t{1} << 20);
+}
+
+TEST(SourceStore, APoseChangeIsACacheMiss) {
+  const TempDir dir("store_pose");
+  Project project = MakeCapture(dir.path() / "capture", 6);
+  fs::create_directories(dir.path() / "cache");
+  const SourceStoreOptions store{0, dir.path() / "cache"};
+  Renderer first(*project.mesh, RenderOptions{}, store);
+  EXPECT_EQ(AddProjectSources(project, {}, &first).prepared, 6u);
+  project.model.images[2].cam_from_world.translation.x += 1e-6;
+  Renderer second(*project.mesh, RenderOptions{}, store);
+  const PrepareReport report = AddProjectSources(project, {}, &second);
+  EXPECT_EQ(report.cache_hits, 5u);
+  EXPECT_EQ(report.prepared, 1u);
+}
+
+TEST(Srgb8, EveryCodeRoundTripsAndEncodingRoundsToTheNearestCode) {
+  const float* decode = SrgbDecodeTable();
+  for (int c = 0; c < 256; ++c) {
+    EXPECT_EQ(EncodeSrgb8(decode[c]), c);
+    EXPECT_FLOAT_EQ(decode[c], SrgbToLinear(c / 255.0f));
+  }
+  for (int i = 0; i <= 1000; ++i) {
+    const float linear = i / 1000.0f;
+    const float exact = LinearToSrgb(linear) * 255.0f;
+    EXPECT_LE(std::abs(EncodeSrgb8(linear) - exact), 0.56f) << linear;
+  }
+  EXPECT_EQ(EncodeSrgb8(-1.0f), 0);
+  EXPECT_EQ(EncodeSrgb8(2.0f), 255);
+}
+
+TEST(MemoryBudget, ParsesSizesAndRefusesNonsense) {
+  EXPECT_EQ(ParseByteSize("2G", "--memory-budget"), size_t{2} << 30);
+  EXPECT_EQ(ParseByteSize("512MiB", "--memory-budget"), size_t{512} << 20);
+  EXPECT_EQ(ParseByteSize("1.5gb", "--memory-budget"), size_t{3} << 29);
+  EXPECT_EQ(ParseByteSize("4096", "--memory-budget"), 4096u);
+  for (const char* bad : {"", "G", "-1G", "2X", "nan", "1e400", "2 G", "0"}) {
+    try {
+      ParseByteSize(bad, "--memory-budget");
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), std::string("--memory-budget: expected a size such as 2G, "
+                                                   "512M or 1.5GiB, got '") + bad + "'");
+    }
+  }
+}
+
+TEST(MemoryBudget, TheCacheNeverLiesInsideAnInput) {
+  const TempDir dir("cache_inside");
+  fs::create_directories(dir.path() / "images");
+  EXPECT_THROW(CheckCacheOutsideInputs(dir.path() / "images" / "cache", {dir.path() / "images"}),
+               InputError);
+  EXPECT_THROW(CheckCacheOutsideInputs(dir.path() / "images/../images/x", {dir.path() / "images"}),
+               InputError);
+  EXPECT_NO_THROW(CheckCacheOutsideInputs(dir.path() / "cache", {dir.path() / "images"}));
+}
+
+}  // namespace
+}  // namespace vdtm
