@@ -9,6 +9,7 @@
 #include "core/error.h"
 
 int main(int argc, char** argv) {
+  vdtm::UseHugePagesForLargeBuffers(argv);
   vdtm::KeepFreedMemoryForReuse();
   CLI::App app{"vdtm: novel views and fly-arounds from photographs by view-dependent texture mapping"};
   app.require_subcommand(1);

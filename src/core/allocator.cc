@@ -2,8 +2,12 @@
 
 #include <cstdlib>  // defines __GLIBC__ where glibc is the C library
 
+#include <cstring>
+#include <string>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
+#include <unistd.h>
 #endif
 
 namespace vdtm {
@@ -12,6 +16,22 @@ void KeepFreedMemoryForReuse() {
 #if defined(__GLIBC__)
   mallopt(M_MMAP_THRESHOLD, 32 << 20);  // fixed, so glibc stops adjusting it
   mallopt(M_TRIM_THRESHOLD, 1 << 30);   // return memory to the system only past 1 GiB free
+#endif
+}
+
+void UseHugePagesForLargeBuffers(char** argv) {
+#if defined(__GLIBC__)
+  const char* opt_out = std::getenv("VDTM_NO_HUGEPAGES");
+  if (opt_out != nullptr && std::strcmp(opt_out, "1") == 0) return;
+  const char* current = std::getenv("GLIBC_TUNABLES");
+  std::string tunables = current != nullptr ? current : "";
+  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  tunables = tunables.empty() ? "glibc.malloc.hugetlb=1" : tunables + ":glibc.malloc.hugetlb=1";
+  if (::setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  // Not re-executed (no /proc, say): carry on with normal pages.
+#else
+  (void)argv;
 #endif
 }
 

@@ -12,4 +12,13 @@ namespace vdtm {
 // with other C libraries.
 void KeepFreedMemoryForReuse();
 
+// Photos of 24 MP make preparation allocate and first-touch about 0.7 GB per photo; with 4 KiB
+// pages the page faults were 70% of it on this project's VM (`vdtm prepare` on 4 photos of
+// 24 MP: 119 ms per MP, 34.9 with transparent huge pages). glibc (2.35+) backs malloc with huge
+// pages only when the tunable glibc.malloc.hugetlb=1 is set before the process starts, so this
+// sets it and re-executes the program once (argv unchanged); it returns when the tunable is
+// already set, when VDTM_NO_HUGEPAGES=1, or when the re-exec fails. A no-op with other C
+// libraries, and harmless where the kernel has transparent huge pages off. Call first in main.
+void UseHugePagesForLargeBuffers(char** argv);
+
 }  // namespace vdtm
