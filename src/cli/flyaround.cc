@@ -189,7 +189,7 @@ int RunFlyaround(FlyaroundOptions& options) {
     source_count = prepared.names.size();
     if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
     prepare_seconds = Seconds(prepare_start);
-    if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
+
 
     const auto render_start = std::chrono::steady_clock::now();
     for (int frame : todo) {
@@ -212,6 +212,7 @@ int RunFlyaround(FlyaroundOptions& options) {
       progress.Step();
     }
     render_seconds = Seconds(render_start);
+    if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
   }
   progress.Finish();
 

@@ -141,6 +141,7 @@ std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GB
     for (size_t j = 0; j < n; ++j) smallest[j] = std::min(smallest[j], local[j]);
   });
   constexpr float kSqrt2 = 1.41421356f;
+  constexpr float kFootprintMargin = 1.5f;
   int finest_seen = std::numeric_limits<int>::max();
   for (size_t j = 0; j < n; ++j) {
     const int last = candidates[j].view->color_levels() - 1;
@@ -148,8 +149,11 @@ std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GB
       levels[j] = -1;
       continue;
     }
+    // SampleFiltered reads levels floor(log2(footprint) - 0.5) and the next; the margin lets
+    // pixels between samples have footprints down to 1 / kFootprintMargin of the smallest seen.
     int level = 0;
-    if (smallest[j] > kSqrt2) level = static_cast<int>(std::floor(std::log2(smallest[j]) - 0.5f)) - 1;
+    const float footprint = smallest[j] / kFootprintMargin;
+    if (footprint > kSqrt2) level = static_cast<int>(std::floor(std::log2(footprint) - 0.5f));
     levels[j] = std::clamp(level, 0, std::max(0, last));
     finest_seen = std::min(finest_seen, levels[j]);
   }

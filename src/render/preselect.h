@@ -36,8 +36,9 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
 // The finest colour level each candidate is sampled at in the frame `g` (seen from
 // `virtual_center`, focal length `virtual_focal` pixels): from the smallest footprint
 // (SourceFootprint, source pixels per output pixel) over the same sparse surface samples, the
-// level SampleFiltered would pick there, one level finer as a margin for the pixels between
-// samples; 0 without mip levels. A candidate no sample falls into gets the finest level of the
+// level SampleFiltered would pick for 2/3 of it (a margin for the pixels between samples: the
+// footprint varies smoothly over a surface, and by far less than 1.5 between neighbouring samples
+// of a frame's 1000); 0 without mip levels. A candidate no sample falls into gets the finest level of the
 // others. The frame then samples no level finer than this (SampleFiltered's first_level), so what
 // it loads, and its pixels, depend only on the frame, never on what happens to be resident.
 std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,

@@ -4,7 +4,8 @@
 # The captures are `vdtm synth` scenes at 640x480 whose photos are upsampled (oiiotool) to SIZE
 # and saved as JPEG, with the COLMAP cameras scaled to match; masks are dropped.
 #   tests/bench/scale_bench.sh [WORK_DIR]      (defaults: /tmp/vdtm_scale)
-#   PHOTOS=200 SIZE=5664x4248 BUDGET=2G FRAMES=16 VDTM=build/vdtm
+#   PHOTOS=200 SIZE=5664x4248 BUDGET=2G FRAMES=16 VDTM=build/vdtm CAPTURES="24 200"
+#   MAKE_ONLY=1 writes the captures and stops
 # Prints per capture: cold time to first frame (empty cache: decode + prepare + frame), warm
 # time to first frame (cache filled), steady ms per frame, and the peak RSS of each run.
 set -euo pipefail
@@ -30,10 +31,12 @@ make_capture() {  # N DIR
     /^#/ { print; next }
     { printf "%s %s %d %d", $1, $2, s[1], s[2]; for (i = 5; i <= NF; ++i) printf " %.10g", $i * f; printf "\n" }' \
     "$dir.base/sparse/0/cameras.txt" > "$dir/sparse/0/cameras.txt"
-  sed 's/\.png/.jpg/' "$dir.base/sparse/0/images.txt" > "$dir/sparse/0/images.txt"
-  awk -v f="$factor" '/^#/ { print; next }
-    { for (i = 1; i <= NF; ++i) { if (i > 8 && i % 3 != 2) $i = $i * f }; print }' \
-    "$dir.base/sparse/0/points3D.txt" > /dev/null
+  # Image lines alternate with their 2-D points (x y point3D_id ...), whose pixels scale too.
+  sed 's/\.png/.jpg/' "$dir.base/sparse/0/images.txt" |
+    awk -v f="$factor" '/^#/ { print; next }
+      { if (++line % 2 == 1) { print; next }
+        for (i = 1; i + 1 <= NF; i += 3) { $i = $i * f; $(i + 1) = $(i + 1) * f }; print }' \
+    > "$dir/sparse/0/images.txt"
   cp "$dir.base/sparse/0/points3D.txt" "$dir/sparse/0/"
   ls "$dir.base/images" | sed 's/\.png$//' |
     xargs -P "$(nproc)" -I{} oiiotool "$dir.base/images/{}.png" --resize "$size" --compression jpeg:92 -o "$dir/images/{}.jpg"
@@ -57,6 +60,7 @@ run() {  # LABEL ARGS... ; prints "LABEL wall_s peak_MB" and the summary line
 for n in ${CAPTURES:-24 ${PHOTOS:-200}}; do
   dir="$work/capture_$n"
   make_capture "$n" "$dir"
+  if [ "${MAKE_ONLY:-0}" = "1" ]; then continue; fi
   cache="$work/cache_$n"
   rm -rf "$cache" "$work/frames"
   mp=$(echo "$n * ${size/x/*} / 1000000" | bc)
