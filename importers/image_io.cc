@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/parallel_for.h>
 
@@ -54,8 +55,13 @@ std::vector<T> ReadPixels(OIIO::ImageInput& input, const std::filesystem::path& 
                           OIIO::TypeDesc type, int nchannels) {
   const OIIO::ImageSpec& spec = input.spec();
   std::vector<T> pixels(static_cast<size_t>(spec.width) * spec.height * nchannels);
-  if (!input.read_image(0, 0, 0, nchannels, type, pixels.data())) {
-    throw InputError(path.string(), "cannot decode image: " + input.geterror());
+  const bool read = input.read_image(0, 0, 0, nchannels, type, pixels.data());
+  // A decoder's complaint is an error even when it returned rows: a truncated or corrupt file
+  // decodes to grey or shifted pixels that would otherwise render as if they were photographed.
+  const std::string complaint = input.geterror();
+  if (!read || !complaint.empty()) {
+    throw InputError(path.string(),
+                     "cannot decode image: " + (complaint.empty() ? "unknown decoder error" : complaint));
   }
   return pixels;
 }
@@ -133,6 +139,11 @@ void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linea
   OIIO::ImageSpec spec(linear.width, linear.height, linear.channels,
                        is_float_format ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
   if (linear.channels == 4) spec.alpha_channel = 3;
+  // Encoded in memory where the format allows, so that every byte reaches the disk through the
+  // checked writes of AtomicOutput (OpenImageIO's own file writes do not report a full disk).
+  std::vector<unsigned char> encoded_file;
+  OIIO::Filesystem::IOVecOutput memory(encoded_file);
+  const bool in_memory = out->supports("ioproxy") && out->set_ioproxy(&memory);
   bool ok = out->open(output.temp_path().string(), spec);
   if (ok && is_float_format) {
     ok = out->write_image(OIIO::TypeDesc::FLOAT, linear.data.data());
@@ -156,6 +167,7 @@ void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linea
     throw InputError(path.string(), "cannot write image: " + out->geterror());
   }
   out.reset();
+  if (in_memory) output.Write(encoded_file.data(), encoded_file.size());
   output.Commit();
 }
 

@@ -39,17 +39,20 @@ void Encode(const std::vector<std::string>& args_before_output, const std::files
   AtomicOutput atomic(output);
   std::vector<std::string> args = args_before_output;
   args.push_back(atomic.temp_path().string());
-  const std::filesystem::path log = output.string() + ".ffmpeg.log";
+  // The log sits beside the temporary and goes with it; its tail is the reason of a failure.
+  const std::filesystem::path log = atomic.temp_path().string() + ".log";
   const int status = RunProgram(options.ffmpeg, args, log);
+  std::string said = Tail(log, 600);
+  std::error_code ignored;
+  std::filesystem::remove(log, ignored);
+  while (!said.empty() && (said.back() == '\n' || said.back() == '\r')) said.pop_back();
   if (status != 0) {
     throw InputError(output.string(),
                      status < 0 ? "cannot run '" + options.ffmpeg + "' (is ffmpeg installed?)"
                                 : "ffmpeg failed (exit " + std::to_string(status) + "): " +
-                                      Tail(log, 600));
+                                      (said.empty() ? "it printed no reason" : said));
   }
   atomic.Commit();
-  std::error_code ignored;
-  std::filesystem::remove(log, ignored);
 }
 
 }  // namespace
