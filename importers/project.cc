@@ -2,6 +2,8 @@
 
 #include "importers/image_io.h"
 
+#include <tbb/parallel_for.h>
+
 namespace vdtm {
 namespace {
 
@@ -69,6 +71,15 @@ ProjectPaths ResolveProjectPaths(const ProjectOptions& options) {
   return paths;
 }
 
+OutputPolicy ProjectInputs(const ProjectPaths& paths) {
+  OutputPolicy policy;
+  policy.AddInput(paths.images_dir, "photos folder");
+  policy.AddInput(paths.masks_dir, "masks folder");
+  policy.AddInput(paths.sparse_dir, "model folder");
+  policy.AddInput(paths.mesh_path, "mesh file");
+  return policy;
+}
+
 fs::path ResolveInside(const fs::path& folder, const std::string& name,
                        const std::string& what_for_errors) {
   const fs::path relative(name);
@@ -108,10 +119,11 @@ Project LoadProject(const ProjectOptions& options) {
 }
 
 std::vector<ImageFileStatus> CheckImageFiles(const Project& project) {
-  std::vector<ImageFileStatus> statuses;
-  statuses.reserve(project.model.images.size());
-  for (const Image& image : project.model.images) {
-    ImageFileStatus status;
+  std::vector<ImageFileStatus> statuses(project.model.images.size());
+  // Decoding is the slow part and each image is independent; nothing throws out of the loop.
+  tbb::parallel_for(size_t{0}, statuses.size(), [&](size_t i) {
+    const Image& image = project.model.images[i];
+    ImageFileStatus& status = statuses[i];
     status.image = &image;
     const fs::path path = project.ImagePath(image);
     if (!IsFile(path)) {
@@ -119,18 +131,17 @@ std::vector<ImageFileStatus> CheckImageFiles(const Project& project) {
       status.message = InputError(path.string(), "image file not found (registered in the model as '" +
                                                      image.name + "')")
                            .what();
-      statuses.push_back(std::move(status));
-      continue;
+      return;
     }
+    FloatImage photo;
     try {
-      const ImageHeader header = ReadImageHeader(path);
-      status.width = header.width;
-      status.height = header.height;
+      photo = ReadImageLinear(path);
+      status.width = photo.width;
+      status.height = photo.height;
     } catch (const InputError& e) {
       status.state = ImageFileStatus::State::kUnreadable;
       status.message = e.what();
-      statuses.push_back(std::move(status));
-      continue;
+      return;
     }
     const Camera& camera = project.model.CameraOf(image);
     if (static_cast<uint64_t>(status.width) != camera.width ||
@@ -142,10 +153,30 @@ std::vector<ImageFileStatus> CheckImageFiles(const Project& project) {
                                                      " expects " + std::to_string(camera.width) + "x" +
                                                      std::to_string(camera.height))
                            .what();
+      return;
     }
-    statuses.push_back(std::move(status));
-  }
+    try {
+      LoadValidity(project, image, photo);
+    } catch (const InputError& e) {
+      status.state = ImageFileStatus::State::kBadMask;
+      status.message = e.what();
+    }
+  });
   return statuses;
+}
+
+std::vector<std::string> ProjectProblems(const Project& project,
+                                         const std::vector<ImageFileStatus>& files) {
+  std::vector<std::string> problems;
+  if (project.model.images.empty()) {
+    problems.push_back(InputError(project.paths.sparse_dir.string(),
+                                  "the model has no registered images: nothing to render from")
+                           .what());
+  }
+  for (const ImageFileStatus& status : files) {
+    if (status.state != ImageFileStatus::State::kOk) problems.push_back(status.message);
+  }
+  return problems;
 }
 
 FloatImage LoadValidity(const Project& project, const Image& image, const FloatImage& photo_linear) {

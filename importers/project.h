@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/output_policy.h"
 #include "geometry/mesh.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/mesh/mesh_io.h"
@@ -38,6 +39,10 @@ struct ProjectPaths {
 // override names something that does not exist.
 ProjectPaths ResolveProjectPaths(const ProjectOptions& options);
 
+// The project's inputs (photos, masks and model folders, mesh file) in a policy that refuses
+// outputs onto or inside them; commands add their further inputs (--views, --path FILE).
+OutputPolicy ProjectInputs(const ProjectPaths& paths);
+
 // Throws InputError when `name` is absolute or escapes `folder` through "..".
 std::filesystem::path ResolveInside(const std::filesystem::path& folder, const std::string& name,
                                     const std::string& what_for_errors);
@@ -59,9 +64,9 @@ struct Project {
 // images folder.
 Project LoadProject(const ProjectOptions& options);
 
-// The state of one registered image's file on disk.
+// The state of one registered image's file (and mask) on disk.
 struct ImageFileStatus {
-  enum class State { kOk, kMissing, kUnreadable, kWrongSize };
+  enum class State { kOk, kMissing, kUnreadable, kWrongSize, kBadMask };
   const Image* image = nullptr;
   State state = State::kOk;
   int width = 0;   // as found in the file (0 when missing/unreadable)
@@ -69,9 +74,15 @@ struct ImageFileStatus {
   std::string message;  // the InputError text for anything but kOk
 };
 
-// Opens the header of every registered image (not its pixels) and checks its size against the
-// camera. Order follows the model.
+// Decodes every registered image in full, as rendering will (a truncated or corrupt file is
+// kUnreadable, with the decoder's complaint), checks its size against the camera, and loads its
+// mask as rendering will (undecodable or another size: kBadMask). Order follows the model.
 std::vector<ImageFileStatus> CheckImageFiles(const Project& project);
+
+// Everything that stops the project from rendering, one message each (file problems from
+// CheckImageFiles, a model without registered images); empty when the project is usable.
+std::vector<std::string> ProjectProblems(const Project& project,
+                                         const std::vector<ImageFileStatus>& files);
 
 // Per-pixel validity of one photograph: 1 = usable, 0 = masked (mask file black, or the
 // photograph's pixel pure blue (0,0,255), the reserved colour of thesis §6.5.2; pure blue is

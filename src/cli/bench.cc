@@ -224,6 +224,7 @@ int RunBench(const BenchCommandOptions& options) {
     }
     return 0;
   }
+  ScoringInputs(options.project, options.views).CheckFolder(options.output, "-o");
   std::error_code error;
   fs::create_directories(options.output, error);
   if (error) throw InputError(options.output.string(), "cannot create: " + error.message());

@@ -11,6 +11,7 @@
 
 namespace vdtm {
 struct EvalViewSet;
+class OutputPolicy;
 struct Project;
 struct ProjectOptions;
 }  // namespace vdtm
@@ -29,6 +30,10 @@ void RegisterRefine(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
 
+// Adds to every floating-point option of `app` and its subcommands a check that refuses NaN
+// and infinities (call after registering the subcommands).
+void RejectNonFiniteNumbers(CLI::App& app);
+
 // The views `eval` and `bench` score and the size they are scored at (defined in eval.cc).
 struct ViewFlags {
   std::filesystem::path views_dir;     // --views: a COLMAP model (or its workspace)
@@ -41,6 +46,9 @@ CLI::Option* AddViewFlags(CLI::App* command, ViewFlags* flags, const std::string
 // The held-out views of --views or, without it, leave-one-out over `sample` photos (0 = all).
 // Throws InputError for a malformed --size or a missing view.
 EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size_t sample);
+// The inputs of a scoring command (the project's parts, --views, --views-images), to check its
+// output folder against.
+OutputPolicy ScoringInputs(const ProjectOptions& project, const ViewFlags& flags);
 // LoadProject, and an InputError when the project has no proxy mesh (rendering needs one).
 Project LoadProjectWithMesh(const ProjectOptions& options);
 

@@ -30,6 +30,7 @@ int RunEval(const EvalCommandOptions& options) {
                              "--leave-one-out");
   }
   const RenderOptions render_options = options.flags.Resolve();
+  ScoringInputs(options.project, options.views).CheckFolder(options.output, "-o");
   const Project project = LoadProjectWithMesh(options.project);
   const EvalViewSet views = LoadScoredViews(options.views, project, 0);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
@@ -56,6 +57,17 @@ EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size
   size.scale = flags.scale;
   return flags.views_dir.empty() ? LoadLeaveOneOutViews(project, size, sample)
                                  : LoadHeldOutViews(flags.views_dir, flags.views_images, size);
+}
+
+OutputPolicy ScoringInputs(const ProjectOptions& project, const ViewFlags& flags) {
+  OutputPolicy policy = ProjectInputs(ResolveProjectPaths(project));
+  if (!flags.views_dir.empty()) {
+    const ProjectPaths views = ResolveProjectPaths(HeldOutProject(flags.views_dir, flags.views_images));
+    policy.AddInput(views.sparse_dir, "views model folder");
+    policy.AddInput(views.images_dir, "views photos folder");
+    policy.AddInput(views.masks_dir, "views masks folder");
+  }
+  return policy;
 }
 
 Project LoadProjectWithMesh(const ProjectOptions& options) {

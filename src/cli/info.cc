@@ -40,6 +40,7 @@ const char* StateName(ImageFileStatus::State state) {
     case ImageFileStatus::State::kMissing: return "missing";
     case ImageFileStatus::State::kUnreadable: return "unreadable";
     case ImageFileStatus::State::kWrongSize: return "wrong size";
+    case ImageFileStatus::State::kBadMask: return "bad mask";
   }
   return "?";
 }
@@ -76,15 +77,13 @@ int RunInfo(const InfoOptions& options) {
   }
   size_t masks_found = 0;
   for (const Image& image : model.images) masks_found += !project.MaskPath(image).empty();
-  const ImageFileStatus* first_problem = nullptr;
-  for (const ImageFileStatus& status : files) {
-    if (status.state != ImageFileStatus::State::kOk && first_problem == nullptr) first_problem = &status;
-  }
+  const std::vector<std::string> problems = ProjectProblems(project, files);
 
   if (options.json) {
     nlohmann::json out;
-    out["usable"] = first_problem == nullptr;
-    if (first_problem) out["error"] = first_problem->message;
+    out["usable"] = problems.empty();
+    if (!problems.empty()) out["error"] = problems.front();
+    out["problems"] = problems;
     out["paths"] = {{"images", project.paths.images_dir.string()},
                     {"sparse", project.paths.sparse_dir.string()},
                     {"format", project.format == ColmapFormat::kBinary ? "binary" : "text"},
@@ -183,8 +182,10 @@ int RunInfo(const InfoOptions& options) {
       std::printf("\n");
     }
   }
-  if (first_problem != nullptr) {
-    std::fprintf(stderr, "vdtm: error: %s\n", first_problem->message.c_str());
+  for (const std::string& problem : problems) std::fprintf(stderr, "vdtm: error: %s\n", problem.c_str());
+  if (!problems.empty()) {
+    std::fprintf(stderr, "vdtm: error: %zu problem%s: the project is not usable\n", problems.size(),
+                 problems.size() == 1 ? "" : "s");
     return 1;
   }
   return 0;

@@ -90,6 +90,12 @@ int RunProxy(const ProxyCommandOptions& options) {
     }
     output = options.project.project_dir / "proxy.ply";
   }
+  // proxy fits a new mesh from the points: replacing the project's mesh is its job.
+  ProjectPaths inputs = project.paths;
+  inputs.mesh_path.clear();
+  OutputPolicy outputs = ProjectInputs(inputs);
+  outputs.CheckFile(output, "-o");
+  if (!options.overlay.empty()) outputs.CheckFile(options.overlay, "--overlay");
   const Image* overlay_image = nullptr;
   if (!options.overlay.empty()) {
     if (project.model.images.empty()) throw InputError(project.paths.sparse_dir.string(), "no registered images to overlay");
@@ -105,7 +111,8 @@ int RunProxy(const ProxyCommandOptions& options) {
       throw InputError(project.ImagePath(*overlay_image).string(), "photograph size differs from its camera's");
     }
   }
-  const ProxyInput input = ProxyInputFromReconstruction(project.model);
+  ProxyInput input = ProxyInputFromReconstruction(project.model);
+  input.source = project.paths.sparse_dir.string();
   if (input.points.size() < 10) {
     throw InputError(project.paths.sparse_dir.string(),
                      "only " + std::to_string(input.points.size()) +

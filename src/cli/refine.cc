@@ -34,12 +34,6 @@ struct RefineCommandOptions {
   RefineOptions refine;
 };
 
-bool SameFolder(const fs::path& a, const fs::path& b) {
-  std::error_code error;
-  if (fs::exists(a, error) && fs::exists(b, error)) return fs::equivalent(a, b, error);
-  return fs::weakly_canonical(a, error) == fs::weakly_canonical(b, error);
-}
-
 nlohmann::json ResidualsJson(const RefineResiduals& r) {
   return {{"reprojection_count", r.reprojection_count},
           {"reprojection_rms_px", r.reprojection_rms_pixels},
@@ -171,12 +165,12 @@ int RunRefine(RefineCommandOptions options) {
   if (!options.refine.Validate(&why)) throw InputError("options", why);
 
   const Project project = LoadProject(options.project);
+  const std::string unrefinable = RefineInputProblem(project.model);
+  if (!unrefinable.empty()) throw InputError(project.paths.sparse_dir.string(), unrefinable);
   const fs::path& out = options.output;
-  if (SameFolder(out, project.paths.sparse_dir)) {
-    throw InputError(out.string(),
-                     "is the input model's folder: refine writes a new folder and never "
-                     "over its input");
-  }
+  OutputPolicy outputs = ProjectInputs(project.paths);
+  outputs.CheckFolder(out, "-o");
+  if (!options.json.empty()) outputs.CheckFile(options.json, "--json");
   std::error_code error;
   if (fs::exists(out, error) && !(fs::is_directory(out, error) && fs::is_empty(out, error))) {
     throw InputError(out.string(), "exists and is not an empty folder: choose a new output folder");

@@ -70,6 +70,10 @@ int RunRender(RenderCommandOptions options) {
   if (options.output.empty()) {
     options.output = std::filesystem::path(options.view).stem().string() + "_vdtm.png";
   }
+  OutputPolicy outputs = ProjectInputs(project.paths);
+  outputs.AddInput(options.views_dir, "views model folder");
+  outputs.CheckFile(options.output, "-o");
+  if (!options.layers_dir.empty()) outputs.CheckFolder(options.layers_dir, "--layers");
 
   Renderer renderer(*project.mesh, render_options);
   std::vector<std::string> exclude;

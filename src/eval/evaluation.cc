@@ -120,10 +120,12 @@ FloatImage ResizeArea(const FloatImage& image, int width, int height) {
   return out;
 }
 
-EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_dir,
-                             const EvalSize& size) {
+ProjectOptions HeldOutProject(const fs::path& model_dir, const fs::path& images_dir) {
   if (!IsDir(model_dir)) {
     throw InputError(model_dir.string(), "--views names a folder that does not exist");
+  }
+  if (!images_dir.empty() && !IsDir(images_dir)) {
+    throw InputError(images_dir.string(), "--views-images names a folder that does not exist");
   }
   // The workspace holding the model: WORKSPACE/sparse/0 or WORKSPACE/sparse (or WORKSPACE
   // itself when it has one of those).
@@ -139,14 +141,19 @@ EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_d
   ProjectOptions options;
   options.project_dir = workspace;
   options.sparse_dir = model;
-  options.images_dir = images_dir;
+  options.images_dir = images_dir.empty() ? workspace / "images" : images_dir;
   if (images_dir.empty() && !IsDir(workspace / "images")) {
     throw InputError((workspace / "images").string(),
                      "the views' images folder not found; expected the held-out photographs "
                      "beside their model (WORKSPACE/images for WORKSPACE/sparse/0), or "
                      "--views-images DIR");
   }
-  Project project = LoadProject(options);
+  return options;
+}
+
+EvalViewSet LoadHeldOutViews(const fs::path& model_dir, const fs::path& images_dir,
+                             const EvalSize& size) {
+  Project project = LoadProject(HeldOutProject(model_dir, images_dir));
   project.mesh.reset();
 
   EvalViewSet set;

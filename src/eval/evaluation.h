@@ -57,6 +57,11 @@ struct EvalViewSet {
   std::vector<EvalView> views;
 };
 
+// The held-out model in `model_dir` as a project (its model, photographs and masks folders, as
+// described for LoadHeldOutViews); throws InputError for a missing folder.
+ProjectOptions HeldOutProject(const std::filesystem::path& model_dir,
+                              const std::filesystem::path& images_dir);
+
 // The photographs of the held-out model in `model_dir` (a COLMAP model folder, or a workspace
 // holding sparse/0 or sparse). They are looked up in `images_dir`, or when empty in the
 // workspace the model sits in: model_dir/../../images for WORKSPACE/sparse/0,
