@@ -57,7 +57,7 @@ vdtm_module(eval      DIR src/eval      DEPS vdtm_render nlohmann_json::nlohmann
 vdtm_module(proxy     DIR src/proxy     DEPS vdtm_importers)
 vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
-vdtm_module(video     DIR src/video     DEPS vdtm_importers)
+vdtm_module(video     DIR src/video     DEPS vdtm_importers nlohmann_json::nlohmann_json)
 vdtm_module(cli       DIR src/cli       DEPS vdtm_synth vdtm_eval vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)

@@ -12,13 +12,13 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
-#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "importers/image_io.h"
 #include "path/camera_path.h"
 #include "render/project_render.h"
 #include "video/encoder.h"
+#include "video/frame_manifest.h"
 #include "video/frame_plan.h"
 
 namespace vdtm::cli {
@@ -76,10 +76,11 @@ std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Proj
 
 // The settings that decide the frames' pixels, so a resumed or sharded render never mixes
 // frames of different renders.
-nlohmann::json Manifest(const FlyaroundOptions& options, const std::string& path_identity,
-                        int width, int height) {
+nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
+                        const std::string& path_identity, int width, int height) {
   const RenderOptions& r = options.render.render;
-  return {{"path", path_identity},
+  return {{"inputs", InputsFingerprint(project)},
+          {"path", path_identity},
           {"frames", options.frames},
           {"width", width},
           {"height", height},
@@ -95,27 +96,6 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const std::string& path
           {"subdivide", r.subdivide},
           {"preselect", options.render.Resolve().PreselectCap()},
           {"supersample", r.supersample}};
-}
-
-void CheckOrWriteManifest(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {
-  const fs::path file = frames_dir / "flyaround.json";
-  std::error_code error;
-  if (!overwrite && fs::exists(file, error)) {
-    std::ifstream in(file);
-    nlohmann::json existing;
-    try {
-      existing = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception&) {
-      throw InputError(file.string(), "unreadable manifest; remove it or use --overwrite");
-    }
-    if (existing != manifest) {
-      throw InputError(file.string(),
-                       "the frames in this folder were rendered with other settings; use "
-                       "--overwrite to replace them, or another --frames-dir");
-    }
-    return;
-  }
-  WriteFileAtomically(file, [&](std::ostream& out) { out << manifest.dump(2) << "\n"; });
 }
 
 int RunFlyaround(FlyaroundOptions options) {
@@ -159,18 +139,26 @@ int RunFlyaround(FlyaroundOptions options) {
   if (options.frames_dir.empty()) {
     options.frames_dir = options.output.parent_path() / (options.output.stem().string() + "_frames");
   }
+  OutputPolicy outputs = ProjectInputs(project.paths);
+  if (options.path != "orbit" && options.path != "photos") outputs.AddInput(options.path, "camera path file");
+  if (!options.no_encode) outputs.CheckFile(options.output, "-o");
+  if (!options.no_encode && options.gif) {
+    outputs.CheckFile(fs::path(options.output).replace_extension(".gif"), "--gif");
+  }
+  outputs.CheckFolder(options.frames_dir, "--frames-dir");
   std::string path_identity;
   const std::unique_ptr<CameraPath> path = MakePath(options, project, &path_identity);
 
-  std::error_code error;
-  fs::create_directories(options.frames_dir, error);
-  if (error) throw InputError(options.frames_dir.string(), "cannot create frames folder: " + error.message());
-  CheckOrWriteManifest(options.frames_dir, Manifest(options, path_identity, width, height), options.overwrite);
+  ClaimFramesFolder(options.frames_dir, Manifest(options, project, path_identity, width, height),
+                    options.overwrite);
 
   const std::vector<int> frames = selection.Frames(options.frames);
   std::vector<int> todo;
+  std::vector<bool> done(options.frames, false);  // verified or rendered by this run
   for (int frame : frames) {
-    if (options.overwrite || !FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
+    if (!options.overwrite && FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
+      done[frame] = true;
+    } else {
       todo.push_back(frame);
     }
   }
@@ -204,16 +192,20 @@ int RunFlyaround(FlyaroundOptions options) {
         for (int c = 0; c < 3; ++c) rgb.data[i * 3 + c] = rgba[c] * rgba[3];
       }
       WriteImageLinear(FramePath(options.frames_dir, frame, options.frames), rgb);
+      done[frame] = true;
       progress.Step();
     }
     render_seconds = Seconds(render_start);
   }
   progress.Finish();
 
-  bool all_done = true;
-  for (int frame = 0; frame < options.frames && all_done; ++frame) {
-    all_done = FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height);
+  int missing = 0;
+  for (int frame = 0; frame < options.frames; ++frame) {
+    if (!done[frame] && !FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
+      ++missing;
+    }
   }
+  const bool all_done = missing == 0;
   if (!options.no_encode && all_done) {
     const auto encode_start = std::chrono::steady_clock::now();
     const std::string pattern = FramePattern(options.frames_dir, options.frames);
@@ -228,8 +220,10 @@ int RunFlyaround(FlyaroundOptions options) {
                    options.output.string().c_str(), options.frames, options.fps, Seconds(encode_start));
     }
   } else if (!options.no_encode && !options.quiet) {
-    std::fprintf(stderr, "flyaround: frames of other shards are still missing in %s; the video is "
-                         "encoded by the run that completes them (or run again without --shard)\n",
+    std::fprintf(stderr, "flyaround: %d frames outside this run's %s are still missing in %s; the "
+                         "video is encoded by the run that completes them (or run again without "
+                         "--shard/--frames-range)\n",
+                 missing, options.shard.empty() ? "--frames-range" : "--shard",
                  options.frames_dir.string().c_str());
   }
   if (!options.quiet) {

@@ -94,8 +94,9 @@ bool FrameIsComplete(const std::filesystem::path& frame, int width, int height) 
   std::error_code error;
   if (!std::filesystem::is_regular_file(frame, error)) return false;
   try {
-    const ImageHeader header = ReadImageHeader(frame);
-    return header.width == width && header.height == height;
+    // Decoded in full: a truncated frame has a good header.
+    const FloatImage image = ReadImageLinear(frame);
+    return image.width == width && image.height == height;
   } catch (const InputError&) {
     return false;
   }

@@ -32,9 +32,10 @@ std::filesystem::path FramePath(const std::filesystem::path& frames_dir, int fra
 // The ffmpeg input pattern matching FramePath, e.g. frames_dir/frame_%05d.png.
 std::string FramePattern(const std::filesystem::path& frames_dir, int total_frames);
 
-// A frame counts as done when its file exists and reads back as an image of this size (frames
-// are written atomically, so a file under the final name is never half-written; the size check
-// catches frames of a different render).
+// A frame counts as done when its file exists and decodes in full, without a decoder complaint,
+// to an image of this size. Frames are written atomically, so vdtm never leaves a half-written
+// one, but a copy or a full disk elsewhere can; which render a frame belongs to is the
+// manifest's business (video/frame_manifest.h).
 bool FrameIsComplete(const std::filesystem::path& frame, int width, int height);
 
 }  // namespace vdtm
