@@ -1,4 +1,5 @@
 // vdtm: view-dependent texture mapping from photographs and a COLMAP reconstruction.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
@@ -10,6 +11,9 @@
 
 int main(int argc, char** argv) {
   vdtm::KeepFreedMemoryForReuse();
+  // A file size limit (ulimit -f) then fails the write with EFBIG, which is reported with the
+  // file's name and cleans up its temporary, instead of killing vdtm mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"vdtm: novel views and fly-arounds from photographs by view-dependent texture mapping"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vdtm 0.1.0");
@@ -23,6 +27,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterRefine(app, &runner);
   vdtm::cli::RegisterEval(app, &runner);
   vdtm::cli::RegisterBench(app, &runner);
+  vdtm::cli::RejectNonFiniteNumbers(app);
 
   try {
     app.parse(argc, argv);

@@ -242,6 +242,18 @@ std::unique_ptr<KeyframePath> ReadKeyframesJson(std::istream& in, const std::str
     const size_t colon = reason.find(": ", reason.find("parse error"));
     if (colon != std::string::npos) reason = reason.substr(colon + 2);
     throw InputError(InputLocation{name, line, -1}, "not valid JSON: " + reason);
+  } catch (const nlohmann::json::exception& e) {
+    // A number too large for a double (1e400): the parser names the token, not where it is.
+    std::string reason = e.what();
+    const size_t bracket = reason.find("] ");
+    if (bracket != std::string::npos) reason = reason.substr(bracket + 2);
+    const size_t quote = reason.find('\'');
+    const size_t end = quote == std::string::npos ? quote : reason.find('\'', quote + 1);
+    const size_t at = end == std::string::npos ? std::string::npos
+                                               : text.find(reason.substr(quote + 1, end - quote - 1));
+    if (at == std::string::npos) throw InputError(name, "not valid JSON: " + reason);
+    const int64_t line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
+    throw InputError(InputLocation{name, line, -1}, "not valid JSON: " + reason);
   }
   if (!doc.is_object() || !doc.contains("keyframes") || !doc["keyframes"].is_array()) {
     throw InputError(name, "expected an object with a \"keyframes\" array");

@@ -136,7 +136,11 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
     positions.push_back(p.position);
     weights.push_back(p.weight);
   }
-  VDTM_CHECK_MSG(positions.size() >= 3, "the proxy needs at least 3 weighted points");
+  const std::string source = input.source.empty() ? "proxy points" : input.source;
+  if (positions.size() < 3) {
+    throw InputError(source, "only " + std::to_string(positions.size()) +
+                                 " 3D points with a positive weight: a proxy needs at least 3");
+  }
   ProxyScale scale;
   double total = 0.0;
   for (size_t i = 0; i < positions.size(); ++i) {
@@ -159,7 +163,11 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
     scale.extent[i] = range[1] - range[0];
   }
   scale.size = glm::length(scale.extent);
-  VDTM_CHECK_MSG(scale.size > 0.0, "all proxy points coincide");
+  if (!(scale.size > 0.0) || !std::isfinite(scale.size)) {
+    throw InputError(source, "the " + std::to_string(positions.size()) +
+                                 " 3D points have no spread (98% of them coincide): a proxy needs "
+                                 "points spread over the scene's surfaces");
+  }
 
   // Spacing and noise from a sample of points and their neighbours.
   // Cells holding several points each, assuming the points lie on surfaces of area ~ size^2.

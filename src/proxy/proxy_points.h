@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -30,6 +31,7 @@ struct ProxyCamera {
 struct ProxyInput {
   std::vector<ProxyPoint> points;
   std::vector<ProxyCamera> cameras;
+  std::string source;  // where the points come from (the model folder), for messages
 };
 
 // Weight of a point from its track length n and mean reprojection error e (pixels):
@@ -53,7 +55,8 @@ struct ProxyScale {
   double camera_up_agreement = 0.0;       // |mean of unit up vectors| in [0, 1]
 };
 
-// VDTM_CHECKs that there are at least 3 points with positive weight.
+// Throws InputError naming input.source when fewer than 3 points have a positive weight or the
+// points have no spread (they all coincide): both come from the user's model.
 ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed);
 
 // Unit normal of the plane through each point's k nearest neighbours (zero where fewer than 3

@@ -796,6 +796,14 @@ bool RefineOptions::Validate(std::string* why) const {
   return true;
 }
 
+std::string RefineInputProblem(const Reconstruction& input) {
+  size_t anchored = 0;
+  for (const Point3D& point : input.points3D) anchored += point.track.size() >= 2;
+  if (anchored > 0) return "";
+  return "the model has no 3D points seen by two images (" + std::to_string(input.points3D.size()) +
+         " points in all): refine anchors the poses on them, so there is nothing to refine against";
+}
+
 RefineReport RefineReconstruction(const Reconstruction& input, const TriangleMesh* mesh,
                                   const std::vector<RefinePhoto>& photos,
                                   const RefineOptions& options, Reconstruction* output,

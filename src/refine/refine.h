@@ -154,6 +154,10 @@ struct RefineReport {
   double seconds = 0.0;
 };
 
+// Why `input` cannot be refined, or empty: without 3D points seen by two images nothing anchors
+// the poses (photometric agreement alone moved exact poses by degrees on the synthetic capture).
+std::string RefineInputProblem(const Reconstruction& input);
+
 // Refines `input` against `photos` (one per input.images entry) and `mesh` (may be null: the
 // photometric term is then off). Writes the refined model to *output (same ids, order, tracks)
 // and, with align_mesh, the moved proxy to *aligned_mesh (may be null otherwise). VDTM_CHECKs
