@@ -23,24 +23,16 @@ std::string FrameName(int i) {
   return name.append(std::to_string(i)).append(".png");
 }
 
-class Flyaround : public ::testing::Test {
+class Flyaround : public test_util::CaptureSuite<Flyaround> {
+ public:
+  static constexpr const char* kTag = "flyaround";
+
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new test_util::TempDir("flyaround");
-    const auto synth = RunCommand(Vdtm() + " synth " + Quote(Project()) +
-                                  " --photos 8 --size 160x120 --samples 1 --heldout 2");
-    ASSERT_EQ(synth.exit_code, 0) << synth.err;
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path Project() { return dir_->path() / "capture"; }
-  static fs::path Out(const std::string& name) { return dir_->path() / name; }
   static std::string Fly(const fs::path& video, const std::string& extra) {
     return Vdtm() + " flyaround " + Quote(Project()) + " -o " + Quote(video) +
            " --frames 6 --size 96x64 " + extra;
   }
-  static test_util::TempDir* dir_;
 };
-test_util::TempDir* Flyaround::dir_ = nullptr;
 
 TEST_F(Flyaround, VideoHasTheRequestedFrames) {
   const fs::path video = Out("full.mp4");
@@ -93,14 +85,32 @@ TEST_F(Flyaround, ShardsMatchASingleProcess) {
   }
 }
 
+// The refusal of a frames folder whose manifest differs in `entry` ("settings" or "inputs").
+std::string ManifestRefusal(const fs::path& frames_dir, const std::string& what, const std::string& entry) {
+  return "vdtm: error: " + (frames_dir / "flyaround.json").string() +
+         ": the frames in this folder were rendered " + what + " (" + entry +
+         " differs); use --overwrite to replace them, or another --frames-dir\n";
+}
+
 TEST_F(Flyaround, RefusesToMixSettings) {
   const fs::path video = Out("mixed.mp4");
   ASSERT_EQ(RunCommand(Fly(video, "-q --frames-range 0:2")).exit_code, 0);
   const auto other = RunCommand(Fly(video, "-q -k 2"));
   EXPECT_EQ(other.exit_code, 1);
-  EXPECT_EQ(other.err, "vdtm: error: " + (Out("mixed_frames") / "flyaround.json").string() +
-                           ": the frames in this folder were rendered with other settings; use "
-                           "--overwrite to replace them, or another --frames-dir\n");
+  EXPECT_EQ(other.err, ManifestRefusal(Out("mixed_frames"), "with other settings", "k"));
+}
+
+TEST_F(Flyaround, RefusesFramesOfOtherInputs) {
+  // Same settings, another model (a copy of the project, times kept, with one edited file).
+  const fs::path video = Out("shared.mp4");
+  ASSERT_EQ(RunCommand(Fly(video, "-q --frames-range 0:2")).exit_code, 0);
+  const fs::path other = Out("other_capture");
+  ASSERT_EQ(RunCommand("cp -a " + Quote(Project()) + " " + Quote(other)).exit_code, 0);
+  std::ofstream(other / "sparse" / "0" / "cameras.txt", std::ios::app) << "# edited\n";
+  const auto run = RunCommand(Vdtm() + " flyaround " + Quote(other) + " -o " + Quote(video) +
+                              " --frames 6 --size 96x64 -q");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(run.err, ManifestRefusal(Out("shared_frames"), "from other inputs", "inputs.model"));
 }
 
 TEST_F(Flyaround, CheaperModesAreSettingsToo) {

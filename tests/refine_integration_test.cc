@@ -161,12 +161,18 @@ TEST(RefineIntegration, RefusesToWriteOverItsInput) {
   const auto result =
       RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "sparse" / "0"));
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_NE(result.err.find("never over its input"), std::string::npos) << result.err;
-  // A non-empty folder is refused too.
+  EXPECT_EQ(result.err, "vdtm: error: " + (project / "sparse" / "0").string() +
+                            ": -o is the model folder " + (project / "sparse" / "0").string() +
+                            "; vdtm never writes into its inputs\n");
+  // Another input folder is refused too, and a non-empty folder that is no input.
   const auto again =
       RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "images"));
   EXPECT_EQ(again.exit_code, 1);
-  EXPECT_NE(again.err.find("not an empty folder"), std::string::npos) << again.err;
+  EXPECT_EQ(again.err, "vdtm: error: " + (project / "images").string() + ": -o is the photos folder " +
+                           (project / "images").string() + "; vdtm never writes into its inputs\n");
+  const auto full = RunCommand(Vdtm() + " refine " + Quote(project) + " -o " + Quote(project / "truth"));
+  EXPECT_EQ(full.exit_code, 1);
+  EXPECT_NE(full.err.find("not an empty folder"), std::string::npos) << full.err;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -70,6 +71,40 @@ class TempDir {
 
  private:
   std::filesystem::path path_;
+};
+
+// Cuts `path` to `fraction` of its bytes (a truncated download, a full disk elsewhere).
+inline void Truncate(const std::filesystem::path& path, double fraction) {
+  const std::string bytes = ReadText(path);
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      << bytes.substr(0, static_cast<size_t>(static_cast<double>(bytes.size()) * fraction));
+}
+
+// `vdtm synth OUT` with the small capture most command tests use (8 photos, 160x120).
+inline CommandResult SynthCapture(const std::filesystem::path& out) {
+  return RunCommand(Vdtm() + " synth " + Quote(out) + " --photos 8 --size 160x120 --samples 1 --heldout 2");
+}
+
+// A test suite sharing one SynthCapture in a temporary folder tagged `Suite::kTag`: Project()
+// is the capture, Out(name) a path beside it.
+template <typename Suite>
+class CaptureSuite : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir(Suite::kTag);
+    const CommandResult synth = SynthCapture(Project());
+    ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static std::filesystem::path Project() { return dir_->path() / "capture"; }
+  static std::filesystem::path Out(const std::string& name) { return dir_->path() / name; }
+  static const std::filesystem::path& Dir() { return dir_->path(); }
+
+ private:
+  static inline TempDir* dir_ = nullptr;
 };
 
 inline bool HaveColmap() { return std::system("command -v colmap >/dev/null 2>&1") == 0; }
