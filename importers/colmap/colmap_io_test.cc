@@ -292,6 +292,13 @@ TEST(ColmapIoErrors, NotANumber) {
             "cameras.txt:1: expected HEIGHT (an integer in range), got '4x0'");
 }
 
+TEST(ColmapIoErrors, ByteOrderMarkIsSkippedAndOddBytesAreShown) {
+  EXPECT_EQ(CamerasTextError("\xEF\xBB\xBF# written on Windows\n1 SIMPLE_PINHOLE 640 0 500 320 240\n"),
+            "cameras.txt:2: camera 1 has a zero image size; expected WIDTH and HEIGHT > 0");
+  EXPECT_EQ(CamerasTextError("1 SIMPLE_PINHOLE 640 \xC2\xA0" "480 500 320 240\n"),
+            "cameras.txt:1: expected HEIGHT (an integer in range), got '\\xC2\\xA0480'");
+}
+
 TEST(ColmapIoErrors, DuplicateCameraId) {
   EXPECT_EQ(CamerasTextError("1 SIMPLE_PINHOLE 640 480 500 320 240\n1 SIMPLE_PINHOLE 640 480 500 320 240\n"),
             "cameras.txt:2: duplicate camera id 1");

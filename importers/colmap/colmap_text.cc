@@ -3,6 +3,7 @@
 // the global locale and round-trip doubles exactly (shortest representation).
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -42,6 +43,8 @@ class LineReader {
     if (!std::getline(in_, *line)) return false;
     ++line_number_;
     if (!line->empty() && line->back() == '\r') line->pop_back();
+    // Editors on Windows may start a file with a UTF-8 byte-order mark; it carries no data.
+    if (line_number_ == 1 && line->compare(0, 3, "\xEF\xBB\xBF") == 0) line->erase(0, 3);
     return true;
   }
 
@@ -99,7 +102,7 @@ class Fields {
 
   void ExpectEnd(const char* after) {
     if (!AtEnd()) {
-      throw InputError(where_, std::string("unexpected '") + std::string(Token("")) + "' after " +
+      throw InputError(where_, std::string("unexpected '") + Visible(Token("")) + "' after " +
                                    after);
     }
   }
@@ -114,7 +117,23 @@ class Fields {
 
   [[noreturn]] void Fail(const char* what, std::string_view token, const char* expected) {
     throw InputError(where_, std::string("expected ") + what + " (" + expected + "), got '" +
-                                 std::string(token) + "'");
+                                 Visible(token) + "'");
+  }
+
+  // Bytes that would print as nothing or garble a terminal, as \xNN.
+  static std::string Visible(std::string_view token) {
+    std::string text;
+    for (const char c : token) {
+      const auto byte = static_cast<unsigned char>(c);
+      if (byte >= 0x20 && byte < 0x7F) {
+        text += c;
+      } else {
+        char escaped[8];
+        std::snprintf(escaped, sizeof(escaped), "\\x%02X", byte);
+        text += escaped;
+      }
+    }
+    return text;
   }
 
   std::string_view rest_;
