@@ -1,6 +1,7 @@
 #include "importers/image_io.h"
 
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -8,6 +9,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -20,7 +22,12 @@ namespace OIIO = OIIO_NAMESPACE;
 std::unique_ptr<OIIO::ImageInput> OpenInput(const std::filesystem::path& path) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) {
-    throw InputError(path.string(), "image file not found");
+    throw InputError(path.string(), error && error != std::errc::no_such_file_or_directory
+                                        ? "cannot access: " + error.message()
+                                        : std::string("image file not found"));
+  }
+  if (::access(path.c_str(), R_OK) != 0) {
+    throw InputError(path.string(), "cannot read: " + SystemReason(errno));
   }
   auto input = OIIO::ImageInput::open(path.string());
   if (!input) {

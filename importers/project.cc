@@ -9,15 +9,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bool IsDir(const fs::path& path) {
+// The status of `path`; a path that exists but cannot be looked at (permission denied on a
+// folder above it) is an InputError with the OS's reason, not "not found".
+fs::file_status StatusOf(const fs::path& path) {
   std::error_code error;
-  return fs::is_directory(path, error);
+  const fs::file_status status = fs::status(path, error);
+  if (error && error != std::errc::no_such_file_or_directory && error != std::errc::not_a_directory) {
+    throw InputError(path.string(), "cannot access: " + error.message());
+  }
+  return status;
 }
 
-bool IsFile(const fs::path& path) {
-  std::error_code error;
-  return fs::is_regular_file(path, error);
-}
+bool IsDir(const fs::path& path) { return fs::is_directory(StatusOf(path)); }
+
+bool IsFile(const fs::path& path) { return fs::is_regular_file(StatusOf(path)); }
 
 fs::path Override(const fs::path& given, const char* flag, bool want_dir) {
   if ((want_dir && !IsDir(given)) || (!want_dir && !IsFile(given))) {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "test_util.h"
 
@@ -177,6 +178,39 @@ TEST_F(OutputSafety, MissingOutputFolderIsNamed) {
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(run.err, "vdtm: error: " + out.string() + ": folder " + Out("no_such_folder").string() +
                          " does not exist\n");
+}
+
+// Permission problems need a user the kernel checks: as root, run vdtm as nobody.
+std::string AsNobody() {
+  if (::geteuid() != 0 || RunCommand("command -v setpriv").exit_code != 0) return "";
+  return "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+}
+
+TEST_F(OutputSafety, PermissionDeniedIsSaidSo) {
+  const std::string nobody = AsNobody();
+  if (nobody.empty()) GTEST_SKIP() << "needs root and setpriv to act as another user";
+  const fs::path locked = Copy("locked_capture");
+  ASSERT_EQ(RunCommand("chmod -R a+rX " + Quote(Dir())).exit_code, 0);
+  fs::permissions(locked / "images" / "photo_02.png", fs::perms::none);
+  const auto photo = RunCommand(nobody + Vdtm() + " info " + Quote(locked));
+  EXPECT_EQ(photo.exit_code, 1);
+  EXPECT_NE(photo.err.find("vdtm: error: " + (locked / "images" / "photo_02.png").string() +
+                           ": cannot read: Permission denied\n"),
+            std::string::npos)
+      << photo.err;
+  fs::permissions(locked / "images" / "photo_02.png", fs::perms::owner_read | fs::perms::others_read);
+  fs::permissions(locked / "sparse", fs::perms::owner_all);
+  const auto model = RunCommand(nobody + Vdtm() + " info " + Quote(locked));
+  EXPECT_EQ(model.exit_code, 1);
+  EXPECT_EQ(model.err, "vdtm: error: " + (locked / "sparse" / "0").string() +
+                           ": cannot access: Permission denied\n");
+  fs::permissions(locked / "sparse", fs::perms::owner_all | fs::perms::others_read | fs::perms::others_exec);
+  fs::create_directories(Out("read_only"));
+  fs::permissions(Out("read_only"), fs::perms::owner_all | fs::perms::others_read | fs::perms::others_exec);
+  const auto write = RunCommand(nobody + Render("-o " + Quote(Out("read_only") / "v.png")));
+  EXPECT_EQ(write.exit_code, 1);
+  EXPECT_EQ(write.err, "vdtm: error: " + (Out("read_only") / "v.png").string() + ": cannot create a file in " +
+                           Out("read_only").string() + ": Permission denied\n");
 }
 
 // ---- 3. resume verifies what it reuses ----
