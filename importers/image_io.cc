@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 
 namespace vdtm {
 namespace {
@@ -65,11 +66,7 @@ std::vector<T> ReadPixels(OIIO::ImageInput& input, const std::filesystem::path& 
   const bool read = input.read_image(0, 0, 0, nchannels, type, pixels.data());
   // A decoder's complaint is an error even when it returned rows: a truncated or corrupt file
   // decodes to grey or shifted pixels that would otherwise render as if they were photographed.
-  std::string complaint = input.geterror();
-  while (!complaint.empty() && complaint.back() == '\n') complaint.pop_back();
-  for (size_t at = complaint.find('\n'); at != std::string::npos; at = complaint.find('\n', at)) {
-    complaint.replace(at, 1, "; ");  // one message, one line
-  }
+  const std::string complaint = OneLine(input.geterror());
   if (!read || !complaint.empty()) {
     throw InputError(path.string(),
                      "cannot decode image: " + (complaint.empty() ? "unknown decoder error" : complaint));

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 
 extern char** environ;
 
@@ -42,10 +43,9 @@ void Encode(const std::vector<std::string>& args_before_output, const std::files
   // The log sits beside the temporary and goes with it; its tail is the reason of a failure.
   const std::filesystem::path log = atomic.temp_path().string() + ".log";
   const int status = RunProgram(options.ffmpeg, args, log);
-  std::string said = Tail(log, 600);
+  const std::string said = OneLine(Tail(log, 600));
   std::error_code ignored;
   std::filesystem::remove(log, ignored);
-  while (!said.empty() && (said.back() == '\n' || said.back() == '\r')) said.pop_back();
   if (status != 0) {
     throw InputError(output.string(),
                      status < 0 ? "cannot run '" + options.ffmpeg + "' (is ffmpeg installed?)"
