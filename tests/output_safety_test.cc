@@ -172,6 +172,17 @@ TEST_F(OutputSafety, FullDiskFailsAFlyaround) {
   EXPECT_FALSE(fs::exists(Out("full_frames") / "frame_00000.png"));
 }
 
+TEST_F(OutputSafety, FullDiskWhileEncodingFailsTheVideo) {
+  // ffmpeg itself exits 0 after failing to write the trailer; vdtm must not.
+  const fs::path video = Out("encode_full.mp4");
+  ASSERT_EQ(RunCommand(Fly("-o " + Quote(video) + " --no-encode")).exit_code, 0);
+  const auto run = WithFullDisk(Fly("-o " + Quote(video)), 1);
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(run.err.rfind("vdtm: error: " + video.string() + ": ffmpeg reported an error: ", 0), 0u) << run.err;
+  EXPECT_NE(run.err.find("File too large"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(video));
+}
+
 TEST_F(OutputSafety, MissingOutputFolderIsNamed) {
   const fs::path out = Out("no_such_folder") / "v.png";
   const auto run = RunCommand(Render("-o " + Quote(out)));

@@ -52,6 +52,10 @@ void Encode(const std::vector<std::string>& args_before_output, const std::files
                                 : "ffmpeg failed (exit " + std::to_string(status) + "): " +
                                       (said.empty() ? "it printed no reason" : said));
   }
+  // At -loglevel error ffmpeg prints only errors, and exits 0 after some of them: a full disk
+  // while writing the trailer ("Error writing trailer ...: No space left on device") left a
+  // truncated video behind.
+  if (!said.empty()) throw InputError(output.string(), "ffmpeg reported an error: " + said);
   atomic.Commit();
 }
 

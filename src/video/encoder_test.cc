@@ -51,6 +51,22 @@ TEST_F(EncoderTest, SilentFailureSaysSo) {
   EXPECT_TRUE(fs::is_empty(dir_));
 }
 
+TEST_F(EncoderTest, AnErrorAfterWhichFfmpegExitsZeroIsAFailure) {
+  // ffmpeg exits 0 after "Error writing trailer of out.mp4: No space left on device"; a stand-in
+  // that does the same (prints an error, exits 0) must fail the encode.
+  const fs::path fake = dir_ / "fake_ffmpeg.sh";
+  std::ofstream(fake) << "#!/bin/sh\necho 'Error writing trailer of x.mp4: No space left on device' >&2\nexit 0\n";
+  fs::permissions(fake, fs::perms::owner_all);
+  EncodeOptions options;
+  options.ffmpeg = fake.string();
+  const fs::path video = dir_ / "out.mp4";
+  EXPECT_EQ(ErrorOf(options, video), video.string() + ": ffmpeg reported an error: Error writing "
+                                                      "trailer of x.mp4: No space left on device");
+  fs::remove(fake);
+  EXPECT_TRUE(fs::is_empty(dir_));
+  EXPECT_FALSE(fs::exists(video));
+}
+
 TEST_F(EncoderTest, MissingProgramIsNamed) {
   EncodeOptions options;
   options.ffmpeg = "no-such-ffmpeg-binary";
