@@ -320,6 +320,18 @@ TEST_F(OutputSafety, NonFiniteNumbersAreRefused) {
   EXPECT_EQ(eval.err, "--scale: expected a finite number, got 'nan'\nRun with --help for more information.\n");
 }
 
+TEST_F(OutputSafety, AFrameThatCannotFitInMemoryIsRefusedAtOnce) {
+  // 32768x32768 supersampled 4x: 1.6 TB, more than any machine this runs on.
+  const auto run = RunCommand(Vdtm() + " flyaround " + Quote(P()) + " -o " + Quote(Out("huge_frames.mp4")) +
+                              " --size 32768x32768 --supersample 4");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(run.err.rfind("vdtm: error: --size: a 32768x32768 frame supersampled 4x needs about 1649.3 GB "
+                          "of memory; this machine has ", 0),
+            0u)
+      << run.err;
+  EXPECT_FALSE(fs::exists(Out("huge_frames_frames")));
+}
+
 TEST_F(OutputSafety, PathNumberOutOfRangeNamesTheFile) {
   const fs::path keys = Out("huge.json");
   std::ofstream(keys) << "{\"keyframes\": [\n  {\"position\": [0, -30, 1e400], \"look_at\": [0, 0, 3]},\n"

@@ -30,6 +30,10 @@ void RegisterRefine(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
 
+// Refuses (InputError naming `flag`) a width x height frame, supersampled, that cannot fit in
+// this machine's memory (core/memory_budget.h), before any work.
+void CheckFrameFitsInMemory(int width, int height, int supersample, const std::string& flag);
+
 // Adds to every floating-point option of `app` and its subcommands a check that refuses NaN
 // and infinities (call after registering the subcommands).
 void RejectNonFiniteNumbers(CLI::App& app);

@@ -103,6 +103,7 @@ int RunFlyaround(FlyaroundOptions options) {
   const RenderOptions render_options = options.render.Resolve();
   int width = 0, height = 0;
   ParseSize(options.size, "--size", &width, &height);
+  CheckFrameFitsInMemory(width, height, render_options.supersample, "--size");
   if (options.frames < 1 || options.frames > 1000000) {
     throw InputError("--frames", "expected 1..1000000 frames, got " + std::to_string(options.frames));
   }

@@ -10,6 +10,7 @@
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "core/error.h"
+#include "core/memory_budget.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "render/layers.h"
@@ -67,6 +68,7 @@ int RunRender(RenderCommandOptions options) {
     width = std::max(1, static_cast<int>(std::lround(width * options.scale)));
     height = std::max(1, static_cast<int>(std::lround(height * options.scale)));
   }
+  CheckFrameFitsInMemory(width, height, render_options.supersample, options.size.empty() ? "--scale" : "--size");
   if (options.output.empty()) {
     options.output = std::filesystem::path(options.view).stem().string() + "_vdtm.png";
   }
@@ -107,6 +109,18 @@ int RunRender(RenderCommandOptions options) {
 }
 
 }  // namespace
+
+void CheckFrameFitsInMemory(int width, int height, int supersample, const std::string& flag) {
+  // Peak memory per output pixel of one frame, measured with /usr/bin/time on the synthetic
+  // capture: 221 MB at 1024x1024, 1.43 GB at 4096x4096, so about 80 bytes per pixel (G-buffer,
+  // weights, colour, layers) above the sources; rounded up to 96 for other meshes.
+  constexpr uint64_t kBytesPerPixel = 96;
+  const uint64_t samples = static_cast<uint64_t>(width) * static_cast<uint64_t>(height) *
+                           static_cast<uint64_t>(supersample) * static_cast<uint64_t>(supersample);
+  CheckFitsInMemory(kBytesPerPixel * samples, flag,
+                    "a " + std::to_string(width) + "x" + std::to_string(height) + " frame" +
+                        (supersample > 1 ? " supersampled " + std::to_string(supersample) + "x" : ""));
+}
 
 void RegisterRender(CLI::App& app, Runner* runner) {
   auto options = std::make_shared<RenderCommandOptions>();
