@@ -250,6 +250,19 @@ TEST_F(OutputSafety, ForeignPngsWithoutAManifestAreRefused) {
                          "them, or another --frames-dir\n");
 }
 
+TEST_F(OutputSafety, OverwriteNeverMixesInFramesOfTheReplacedRender) {
+  const fs::path frames = Out("replaced_frames");
+  ASSERT_EQ(RunCommand(Fly("-o " + Quote(Out("replaced.mp4")))).exit_code, 0);
+  ASSERT_TRUE(fs::exists(frames / "frame_00003.png"));
+  // Other settings, only frames 0 and 1: frames 2 and 3 of the old render must not complete it.
+  const auto run = RunCommand(Fly("-o " + Quote(Out("mixed.mp4")) + " --frames-dir " + Quote(frames) +
+                                  " --overwrite -k 2 --frames-range 0:2"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(fs::exists(frames / "frame_00001.png"));
+  EXPECT_FALSE(fs::exists(frames / "frame_00002.png"));
+  EXPECT_FALSE(fs::exists(Out("mixed.mp4")));
+}
+
 // ---- 4. info says what render would trip over ----
 
 TEST_F(OutputSafety, InfoDecodesPhotosAndMasks) {

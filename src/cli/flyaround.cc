@@ -150,8 +150,10 @@ int RunFlyaround(FlyaroundOptions options) {
   std::string path_identity;
   const std::unique_ptr<CameraPath> path = MakePath(options, project, &path_identity);
 
-  ClaimFramesFolder(options.frames_dir, Manifest(options, project, path_identity, width, height),
-                    options.overwrite);
+  if (ClaimFramesFolder(options.frames_dir, Manifest(options, project, path_identity, width, height),
+                        options.overwrite)) {
+    RemoveFrames(options.frames_dir, options.frames);
+  }
 
   const std::vector<int> frames = selection.Frames(options.frames);
   std::vector<int> todo;

@@ -63,40 +63,47 @@ nlohmann::json InputsFingerprint(const Project& project) {
   return {{"model", model.Hex()}, {"mesh", mesh.Hex()}, {"photos", photos.Hex()}, {"masks", masks.Hex()}};
 }
 
-void ClaimFramesFolder(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {
+bool ClaimFramesFolder(const fs::path& frames_dir, const nlohmann::json& manifest, bool overwrite) {
   std::error_code error;
   fs::create_directories(frames_dir, error);
   if (error) throw InputError(frames_dir.string(), "cannot create frames folder: " + error.message());
   const fs::path file = frames_dir / kManifestName;
-  if (!overwrite && fs::exists(file, error)) {
+  const auto write_manifest = [&] {
+    WriteFileAtomically(file, [&](std::ostream& out) { out << manifest.dump(2) << "\n"; });
+  };
+  if (fs::exists(file, error)) {
     std::ifstream in(file);
     nlohmann::json existing;
     try {
       existing = nlohmann::json::parse(in);
     } catch (const nlohmann::json::exception&) {
-      throw InputError(file.string(), "unreadable manifest; remove it or use --overwrite");
+      if (!overwrite) throw InputError(file.string(), "unreadable manifest; remove it or use --overwrite");
     }
     const std::string differs = FirstDifference(manifest, existing, "");
-    if (!differs.empty()) {
+    if (differs.empty()) return false;
+    if (!overwrite) {
       const bool inputs = differs.rfind("inputs", 0) == 0;
       throw InputError(file.string(), std::string("the frames in this folder were rendered ") +
                                           (inputs ? "from other inputs" : "with other settings") +
                                           " (" + differs + " differs); use --overwrite to replace "
                                           "them, or another --frames-dir");
     }
-    return;
+    write_manifest();
+    return true;
   }
-  if (!overwrite) {
-    for (const fs::path& other : SortedFiles(frames_dir)) {
-      if (other.extension() == ".png" || other.extension() == ".PNG") {
-        throw InputError(frames_dir.string(),
-                         "holds PNG files (" + other.filename().string() + ", ...) but no " +
-                             kManifestName + ", so they cannot be verified as frames of this "
-                             "render; use --overwrite to replace them, or another --frames-dir");
-      }
+  bool unknown_frames = false;
+  for (const fs::path& other : SortedFiles(frames_dir)) {
+    if (other.extension() != ".png" && other.extension() != ".PNG") continue;
+    if (!overwrite) {
+      throw InputError(frames_dir.string(),
+                       "holds PNG files (" + other.filename().string() + ", ...) but no " +
+                           kManifestName + ", so they cannot be verified as frames of this "
+                           "render; use --overwrite to replace them, or another --frames-dir");
     }
+    unknown_frames = true;
   }
-  WriteFileAtomically(file, [&](std::ostream& out) { out << manifest.dump(2) << "\n"; });
+  write_manifest();
+  return unknown_frames;
 }
 
 }  // namespace vdtm

@@ -21,7 +21,9 @@ nlohmann::json InputsFingerprint(const Project& project);
 //  - its flyaround.json must equal `manifest`, else InputError naming the entry that differs;
 //  - without a flyaround.json, PNG files in it cannot be verified: InputError naming the folder;
 //  - `overwrite` skips both checks and writes `manifest`.
-void ClaimFramesFolder(const std::filesystem::path& frames_dir, const nlohmann::json& manifest,
+// Returns true when the folder held frames of another (or an unknown) render that `overwrite`
+// replaced: none of its frames may be reused, also those outside this run's selection.
+bool ClaimFramesFolder(const std::filesystem::path& frames_dir, const nlohmann::json& manifest,
                        bool overwrite);
 
 }  // namespace vdtm

@@ -90,6 +90,15 @@ std::string FramePattern(const std::filesystem::path& frames_dir, int total_fram
   return (frames_dir / ("frame_%0" + std::to_string(Digits(total_frames)) + "d.png")).string();
 }
 
+void RemoveFrames(const std::filesystem::path& frames_dir, int total_frames) {
+  for (int frame = 0; frame < total_frames; ++frame) {
+    const std::filesystem::path path = FramePath(frames_dir, frame, total_frames);
+    std::error_code error;
+    std::filesystem::remove(path, error);
+    if (error) throw InputError(path.string(), "cannot remove a frame of another render: " + error.message());
+  }
+}
+
 bool FrameIsComplete(const std::filesystem::path& frame, int width, int height) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(frame, error)) return false;

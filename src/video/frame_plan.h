@@ -32,6 +32,10 @@ std::filesystem::path FramePath(const std::filesystem::path& frames_dir, int fra
 // The ffmpeg input pattern matching FramePath, e.g. frames_dir/frame_%05d.png.
 std::string FramePattern(const std::filesystem::path& frames_dir, int total_frames);
 
+// Removes frames_dir's frame files of a path of `total_frames` (after --overwrite replaced
+// another render, whose frames must not join this one); throws InputError when one cannot go.
+void RemoveFrames(const std::filesystem::path& frames_dir, int total_frames);
+
 // A frame counts as done when its file exists and decodes in full, without a decoder complaint,
 // to an image of this size. Frames are written atomically, so vdtm never leaves a half-written
 // one, but a copy or a full disk elsewhere can; which render a frame belongs to is the
