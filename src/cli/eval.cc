@@ -53,7 +53,10 @@ int RunEval(const EvalCommandOptions& options) {
 
 EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size_t sample) {
   EvalSize size;
-  if (!flags.size.empty()) ParseSize(flags.size, "--size", &size.width, &size.height);
+  if (!flags.size.empty()) {
+    ParseSize(flags.size, "--size", &size.width, &size.height);
+    CheckFrameFitsInMemory(size.width, size.height, 1, "--size");
+  }
   size.scale = flags.scale;
   return flags.views_dir.empty() ? LoadLeaveOneOutViews(project, size, sample)
                                  : LoadHeldOutViews(flags.views_dir, flags.views_images, size);
