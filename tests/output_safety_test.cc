@@ -83,6 +83,21 @@ TEST_F(OutputSafety, LayersIntoThePhotosFolderAreRefused) {
   EXPECT_FALSE(fs::exists(Out("v.png"))) << "refused before rendering";
 }
 
+TEST_F(OutputSafety, OutputsMayNotLandAmongEachOther) {
+  fs::create_directories(Out("layers"));
+  const fs::path holes = Out("layers") / "holes.png";
+  const auto render = RunCommand(Render("-o " + Quote(holes) + " --layers " + Quote(Out("layers"))));
+  EXPECT_EQ(render.exit_code, 1);
+  EXPECT_EQ(render.err, "vdtm: error: " + holes.string() + ": -o lies inside the --layers folder " +
+                            Out("layers").string() + ", whose files the command writes\n");
+  const auto refine = RunCommand(Vdtm() + " refine " + Quote(P()) + " -o " + Quote(Out("refined")) +
+                                 " --json " + Quote(Out("refined") / "images.txt"));
+  EXPECT_EQ(refine.exit_code, 1);
+  EXPECT_EQ(refine.err, "vdtm: error: " + (Out("refined") / "images.txt").string() +
+                            ": --json lies inside the -o folder " + Out("refined").string() +
+                            ", whose files the command writes\n");
+}
+
 TEST_F(OutputSafety, ProxyOntoTheModelOrAPhotoIsRefused) {
   const fs::path images_txt = P() / "sparse" / "0" / "images.txt";
   const std::string before = ReadText(images_txt);

@@ -74,8 +74,9 @@ int RunRender(RenderCommandOptions options) {
   }
   OutputPolicy outputs = ProjectInputs(project.paths);
   outputs.AddInput(options.views_dir, "views model folder");
-  outputs.CheckFile(options.output, "-o");
+  // The layers first: their folder is the command's, so -o may not land among them.
   if (!options.layers_dir.empty()) outputs.CheckFolder(options.layers_dir, "--layers");
+  outputs.CheckFile(options.output, "-o");
 
   Renderer renderer(*project.mesh, render_options);
   std::vector<std::string> exclude;

@@ -58,8 +58,8 @@ void OutputPolicy::CheckAgainstInputs(const fs::path& output, const std::string&
 
 void OutputPolicy::CheckFile(const fs::path& output, const std::string& flag) {
   CheckAgainstInputs(output, flag);
+  Remember(output, flag, false);
   CheckReplaceableDestination(output);
-  Remember(output, flag);
 }
 
 void OutputPolicy::CheckFolder(const fs::path& folder, const std::string& flag) {
@@ -69,17 +69,21 @@ void OutputPolicy::CheckFolder(const fs::path& folder, const std::string& flag) 
   if (fs::exists(status) && !fs::is_directory(status)) {
     throw InputError(folder.string(), flag + " names something that is not a folder");
   }
-  Remember(folder, flag);
+  Remember(folder, flag, true);
 }
 
-void OutputPolicy::Remember(const fs::path& output, const std::string& flag) {
+void OutputPolicy::Remember(const fs::path& output, const std::string& flag, bool is_folder) {
   const fs::path resolved = ResolvedPath(output);
   for (const Output& earlier : outputs_) {
     if (earlier.resolved == resolved) {
       throw InputError(output.string(), flag + " names the same file as " + earlier.flag);
     }
+    if (!is_folder && earlier.is_folder && IsSameOrInside(resolved, earlier.resolved)) {
+      throw InputError(output.string(), flag + " lies inside the " + earlier.flag + " folder " +
+                                            earlier.given.string() + ", whose files the command writes");
+    }
   }
-  outputs_.push_back(Output{resolved, flag});
+  outputs_.push_back(Output{output, resolved, flag, is_folder});
 }
 
 }  // namespace vdtm

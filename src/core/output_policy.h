@@ -22,8 +22,9 @@ class OutputPolicy {
   void AddInput(const std::filesystem::path& path, const std::string& role);
 
   // Throws InputError naming `output` (as given) when it is an input, lies inside an input
-  // folder, or is an output checked before under another flag; the message names `flag` and the
-  // other path. Also checks that the output could replace what is there (core/atomic_file.h: a
+  // folder, is an output checked before under another flag, or lies inside an output folder
+  // checked before (refine -o DIR --json DIR/images.txt); the message names `flag` and the other
+  // path. Also checks that the output could replace what is there (core/atomic_file.h: a
   // regular file or nothing, in an existing folder).
   void CheckFile(const std::filesystem::path& output, const std::string& flag);
   // The same for a folder that receives outputs (it need not exist yet): refused when it is or
@@ -38,12 +39,15 @@ class OutputPolicy {
     bool is_folder = false;
   };
   struct Output {
+    std::filesystem::path given;
     std::filesystem::path resolved;
     std::string flag;
+    bool is_folder = false;
   };
   void CheckAgainstInputs(const std::filesystem::path& output, const std::string& flag) const;
-  // Refuses a second output on the same path, then records this one.
-  void Remember(const std::filesystem::path& output, const std::string& flag);
+  // Refuses a second output on the same path, or a file inside an earlier output folder (whose
+  // command writes files of its own there), then records this one.
+  void Remember(const std::filesystem::path& output, const std::string& flag, bool is_folder);
 
   std::vector<Input> inputs_;
   std::vector<Output> outputs_;

@@ -110,6 +110,14 @@ TEST_F(OutputPolicyTest, TwoOutputsOnOneFileAreRefused) {
             (root_ / "out" / "." / "a.png").string() + ": --overlay names the same file as -o");
 }
 
+TEST_F(OutputPolicyTest, AFileInsideAnEarlierOutputFolderIsRefused) {
+  EXPECT_EQ(FolderError(root_ / "out" / "refined", "-o"), "");
+  EXPECT_EQ(FileError(root_ / "out" / "refined" / "images.txt", "--json"),
+            (root_ / "out" / "refined" / "images.txt").string() + ": --json lies inside the -o folder " +
+                (root_ / "out" / "refined").string() + ", whose files the command writes");
+  EXPECT_EQ(FileError(root_ / "out" / "report.json", "--json"), "") << "beside the folder is fine";
+}
+
 TEST_F(OutputPolicyTest, DevicesAreRefused) {
   EXPECT_EQ(FileError("/dev/full"),
             "/dev/full: is a character device, not a regular file; vdtm replaces only regular files");
