@@ -1,15 +1,19 @@
 #include "importers/image_io.h"
 
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <memory>
 #include <string>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 
 namespace vdtm {
 namespace {
@@ -19,7 +23,12 @@ namespace OIIO = OIIO_NAMESPACE;
 std::unique_ptr<OIIO::ImageInput> OpenInput(const std::filesystem::path& path) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) {
-    throw InputError(path.string(), "image file not found");
+    throw InputError(path.string(), error && error != std::errc::no_such_file_or_directory
+                                        ? "cannot access: " + error.message()
+                                        : std::string("image file not found"));
+  }
+  if (::access(path.c_str(), R_OK) != 0) {
+    throw InputError(path.string(), "cannot read: " + SystemReason(errno));
   }
   auto input = OIIO::ImageInput::open(path.string());
   if (!input) {
@@ -54,8 +63,13 @@ std::vector<T> ReadPixels(OIIO::ImageInput& input, const std::filesystem::path& 
                           OIIO::TypeDesc type, int nchannels) {
   const OIIO::ImageSpec& spec = input.spec();
   std::vector<T> pixels(static_cast<size_t>(spec.width) * spec.height * nchannels);
-  if (!input.read_image(0, 0, 0, nchannels, type, pixels.data())) {
-    throw InputError(path.string(), "cannot decode image: " + input.geterror());
+  const bool read = input.read_image(0, 0, 0, nchannels, type, pixels.data());
+  // A decoder's complaint is an error even when it returned rows: a truncated or corrupt file
+  // decodes to grey or shifted pixels that would otherwise render as if they were photographed.
+  const std::string complaint = OneLine(input.geterror());
+  if (!read || !complaint.empty()) {
+    throw InputError(path.string(),
+                     "cannot decode image: " + (complaint.empty() ? "unknown decoder error" : complaint));
   }
   return pixels;
 }
@@ -172,6 +186,11 @@ void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linea
   OIIO::ImageSpec spec(linear.width, linear.height, linear.channels,
                        is_float_format ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
   if (linear.channels == 4) spec.alpha_channel = 3;
+  // Encoded in memory where the format allows, so that every byte reaches the disk through the
+  // checked writes of AtomicOutput (OpenImageIO's own file writes do not report a full disk).
+  std::vector<unsigned char> encoded_file;
+  OIIO::Filesystem::IOVecOutput memory(encoded_file);
+  const bool in_memory = out->supports("ioproxy") && out->set_ioproxy(&memory);
   bool ok = out->open(output.temp_path().string(), spec);
   if (ok && is_float_format) {
     ok = out->write_image(OIIO::TypeDesc::FLOAT, linear.data.data());
@@ -195,6 +214,7 @@ void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linea
     throw InputError(path.string(), "cannot write image: " + out->geterror());
   }
   out.reset();
+  if (in_memory) output.Write(encoded_file.data(), encoded_file.size());
   output.Commit();
 }
 

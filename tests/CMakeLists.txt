@@ -15,6 +15,8 @@ foreach(test_source ${integration_tests})
   if(test_name MATCHES "_slow_test$")
     set(labels slow)
   endif()
+  # The commands the tests run cache prepared sources in the build folder, not the user's cache.
   gtest_discover_tests(${test_name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
-                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${labels})
+                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${labels}
+                       ENVIRONMENT "VDTM_CACHE_DIR=${CMAKE_BINARY_DIR}/test_source_cache")
 endforeach()

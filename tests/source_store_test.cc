@@ -14,7 +14,8 @@
 
 #include "core/image.h"
 #include "importers/project.h"
-#include "render/memory_budget.h"
+#include "core/memory_budget.h"
+#include "render/source_budget.h"
 #include "render/project_render.h"
 #include "render/renderer.h"
 #include "render/source_cache.h"
@@ -274,30 +275,35 @@ TEST(Srgb8, EveryCodeRoundTripsAndEncodingRoundsToTheNearestCode) {
   EXPECT_EQ(EncodeSrgb8(2.0f), 255);
 }
 
-TEST(MemoryBudget, ParsesSizesAndRefusesNonsense) {
-  EXPECT_EQ(ParseByteSize("2G", "--memory-budget"), size_t{2} << 30);
-  EXPECT_EQ(ParseByteSize("512MiB", "--memory-budget"), size_t{512} << 20);
-  EXPECT_EQ(ParseByteSize("1.5gb", "--memory-budget"), size_t{3} << 29);
-  EXPECT_EQ(ParseByteSize("4096", "--memory-budget"), 4096u);
-  for (const char* bad : {"", "G", "-1G", "2X", "nan", "1e400", "2 G", "0"}) {
-    try {
-      ParseByteSize(bad, "--memory-budget");
-      ADD_FAILURE() << bad;
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()), std::string("--memory-budget: expected a size such as 2G, "
-                                                   "512M or 1.5GiB, got '") + bad + "'");
-    }
-  }
-}
-
-TEST(MemoryBudget, TheCacheNeverLiesInsideAnInput) {
+TEST(SourceCommand, TheCacheNeverLiesInsideAnInputAndTheBudgetIsPrinted) {
   const TempDir dir("cache_inside");
-  fs::create_directories(dir.path() / "images");
-  EXPECT_THROW(CheckCacheOutsideInputs(dir.path() / "images" / "cache", {dir.path() / "images"}),
-               InputError);
-  EXPECT_THROW(CheckCacheOutsideInputs(dir.path() / "images/../images/x", {dir.path() / "images"}),
-               InputError);
-  EXPECT_NO_THROW(CheckCacheOutsideInputs(dir.path() / "cache", {dir.path() / "images"}));
+  const fs::path capture = dir.path() / "capture";
+  MakeCapture(capture, 6);
+  using test_util::Quote;
+  const test_util::CommandResult inside = test_util::RunCommand(
+      test_util::Vdtm() + " render " + Quote(capture) + " --view photo_00.png -o " +
+      Quote(dir.path() / "v.png") + " --cache " + Quote(capture / "images/../images/cache"));
+  EXPECT_EQ(inside.exit_code, 1);
+  EXPECT_NE(inside.err.find("--cache lies inside the photos folder"), std::string::npos) << inside.err;
+  EXPECT_FALSE(fs::exists(capture / "images/cache"));
+
+  const test_util::CommandResult info = test_util::RunCommand(
+      test_util::Vdtm() + " info " + Quote(capture) + " --memory-budget 3G --cache " +
+      Quote(dir.path() / "cache"));
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("memory    budget 3.22 GB (--memory-budget;"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("cache     " + (dir.path() / "cache").string() + ": 0 prepared sources"),
+            std::string::npos)
+      << info.out;
+
+  const test_util::CommandResult prepare = test_util::RunCommand(
+      test_util::Vdtm() + " prepare " + Quote(capture) + " --cache " + Quote(dir.path() / "cache"));
+  EXPECT_EQ(prepare.exit_code, 0) << prepare.err;
+  EXPECT_NE(prepare.out.find("prepared 6 of 6 photos"), std::string::npos) << prepare.out;
+  const test_util::CommandResult again = test_util::RunCommand(
+      test_util::Vdtm() + " prepare " + Quote(capture) + " --cache " + Quote(dir.path() / "cache"));
+  EXPECT_NE(again.out.find("prepared 0 of 6 photos"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("holds 6 sources"), std::string::npos) << again.out;
 }
 
 }  // namespace

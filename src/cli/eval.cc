@@ -32,6 +32,7 @@ int RunEval(EvalCommandOptions& options) {
                              "--leave-one-out");
   }
   const RenderOptions render_options = options.flags.Resolve();
+  ScoringInputs(options.project, options.views).CheckFolder(options.output, "-o");
   const Project project = LoadProjectWithMesh(options.project);
   const EvalViewSet views = LoadScoredViews(options.views, project, 0);
   int width = 1, height = 1;
@@ -64,10 +65,24 @@ int RunEval(EvalCommandOptions& options) {
 
 EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size_t sample) {
   EvalSize size;
-  if (!flags.size.empty()) ParseSize(flags.size, "--size", &size.width, &size.height);
+  if (!flags.size.empty()) {
+    ParseSize(flags.size, "--size", &size.width, &size.height);
+    CheckFrameFitsInMemory(size.width, size.height, 1, "--size");
+  }
   size.scale = flags.scale;
   return flags.views_dir.empty() ? LoadLeaveOneOutViews(project, size, sample)
                                  : LoadHeldOutViews(flags.views_dir, flags.views_images, size);
+}
+
+OutputPolicy ScoringInputs(const ProjectOptions& project, const ViewFlags& flags) {
+  OutputPolicy policy = ProjectInputs(ResolveProjectPaths(project));
+  if (!flags.views_dir.empty()) {
+    const ProjectPaths views = ResolveProjectPaths(HeldOutProject(flags.views_dir, flags.views_images));
+    policy.AddInput(views.sparse_dir, "views model folder");
+    policy.AddInput(views.images_dir, "views photos folder");
+    policy.AddInput(views.masks_dir, "views masks folder");
+  }
+  return policy;
 }
 
 Project LoadProjectWithMesh(const ProjectOptions& options) {

@@ -11,7 +11,8 @@
 #include <CLI/CLI.hpp>
 
 #include "importers/project.h"
-#include "render/memory_budget.h"
+#include "core/memory_budget.h"
+#include "render/source_budget.h"
 #include "render/project_render.h"
 #include "render/source_store.h"
 
@@ -46,11 +47,11 @@ struct SourceFlags {
   }
 
   // The store for rendering `width` x `height` frames (supersample s) of `project`: the budget
-  // less the frame's reserve, the cache folder created (never inside an input).
+  // less the frame's reserve, the cache folder created (never an input or inside one: the
+  // output policy, core/output_policy.h).
   SourceStoreOptions Resolve(const Project& project, int width, int height, int supersample) {
     const std::filesystem::path dir = CacheDir();
-    CheckCacheOutsideInputs(dir, {project.paths.images_dir, project.paths.sparse_dir,
-                                  project.paths.masks_dir, project.paths.mesh_path});
+    ProjectInputs(project.paths).CheckFolder(dir, "--cache");
     std::error_code error;
     std::filesystem::create_directories(dir, error);
     if (error) throw InputError(dir.string(), "cannot create the source cache: " + error.message());

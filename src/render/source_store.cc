@@ -6,21 +6,9 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/memory_budget.h"
 
 namespace vdtm {
-
-std::string FormatBytes(size_t bytes) {
-  char text[32];
-  const double b = static_cast<double>(bytes);
-  if (b >= 1e9) {
-    std::snprintf(text, sizeof(text), "%.2f GB", b / 1e9);
-  } else if (b >= 1e6) {
-    std::snprintf(text, sizeof(text), "%.1f MB", b / 1e6);
-  } else {
-    std::snprintf(text, sizeof(text), "%.1f kB", b / 1e3);
-  }
-  return text;
-}
 
 SourceStore::SourceStore(SourceStoreOptions options) : options_(std::move(options)) {}
 

@@ -105,7 +105,4 @@ class SourceStore {
   Stats stats_;
 };
 
-// Human-readable byte counts ("1.9 GB", "320 MB") for messages and reports.
-std::string FormatBytes(size_t bytes);
-
 }  // namespace vdtm

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text.h"
 
 extern char** environ;
 
@@ -39,17 +40,23 @@ void Encode(const std::vector<std::string>& args_before_output, const std::files
   AtomicOutput atomic(output);
   std::vector<std::string> args = args_before_output;
   args.push_back(atomic.temp_path().string());
-  const std::filesystem::path log = output.string() + ".ffmpeg.log";
+  // The log sits beside the temporary and goes with it; its tail is the reason of a failure.
+  const std::filesystem::path log = atomic.temp_path().string() + ".log";
   const int status = RunProgram(options.ffmpeg, args, log);
+  const std::string said = OneLine(Tail(log, 600));
+  std::error_code ignored;
+  std::filesystem::remove(log, ignored);
   if (status != 0) {
     throw InputError(output.string(),
                      status < 0 ? "cannot run '" + options.ffmpeg + "' (is ffmpeg installed?)"
                                 : "ffmpeg failed (exit " + std::to_string(status) + "): " +
-                                      Tail(log, 600));
+                                      (said.empty() ? "it printed no reason" : said));
   }
+  // At -loglevel error ffmpeg prints only errors, and exits 0 after some of them: a full disk
+  // while writing the trailer ("Error writing trailer ...: No space left on device") left a
+  // truncated video behind.
+  if (!said.empty()) throw InputError(output.string(), "ffmpeg reported an error: " + said);
   atomic.Commit();
-  std::error_code ignored;
-  std::filesystem::remove(log, ignored);
 }
 
 }  // namespace

@@ -90,12 +90,22 @@ std::string FramePattern(const std::filesystem::path& frames_dir, int total_fram
   return (frames_dir / ("frame_%0" + std::to_string(Digits(total_frames)) + "d.png")).string();
 }
 
+void RemoveFrames(const std::filesystem::path& frames_dir, int total_frames) {
+  for (int frame = 0; frame < total_frames; ++frame) {
+    const std::filesystem::path path = FramePath(frames_dir, frame, total_frames);
+    std::error_code error;
+    std::filesystem::remove(path, error);
+    if (error) throw InputError(path.string(), "cannot remove a frame of another render: " + error.message());
+  }
+}
+
 bool FrameIsComplete(const std::filesystem::path& frame, int width, int height) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(frame, error)) return false;
   try {
-    const ImageHeader header = ReadImageHeader(frame);
-    return header.width == width && header.height == height;
+    // Decoded in full: a truncated frame has a good header.
+    const FloatImage image = ReadImageLinear(frame);
+    return image.width == width && image.height == height;
   } catch (const InputError&) {
     return false;
   }
