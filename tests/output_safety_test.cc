@@ -233,7 +233,9 @@ TEST_F(OutputSafety, PermissionDeniedIsSaidSo) {
   fs::permissions(locked / "sparse", fs::perms::owner_all | fs::perms::others_read | fs::perms::others_exec);
   fs::create_directories(Out("read_only"));
   fs::permissions(Out("read_only"), fs::perms::owner_all | fs::perms::others_read | fs::perms::others_exec);
-  const auto write = RunCommand(nobody + Render("-o " + Quote(Out("read_only") / "v.png")));
+  // (nobody cannot write the default source cache under root's home: a private one.)
+  const auto write =
+      RunCommand(nobody + Render("-o " + Quote(Out("read_only") / "v.png") + " --cache none"));
   EXPECT_EQ(write.exit_code, 1);
   EXPECT_EQ(write.err, "vdtm: error: " + (Out("read_only") / "v.png").string() + ": cannot create a file in " +
                            Out("read_only").string() + ": Permission denied\n");

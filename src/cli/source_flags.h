@@ -54,6 +54,14 @@ struct SourceFlags {
     ProjectInputs(project.paths).CheckFolder(dir, "--cache");
     std::error_code error;
     std::filesystem::create_directories(dir, error);
+    if (error && cache.empty()) {
+      // The default folder (a read-only or foreign home, say): a private one for this run.
+      std::fprintf(stderr, "vdtm: warning: %s: cannot create the source cache (%s); using a "
+                           "temporary one for this run (give --cache to keep prepared sources)\n",
+                   dir.string().c_str(), error.message().c_str());
+      cache = "none";
+      return Resolve(project, width, height, supersample);
+    }
     if (error) throw InputError(dir.string(), "cannot create the source cache: " + error.message());
     const size_t faces = project.mesh ? project.mesh->faces.size() : 0;
     const size_t vertices = project.mesh ? project.mesh->vertices.size() : 0;
