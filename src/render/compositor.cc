@@ -355,78 +355,56 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                                               : nullptr;
 
                 // 1. Project into every kept candidate; reject cheaply (side, frame); score.
+                // Survivors go into a dense list, sorted by penalty (insertion: a handful).
                 ProbeAll(tile, p, normal, virtual_ray, options.fitness == FitnessMetric::kThesis);
-                const auto penalty_of = [&](int q) {
+                int valid = 0;
+                for (int q = 0; q < tile.count; ++q) {
+                  if (tile.penalty[q] == kInf) continue;
                   const int32_t j = tile.index[q];
-                  if (rank_row != nullptr) return static_cast<float>(rank_row[j]);
-                  if (options.fitness != FitnessMetric::kThesis) {
-                    return FitnessPenalty(options.fitness, p - candidates[j].center, virtual_ray, normal);
-                  }
-                  return tile.penalty[q];
-                };
-                const auto probe_of = [&](int q, float penalty) {
                   Probe pr;
-                  pr.candidate = tile.index[q];
-                  pr.penalty = penalty;
+                  pr.candidate = j;
+                  if (rank_row != nullptr) {
+                    pr.penalty = static_cast<float>(rank_row[j]);
+                  } else if (options.fitness != FitnessMetric::kThesis) {
+                    const glm::vec3 d = p - candidates[j].center;
+                    pr.penalty = FitnessPenalty(options.fitness, d, virtual_ray, normal);
+                  } else {
+                    pr.penalty = tile.penalty[q];
+                  }
                   const float inv_z = 1.0f / tile.hz[q];
                   pr.u = tile.hx[q] * inv_z;
                   pr.v = tile.hy[q] * inv_z;
                   pr.z = tile.hz[q];
                   pr.d2 = tile.d2[q];
                   pr.n_dot_d = tile.n_dot_d[q];
-                  return pr;
-                };
-                // Sorted insertion into probes[0, *size) keeping at most `capacity`; ties stay
-                // in candidate order (stable), so the result is deterministic.
-                const auto insert = [&](int q, float penalty, int capacity, int* size) {
-                  if (*size == capacity && !(penalty < probes[capacity - 1].penalty)) return;
-                  int at = *size < capacity ? (*size)++ : capacity - 1;
-                  while (at > 0 && probes[at - 1].penalty > penalty) {
+                  // Insertion keeps ties in candidate order (stable): deterministic.
+                  int at = valid++;
+                  while (at > 0 && probes[at - 1].penalty > pr.penalty) {
                     probes[at] = probes[at - 1];
                     --at;
                   }
-                  probes[at] = probe_of(q, penalty);
-                };
+                  probes[at] = pr;
+                }
+
+                // 2. Walk candidates by increasing penalty; keep the first k+1 visible ones
+                // (the k to blend and the threshold of ULR's falloff).
+                chosen.clear();
                 const int wanted = mode == BlendMode::kViewDependent ? k + 1
                                    : mode == BlendMode::kAverage     ? n
                                                                      : 1;
-                // Keeps the first `wanted` visible probes of probes[0, size) in chosen.
-                const auto walk = [&](int size) {
-                  chosen.clear();
-                  for (int q = 0; q < size && static_cast<int>(chosen.size()) < wanted; ++q) {
-                    const Probe& pr = probes[q];
-                    const float tan_incidence =
-                        std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
-                        std::abs(pr.n_dot_d);
-                    if (VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) {
-                      // Source pixels per output pixel: the surface patch one output pixel
-                      // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
-                      const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
-                      const float footprint = SourceFootprint(
-                          pixel_footprint, candidates[pr.candidate].focal, pr.z, cos_r, cos_v);
-                      chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v, footprint});
-                    }
+                for (int q = 0; q < valid && static_cast<int>(chosen.size()) < wanted; ++q) {
+                  const Probe& pr = probes[q];
+                  const float tan_incidence =
+                      std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
+                      std::abs(pr.n_dot_d);
+                  if (VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) {
+                    // Source pixels per output pixel: the surface patch one output pixel
+                    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
+                    const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
+                    const float footprint = SourceFootprint(
+                        pixel_footprint, candidates[pr.candidate].focal, pr.z, cos_r, cos_v);
+                    chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v, footprint});
                   }
-                };
-
-                // 2. The first `wanted` visible candidates by increasing penalty (the k to blend
-                // and the threshold of ULR's falloff). Mostly the `wanted` best are all visible:
-                // they are selected first (most candidates lose against the current worst in one
-                // comparison), and only where one of them is hidden are all survivors sorted and
-                // walked. Both give the same list.
-                int best = 0, valid = 0;
-                for (int q = 0; q < tile.count; ++q) {
-                  if (tile.penalty[q] == kInf) continue;
-                  ++valid;
-                  insert(q, penalty_of(q), wanted, &best);
-                }
-                walk(best);
-                if (static_cast<int>(chosen.size()) < wanted && best < valid) {
-                  int all = 0;
-                  for (int q = 0; q < tile.count; ++q) {
-                    if (tile.penalty[q] != kInf) insert(q, penalty_of(q), n, &all);
-                  }
-                  walk(all);
                 }
 
                 // 3. Weights: ULR falloff x feather (or the baselines' flat weights).
