@@ -37,3 +37,17 @@ run_step() {
   touch "$marker"
   printf '%s: %-18s %7.1f s\n' "$SCRIPT_NAME" "$name" "$(echo "$end - $start" | bc)"
 }
+
+# prepare_args FLYAROUND_OPTIONS...: the options of a fly-around that `vdtm prepare` takes (the
+# project's parts, what preparing a photo depends on, the cache and the budget), one per line.
+prepare_args() {
+  while [ $# -gt 0 ]; do
+    case "$1" in
+      --images|--sparse|--masks|--mesh|--feather|--depth-scale|--cache|--memory-budget)
+        printf '%s\n%s\n' "$1" "${2:-}"; shift 2 || shift ;;
+      --images=*|--sparse=*|--masks=*|--mesh=*|--feather=*|--depth-scale=*|--cache=*|--memory-budget=*|--no-mipmaps)
+        printf '%s\n' "$1"; shift ;;
+      *) shift ;;
+    esac
+  done
+}

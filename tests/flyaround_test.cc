@@ -160,6 +160,13 @@ TEST_F(Flyaround, ShardedPipelineScriptMatchesASingleProcess) {
                               " --shards 2 -- --frames 6 --size 96x64");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("render_sharded: 2 shards rendered"), std::string::npos) << run.out;
+  // The photos were prepared once, before the shards, into the cache beside the video.
+  EXPECT_NE(run.out.find("render_sharded: photos prepared into "), std::string::npos) << run.out;
+  size_t prepared = 0;
+  for (const auto& entry : fs::directory_iterator(Out("script_sources"))) {
+    prepared += entry.path().extension() == ".vdtmsrc";
+  }
+  EXPECT_GT(prepared, 0u);
   ASSERT_TRUE(fs::exists(video));
   for (int i = 0; i < 6; ++i) {
     EXPECT_EQ(ReadText(Out("script_frames") / FrameName(i)), ReadText(Out("script_single_frames") / FrameName(i)));

@@ -21,8 +21,12 @@ mkdir -p "$work"
 make_capture() {  # N DIR
   local n=$1 dir=$2
   if [ -f "$dir/done" ]; then return; fi
-  rm -rf "$dir" "$dir.base"
-  "$vdtm" synth "$dir.base" --photos "$n" --size 640x480 --samples 1 --heldout 2 --blue 0 >/dev/null
+  rm -rf "$dir"
+  if [ ! -f "$dir.base.done" ]; then
+    rm -rf "$dir.base"
+    "$vdtm" synth "$dir.base" --photos "$n" --size 640x480 --samples 1 --heldout 2 --blue 0 >/dev/null
+    touch "$dir.base.done"
+  fi
   mkdir -p "$dir/images" "$dir/sparse/0"
   cp "$dir.base/proxy.ply" "$dir/"
   local factor
@@ -35,12 +39,14 @@ make_capture() {  # N DIR
   sed 's/\.png/.jpg/' "$dir.base/sparse/0/images.txt" |
     awk -v f="$factor" '/^#/ { print; next }
       { if (++line % 2 == 1) { print; next }
-        for (i = 1; i + 1 <= NF; i += 3) { $i = $i * f; $(i + 1) = $(i + 1) * f }; print }' \
+        out = ""
+        for (i = 1; i + 2 <= NF; i += 3) out = out sprintf("%s%.6g %.6g %s", i > 1 ? " " : "", $i * f, $(i + 1) * f, $(i + 2))
+        print out }' \
     > "$dir/sparse/0/images.txt"
   cp "$dir.base/sparse/0/points3D.txt" "$dir/sparse/0/"
   ls "$dir.base/images" | sed 's/\.png$//' |
     xargs -P "$(nproc)" -I{} oiiotool "$dir.base/images/{}.png" --resize "$size" --compression jpeg:92 -o "$dir/images/{}.jpg"
-  rm -rf "$dir.base"
+  rm -rf "$dir.base" "$dir.base.done"
   touch "$dir/done"
 }
 
