@@ -104,36 +104,39 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
 }
 
 std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,
-                              const glm::vec3& virtual_center, float virtual_focal) {
+                              const glm::vec3& virtual_center, float virtual_focal,
+                              const RenderOptions& options) {
   const size_t n = candidates.size();
   std::vector<int> levels(n, 0);
   if (n == 0) return levels;
+  std::vector<Candidate> coarse;
+  coarse.reserve(n);
+  for (const Candidate& c : candidates) coarse.push_back(WithCoarsestDepth(c, options));
   const std::vector<size_t> samples = SurfaceSamples(g);
+  const int slots = options.k + 1;
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> smallest(n, kInf);
   std::mutex mutex;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 64),
                     [&](const tbb::blocked_range<size_t>& range) {
     std::vector<float> local(n, kInf);
+    std::vector<std::pair<float, int32_t>> scratch;
+    std::vector<WeightEntry> chosen(slots);
     for (size_t s = range.begin(); s != range.end(); ++s) {
       const size_t i = samples[s];
       const glm::vec3 p = g.position[i], normal = g.normal[i];
       const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
       const float cos_v = std::max(std::abs(glm::dot(normal, virtual_ray)), 1e-3f);
       const float pixel_footprint = g.depth[i] / virtual_focal;
-      const float n_dot_v = glm::dot(normal, virtual_ray);
-      for (size_t j = 0; j < n; ++j) {
+      EvaluateSelection(coarse, p, normal, g.face_id[i], virtual_center, options, true, p,
+                        &scratch, chosen.data());
+      for (int e = 0; e < slots; ++e) {
+        if (chosen[e].candidate < 0 || !(chosen[e].weight > 0.0f)) continue;
+        const size_t j = static_cast<size_t>(chosen[e].candidate);
         const Candidate& c = candidates[j];
         const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
-        const float hx = glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w;
-        const float hy = glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w;
         const glm::vec3 d = p - c.center;
-        const float n_dot_d = glm::dot(normal, d);
-        if (!(hz > 0.0f && hx >= 0.0f && hy >= 0.0f && hx <= c.width * hz &&
-              hy <= c.height * hz && n_dot_d * n_dot_v > 0.0f)) {
-          continue;
-        }
-        const float cos_r = std::abs(n_dot_d) / glm::length(d);
+        const float cos_r = std::abs(glm::dot(normal, d)) / glm::length(d);
         local[j] = std::min(local[j], SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
       }
     }

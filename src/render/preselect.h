@@ -34,14 +34,18 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
                                         const RenderOptions& options, int cap);
 
 // The finest colour level each candidate is sampled at in the frame `g` (seen from
-// `virtual_center`, focal length `virtual_focal` pixels): from the smallest footprint
-// (SourceFootprint, source pixels per output pixel) over the same sparse surface samples, the
-// level SampleFiltered would pick for 2/3 of it (a margin for the pixels between samples: the
-// footprint varies smoothly over a surface, and by far less than 1.5 between neighbouring samples
-// of a frame's 1000); 0 without mip levels. A candidate no sample falls into gets the finest level of the
-// others. The frame then samples no level finer than this (SampleFiltered's first_level), so what
-// it loads, and its pixels, depend only on the frame, never on what happens to be resident.
+// `virtual_center`, focal length `virtual_focal` pixels): at the same sparse surface samples as
+// preselection, the exact selection (EvaluateSelection) gives the photos a pixel there blends;
+// each photo's level is the one SampleFiltered picks for 2/3 of its smallest footprint
+// (SourceFootprint) where it is blended (a margin for the pixels between samples: footprints
+// vary smoothly over a surface). Where a photo sees the surface at a grazing angle it is not
+// blended, and its foreshortened footprint does not drag in its finest level (a 1280 x 720
+// frame of 24 MP photos needed 3.7 GB at level 0 that way, 0.9 GB at its real levels). A photo
+// blended at no sample gets the finest level of the others; 0 without mip levels. The frame
+// samples no level finer than this (SampleFiltered's first_level), so what it loads, and its
+// pixels, depend only on the frame, never on what happens to be resident.
 std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,
-                              const glm::vec3& virtual_center, float virtual_focal);
+                              const glm::vec3& virtual_center, float virtual_focal,
+                              const RenderOptions& options);
 
 }  // namespace vdtm

@@ -262,7 +262,7 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   }
   const float virtual_focal = static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy));
   const std::vector<int> levels =
-      FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal);
+      FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal, options_);
   std::vector<std::pair<int32_t, int>> requests;
   requests.reserve(candidates.size());
   for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});

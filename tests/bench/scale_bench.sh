@@ -2,7 +2,8 @@
 # Issue 13's scale benchmark: fly-around frames at 1280x720 under --memory-budget from a capture
 # of many large photos, against a 24-photo capture of the same photo size, in one run.
 # The captures are `vdtm synth` scenes at 640x480 whose photos are upsampled (oiiotool) to SIZE
-# and saved as JPEG, with the COLMAP cameras scaled to match; masks are dropped.
+# (bilinear, oiiotool --resample) and saved as JPEG, with the COLMAP cameras scaled to match;
+# masks are dropped.
 #   tests/bench/scale_bench.sh [WORK_DIR]      (defaults: /tmp/vdtm_scale)
 #   PHOTOS=200 SIZE=5664x4248 BUDGET=2G FRAMES=16 VDTM=build/vdtm CAPTURES="24 200"
 #   MAKE_ONLY=1 writes the captures and stops
@@ -45,7 +46,7 @@ make_capture() {  # N DIR
     > "$dir/sparse/0/images.txt"
   cp "$dir.base/sparse/0/points3D.txt" "$dir/sparse/0/"
   ls "$dir.base/images" | sed 's/\.png$//' |
-    xargs -P "$(nproc)" -I{} oiiotool "$dir.base/images/{}.png" --resize "$size" --compression jpeg:92 -o "$dir/images/{}.jpg"
+    xargs -P "$(nproc)" -I{} oiiotool "$dir.base/images/{}.png" --resample "$size" --compression jpeg:92 -o "$dir/images/{}.jpg"
   rm -rf "$dir.base" "$dir.base.done"
   touch "$dir/done"
 }
