@@ -144,7 +144,6 @@ std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GB
     for (size_t j = 0; j < n; ++j) smallest[j] = std::min(smallest[j], local[j]);
   });
   constexpr float kSqrt2 = 1.41421356f;
-  constexpr float kFootprintMargin = 1.5f;
   int finest_seen = std::numeric_limits<int>::max();
   for (size_t j = 0; j < n; ++j) {
     const int last = candidates[j].view->color_levels() - 1;
@@ -152,10 +151,12 @@ std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GB
       levels[j] = -1;
       continue;
     }
-    // SampleFiltered reads levels floor(log2(footprint) - 0.5) and the next; the margin lets
-    // pixels between samples have footprints down to 1 / kFootprintMargin of the smallest seen.
+    // SampleFiltered reads levels floor(log2(footprint) - 0.5) and the next. A pixel between
+    // samples with a smaller footprint samples this level instead (a little blurrier there): a
+    // margin of 1.5 kept 2.84 GB resident for a 1280x720 frame of 24 MP photos, none 1.87 GB,
+    // at the same held-out PSNR on sample_project (23.83 dB).
     int level = 0;
-    const float footprint = smallest[j] / kFootprintMargin;
+    const float footprint = smallest[j];
     if (footprint > kSqrt2) level = static_cast<int>(std::floor(std::log2(footprint) - 0.5f));
     levels[j] = std::clamp(level, 0, std::max(0, last));
     finest_seen = std::min(finest_seen, levels[j]);

@@ -36,9 +36,9 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
 // The finest colour level each candidate is sampled at in the frame `g` (seen from
 // `virtual_center`, focal length `virtual_focal` pixels): at the same sparse surface samples as
 // preselection, the exact selection (EvaluateSelection) gives the photos a pixel there blends;
-// each photo's level is the one SampleFiltered picks for 2/3 of its smallest footprint
-// (SourceFootprint) where it is blended (a margin for the pixels between samples: footprints
-// vary smoothly over a surface). Where a photo sees the surface at a grazing angle it is not
+// each photo's level is the one SampleFiltered picks for its smallest footprint
+// (SourceFootprint) where it is blended (footprints vary smoothly over a surface; a pixel between
+// samples that would want a finer level samples this one). Where a photo sees the surface at a grazing angle it is not
 // blended, and its foreshortened footprint does not drag in its finest level (a 1280 x 720
 // frame of 24 MP photos needed 3.7 GB at level 0 that way, 0.9 GB at its real levels). A photo
 // blended at no sample gets the finest level of the others; 0 without mip levels. The frame
