@@ -118,7 +118,20 @@ SourceStore::Lease SourceStore::Acquire(const std::vector<std::pair<int32_t, int
     for (int32_t j : lease.sources_) --entries_[j].pins;
     lease.store_ = nullptr;
   };
-  if (!MakeRoom(needed)) {
+  bool fits = MakeRoom(needed);
+  if (!fits) {
+    // Sources of this frame resident from finer levels than it samples (just prepared, or from
+    // an earlier frame) leave memory and come back from the frame's level, unless another frame
+    // reads them now.
+    for (const auto& [j, level] : source_levels) {
+      SourceView& v = views_[j];
+      if (v.first_resident >= level || !entries_[j].key || entries_[j].pins > 1) continue;
+      Evict(static_cast<size_t>(j));
+      needed += v.BytesFrom(level) - v.BytesFrom(v.first_resident);
+    }
+    fits = MakeRoom(needed);
+  }
+  if (!fits) {
     unpin();
     size_t shells = 0;
     for (size_t j = 0; j < views_.size(); ++j) shells += views_[j].BytesFrom(views_[j].color_levels());
