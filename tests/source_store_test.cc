@@ -204,6 +204,10 @@ TEST(SourceStore, BudgetForTenOfFortyEightPhotosRendersTheSameFrames) {
   EXPECT_EQ(report.prepared, 48u);
   const std::vector<FloatImage> frames = RenderHeldOut(budgeted, heldout);
   ASSERT_EQ(frames.size(), expected.size());
+  const Image& first = heldout.images[0];
+  EXPECT_EQ(RenderCameraView(budgeted, heldout.CameraOf(first), first.cam_from_world, 0, 0)
+                .result.dropped_for_budget,
+            0);
   for (size_t v = 0; v < frames.size(); ++v) {
     EXPECT_EQ(ExactlyEqualPixels(frames[v], expected[v]), expected[v].data.size() / 4) << "view " << v;
   }
@@ -221,6 +225,47 @@ TEST(SourceStore, BudgetForTenOfFortyEightPhotosRendersTheSameFrames) {
   EXPECT_EQ(second.prepared, 0u);
   const std::vector<FloatImage> again = RenderHeldOut(warm, heldout);
   EXPECT_EQ(ExactlyEqualPixels(again[0], expected[0]), expected[0].data.size() / 4);
+}
+
+TEST(SourceStore, AFrameOverTheBudgetBlendsFromItsBestPhotosDownToKPlusOne) {
+  const TempDir dir("store_drop");
+  const Project project = MakeCapture(dir.path() / "capture", 12);
+  const Reconstruction heldout = HeldOut(dir.path() / "capture");
+  fs::create_directories(dir.path() / "cache");
+  Renderer probe(*project.mesh, RenderOptions{});
+  AddProjectSources(project, {}, &probe);
+  size_t one_photo = 0, shells = 0;
+  for (const SourceView& v : probe.sources()) {
+    one_photo = std::max(one_photo, v.BytesFrom(0));
+    shells += v.BytesFrom(v.color_levels());
+  }
+  const Image& view = heldout.images[0];
+  const ViewRender full = RenderCameraView(probe, heldout.CameraOf(view), view.cam_from_world, 0, 0);
+  EXPECT_EQ(full.result.dropped_for_budget, 0);
+  // Room for 6 whole photos: the k + 1 = 5 best fit, not all 12 the frame keeps.
+  const size_t budget = shells + 6 * one_photo;
+  Renderer renderer(*project.mesh, RenderOptions{}, SourceStoreOptions{budget, dir.path() / "cache"});
+  AddProjectSources(project, {}, &renderer);
+  const ViewRender r = RenderCameraView(renderer, heldout.CameraOf(view), view.cam_from_world, 0, 0);
+  EXPECT_GT(r.result.dropped_for_budget, 0);
+  EXPECT_LE(r.result.dropped_for_budget, 12 - 5);
+  EXPECT_LE(renderer.store().stats().peak_resident_bytes, budget);
+  // Still the picture of the scene: the same pixels covered, colours close to the full blend's.
+  double squared = 0.0;
+  size_t covered = 0;
+  for (size_t i = 0; i + 3 < full.rgba.data.size(); i += 4) {
+    EXPECT_EQ(full.rgba.data[i + 3] > 0.0f, r.rgba.data[i + 3] > 0.0f);
+    if (!(full.rgba.data[i + 3] > 0.0f)) continue;
+    ++covered;
+    for (int c = 0; c < 3; ++c) {
+      const double d = LinearToSrgb(full.rgba.data[i + c]) - LinearToSrgb(r.rgba.data[i + c]);
+      squared += d * d;
+    }
+  }
+  const double psnr = 10.0 * std::log10(1.0 / (squared / (3.0 * covered)));
+  std::printf("budget for 6 of 12 photos: %d left out, %.1f dB against the full blend\n",
+              r.result.dropped_for_budget, psnr);
+  EXPECT_GT(psnr, 25.0);
 }
 
 TEST(SourceStore, AFrameThatCannotFitNamesTheFlag) {

@@ -183,6 +183,7 @@ int RunFlyaround(FlyaroundOptions& options) {
 
 
     const auto render_start = std::chrono::steady_clock::now();
+    int frames_over_budget = 0, most_dropped = 0;
     for (int frame : todo) {
       const PathPose pose = path->Frame(frame, options.frames);
       PinholeIntrinsics intrinsics;
@@ -193,6 +194,10 @@ int RunFlyaround(FlyaroundOptions& options) {
       intrinsics.cx = 0.5 * width;
       intrinsics.cy = 0.5 * height;
       const RenderResult result = renderer.Render(intrinsics, pose.cam_from_world);
+      if (result.dropped_for_budget > 0) {
+        ++frames_over_budget;
+        most_dropped = std::max(most_dropped, result.dropped_for_budget);
+      }
       // Video frames are opaque: composite the straight-alpha render over black.
       FloatImage rgb(width, height, 3);
       for (size_t i = 0; i < static_cast<size_t>(width) * height; ++i) {
@@ -205,6 +210,13 @@ int RunFlyaround(FlyaroundOptions& options) {
     }
     render_seconds = Seconds(render_start);
     if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
+    if (frames_over_budget > 0) {
+      std::fprintf(stderr, "vdtm: warning: %d of %zu frames blended from fewer photos than preselection "
+                           "kept (up to %d left out) to fit --memory-budget %s; raise it for the full "
+                           "blend\n",
+                   frames_over_budget, todo.size(), most_dropped,
+                   FormatBytes(renderer.store().options().budget_bytes).c_str());
+    }
   }
   progress.Finish();
 

@@ -111,6 +111,11 @@ int RunRender(RenderCommandOptions& options) {
               covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
               load_seconds, render_seconds, Seconds(start));
   std::printf("%s\n", DescribeSources(prepared, renderer.store()).c_str());
+  if (frame.result.dropped_for_budget > 0) {
+    std::fprintf(stderr, "vdtm: warning: %d photos preselection kept were left out to fit "
+                         "--memory-budget; raise it for the full blend\n",
+                 frame.result.dropped_for_budget);
+  }
   return 0;
 }
 

@@ -42,6 +42,14 @@ std::vector<size_t> SurfaceSamples(const GBuffer& g) {
 std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates,
                                         const GBuffer& g, const glm::vec3& virtual_center,
                                         const RenderOptions& options, int cap) {
+  std::vector<size_t> keep = RankCandidates(candidates, g, virtual_center, options, cap);
+  std::sort(keep.begin(), keep.end());
+  return keep;
+}
+
+std::vector<size_t> RankCandidates(const std::vector<Candidate>& candidates, const GBuffer& g,
+                                   const glm::vec3& virtual_center, const RenderOptions& options,
+                                   int cap) {
   const size_t n = candidates.size();
   std::vector<size_t> keep(n);
   std::iota(keep.begin(), keep.end(), size_t{0});
@@ -99,7 +107,6 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
     return a < b;
   });
   keep.resize(cap);
-  std::sort(keep.begin(), keep.end());
   return keep;
 }
 

@@ -25,6 +25,12 @@
 
 namespace vdtm {
 
+// The same indices, best first (the order of the ranking above); all of them, in their order,
+// when the cap keeps all.
+std::vector<size_t> RankCandidates(const std::vector<Candidate>& candidates, const GBuffer& g,
+                                   const glm::vec3& virtual_center, const RenderOptions& options,
+                                   int cap);
+
 // Indices into `candidates` (increasing) of the at most `cap` photos to keep for the frame `g`
 // (rasterised from `mesh` by the virtual camera at `virtual_center`). `cap` <= 0 or >= the number
 // of candidates keeps all, and the frame is then exactly the one without pre-selection.

@@ -75,6 +75,9 @@ struct RenderResult {
   std::vector<int32_t> top_source;  // index of the most-weighted source, -1 where none
   std::vector<uint8_t> contributors;  // sources with non-zero weight
   GBuffer gbuffer;
+  // Photos preselection kept but the memory budget left out of this frame (renderer.h); 0 when
+  // the frame is the one an unlimited budget renders.
+  int dropped_for_budget = 0;
 
   // Every field but the G-buffer sized for `width` x `height` and emptied (transparent, kEmpty,
   // no weight, no source), reusing the memory.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <utility>
 
@@ -218,6 +219,7 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
   RenderAtSize(intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world,
                enabled, &fine);
   BoxDownsample(fine, s, out);
+  out->dropped_for_budget = fine.dropped_for_budget;
   Rasterize(mesh_, ViewCamera::Make(intrinsics, cam_from_world, frame_), GBufferContents::kFull,
             &out->gbuffer);
 }
@@ -250,19 +252,56 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
+  // The photos the frame keeps, best first (preselection's ranking), and the finest level it
+  // samples of each.
+  std::vector<size_t> ranked(candidates.size());
+  std::iota(ranked.begin(), ranked.end(), size_t{0});
   if (options_.blend == BlendMode::kViewDependent) {
-    const std::vector<size_t> keep = PreselectCandidates(
-        candidates, result.gbuffer, virtual_camera.center, options_, options_.PreselectCap());
+    ranked = RankCandidates(candidates, result.gbuffer, virtual_camera.center, options_,
+                            options_.PreselectCap());
+  }
+  {
+    std::vector<size_t> keep = ranked;
+    std::sort(keep.begin(), keep.end());
     if (keep.size() < candidates.size()) {
       std::vector<Candidate> kept;
       kept.reserve(keep.size());
       for (size_t j : keep) kept.push_back(candidates[j]);
+      // ranked now indexes into the kept list.
+      for (size_t& r : ranked) r = static_cast<size_t>(std::lower_bound(keep.begin(), keep.end(), r) - keep.begin());
       candidates = std::move(kept);
     }
   }
   const float virtual_focal = static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy));
-  const std::vector<int> levels =
+  std::vector<int> levels =
       FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal, options_);
+  // Within the memory budget: when the kept photos do not fit at their levels, the least useful
+  // ones (last in the ranking) are left out, down to k + 1 (fewer would change the blend's
+  // weights everywhere); the frame counts them (RenderResult::dropped_for_budget).
+  out->dropped_for_budget = 0;
+  const size_t room = store_->SourceBytesAvailable();
+  size_t bytes = 0, keep_count = 0;
+  const size_t minimum = static_cast<size_t>(options_.k + 1);
+  for (size_t r : ranked) {
+    const SourceView& v = views[candidates[r].source];
+    const size_t need = v.BytesFrom(levels[r]) - v.BytesFrom(v.color_levels());
+    if (keep_count >= minimum && bytes + need > room) break;
+    bytes += need;
+    ++keep_count;
+  }
+  if (keep_count < ranked.size()) {
+    out->dropped_for_budget = static_cast<int>(ranked.size() - keep_count);
+    std::vector<size_t> keep(ranked.begin(), ranked.begin() + keep_count);
+    std::sort(keep.begin(), keep.end());
+    std::vector<Candidate> kept;
+    std::vector<int> kept_levels;
+    for (size_t j : keep) {
+      kept.push_back(candidates[j]);
+      kept_levels.push_back(levels[j]);
+    }
+    candidates = std::move(kept);
+    levels = std::move(kept_levels);
+  }
   std::vector<std::pair<int32_t, int>> requests;
   requests.reserve(candidates.size());
   for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});

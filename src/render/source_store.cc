@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -162,6 +163,14 @@ SourceStore::Lease SourceStore::Acquire(const std::vector<std::pair<int32_t, int
   stats_.load_ms +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return lease;
+}
+
+size_t SourceStore::SourceBytesAvailable() const {
+  if (options_.budget_bytes == 0 || !has_cache()) return std::numeric_limits<size_t>::max();
+  std::lock_guard<std::mutex> lock(mutex_);
+  size_t shells = 0;
+  for (const SourceView& v : views_) shells += v.BytesFrom(v.color_levels());
+  return shells >= options_.budget_bytes ? 0 : options_.budget_bytes - shells;
 }
 
 SourceStore::Stats SourceStore::stats() const {

@@ -82,6 +82,9 @@ class SourceStore {
     double load_ms = 0.0;  // reading levels from the cache
   };
   Stats stats() const;
+  // Bytes the budget leaves for a frame's sources beside every source's shell; SIZE_MAX without
+  // a budget (or without a cache, where nothing can leave memory).
+  size_t SourceBytesAvailable() const;
 
  private:
   struct Entry {
