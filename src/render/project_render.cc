@@ -115,6 +115,8 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
   };
   for (size_t first = 0; first < images.size(); first += batch) {
     const size_t count = std::min(batch, images.size() - first);
+    // Room in the budget for the photos of this batch while they are prepared.
+    if (budget > 0) renderer->store().Reserve(count * kPrepareBytesPerPixel * largest);
     std::vector<Item> items(count);
     // Exceptions are caught inside the parallel region and rethrown after it, first one first.
     tbb::parallel_for(size_t{0}, count, [&](size_t b) {

@@ -24,7 +24,7 @@ fs::path DefaultCacheDir() {
 size_t FrameReserveBytes(size_t faces, size_t vertices, int width, int height, int supersample) {
   const size_t s = static_cast<size_t>(std::max(1, supersample));
   const size_t pixels = static_cast<size_t>(width) * height;
-  return (size_t{64} << 20) + 100 * pixels * (s * s + 1) + 80 * faces + 48 * vertices;
+  return (size_t{128} << 20) + 100 * pixels * (s * s + 1) + 80 * faces + 48 * vertices;
 }
 
 SourceStoreOptions StoreOptionsFor(size_t budget, size_t reserve, fs::path cache_dir) {

@@ -18,8 +18,9 @@ std::filesystem::path DefaultCacheDir();
 
 // What rendering `width` x `height` frames (supersample s) on a mesh of `faces` / `vertices`
 // needs besides its sources: the G-buffer and layers of a frame (about 100 bytes per rendered
-// pixel), the mesh in its local copy and rasteriser (about 80 bytes per face), and 64 MiB for
-// the process itself.
+// pixel), the mesh in its local copy and rasteriser (about 80 bytes per face), and 128 MiB for
+// the process itself (its code, libraries, thread stacks and allocator slack: a 2 GiB budget
+// peaked at 2052 MiB RSS with 64 MiB here).
 size_t FrameReserveBytes(size_t faces, size_t vertices, int width, int height, int supersample);
 
 // The store options for a total `budget` of which `reserve` goes to the frame: the sources get

@@ -81,6 +81,11 @@ size_t SourceStore::Add(SourceView view, const std::optional<SourceKey>& key) {
   return j;
 }
 
+void SourceStore::Reserve(size_t bytes) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (has_cache()) MakeRoom(bytes);
+}
+
 bool SourceStore::AddCached(SourceView shell, const SourceKey& key, std::string* why) {
   VDTM_CHECK(has_cache());
   const std::filesystem::path path = SourceCachePath(options_.cache_dir, key);

@@ -53,6 +53,10 @@ class SourceStore {
   // Adds a shell already read by ReadSourceShell from the file of `key`.
   size_t AddShell(SourceView shell, const SourceKey& key);
 
+  // Evicts unpinned sources, least recently used first, until `bytes` more fit in the budget
+  // beside what is resident (room for photos being prepared, which the store does not hold yet).
+  void Reserve(size_t bytes);
+
   // Pins sources for one frame; releases them when destroyed.
   class Lease {
    public:
