@@ -19,6 +19,12 @@ void KeepFreedMemoryForReuse() {
 #endif
 }
 
+void ReleaseFreedMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 void UseHugePagesForLargeBuffers(char** argv) {
 #if defined(__GLIBC__)
   const char* opt_out = std::getenv("VDTM_NO_HUGEPAGES");

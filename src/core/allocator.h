@@ -12,6 +12,11 @@ namespace vdtm {
 // with other C libraries.
 void KeepFreedMemoryForReuse();
 
+// Returns the freed heap to the system (malloc_trim): after preparing photos, whose scratch
+// buffers below the mmap threshold would otherwise stay in the process (KeepFreedMemoryForReuse)
+// and count against the memory budget. A no-op with other C libraries.
+void ReleaseFreedMemory();
+
 // Photos of 24 MP make preparation allocate and first-touch about 0.7 GB per photo; with 4 KiB
 // pages the page faults were 70% of it on this project's VM (`vdtm prepare` on 4 photos of
 // 24 MP: 119 ms per MP, 34.9 with transparent huge pages). glibc (2.35+) backs malloc with huge

@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "importers/image_io.h"
 #include "render/camera_warp.h"
@@ -150,6 +151,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     for (const Item& item : items) {
       if (item.error) std::rethrow_exception(item.error);
     }
+    ReleaseFreedMemory();  // the batch's scratch leaves the process before the next one
     for (Item& item : items) {
       report.names.push_back(item.view.name);
       if (item.hit) {
