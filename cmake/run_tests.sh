@@ -22,6 +22,7 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVDTM_SANITIZE=ON -D
 cmake --build build-asan -j"$jobs"
 # Tests labelled `slow` (real COLMAP runs, whole-capture renders) are covered by the Release run.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  LSAN_OPTIONS="suppressions=$PWD/tests/lsan_suppressions.txt" \
   ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow --timeout 1500
 
 echo "== Fuzz targets (clang, libFuzzer)"
