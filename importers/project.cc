@@ -1,6 +1,10 @@
 #include "importers/project.h"
 
 #include "importers/image_io.h"
+#include "importers/reserved_blue.h"
+
+#include <algorithm>
+#include <cmath>
 
 #include <tbb/parallel_for.h>
 
@@ -200,10 +204,18 @@ FloatImage LoadValidity(const Project& project, const Image& image, const FloatI
     }
   }
   if (photo_linear.channels >= 3) {
+    // The reserved-blue test reads the photo's own 8-bit encoding (reserved_blue.h).
     const size_t count = static_cast<size_t>(photo_linear.width) * photo_linear.height;
+    Image8 srgb(photo_linear.width, photo_linear.height, 3);
     for (size_t i = 0; i < count; ++i) {
-      const float* rgb = &photo_linear.data[i * photo_linear.channels];
-      if (rgb[0] == 0.0f && rgb[1] == 0.0f && rgb[2] == 1.0f) validity.data[i] = 0.0f;
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::clamp(LinearToSrgb(photo_linear.data[i * photo_linear.channels + c]), 0.0f, 1.0f);
+        srgb.data[3 * i + c] = static_cast<uint8_t>(std::lround(v * 255.0f));
+      }
+    }
+    const std::vector<uint8_t> blue = ReservedBlueMask(srgb, IsLossyImageFile(project.ImagePath(image)));
+    for (size_t i = 0; i < blue.size(); ++i) {
+      if (blue[i]) validity.data[i] = 0.0f;
     }
   }
   return validity;
@@ -230,9 +242,9 @@ std::vector<uint8_t> LoadValidity8(const Project& project, const Image& image, c
       if (mask.data[i] < 0.5f) invalidate(i);
     }
   }
-  for (size_t i = 0; i < count; ++i) {
-    const uint8_t* rgb = &photo.data[3 * i];
-    if (rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 255) invalidate(i);
+  const std::vector<uint8_t> blue = ReservedBlueMask(photo, IsLossyImageFile(project.ImagePath(image)));
+  for (size_t i = 0; i < blue.size(); ++i) {
+    if (blue[i]) invalidate(i);
   }
   return validity;
 }

@@ -85,8 +85,8 @@ std::vector<std::string> ProjectProblems(const Project& project,
                                          const std::vector<ImageFileStatus>& files);
 
 // Per-pixel validity of one photograph: 1 = usable, 0 = masked (mask file black, or the
-// photograph's pixel pure blue (0,0,255), the reserved colour of thesis §6.5.2; pure blue is
-// exactly (0, 0, 1) in sRGB and in linear light, so `photo_linear` is tested directly).
+// photograph's pixel reserved blue, thesis §6.5.2: exactly (0, 0, 255) in a lossless file,
+// within a tolerance and dilated over the chroma fringe in a JPEG; reserved_blue.h).
 FloatImage LoadValidity(const Project& project, const Image& image, const FloatImage& photo_linear);
 // The same for a photo decoded as 8-bit sRGB (ReadImageSrgb8): 1 byte per pixel, 1 = usable;
 // empty when every pixel is usable (no mask, no pure blue).

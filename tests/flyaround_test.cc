@@ -133,7 +133,7 @@ TEST_F(Flyaround, BadFlagsAreRefused) {
   EXPECT_EQ(RunCommand(Fly(Out("x.mp4"), "--frames-range 4:9")).err,
             "vdtm: error: --frames-range: frame range 4:9 is not inside 0:6\n");
   EXPECT_EQ(RunCommand(Fly(Out("x.mp4"), "--path spiral")).err,
-            "vdtm: error: --path: expected orbit, photos or a keyframe FILE.json, got 'spiral'\n");
+            "vdtm: error: --path: expected auto, orbit, photos or a keyframe FILE.json, got 'spiral'\n");
 }
 
 TEST_F(Flyaround, PhotosPathAndKeyframeFile) {

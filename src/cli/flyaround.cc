@@ -1,5 +1,6 @@
 // `vdtm flyaround PROJECT [-o OUT.mp4]`: render a camera path frame by frame, resumably, and
 // encode the frames into an H.264 video.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,7 +17,9 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "importers/image_io.h"
+#include "path/auto_path.h"
 #include "path/camera_path.h"
+#include "path/path_support.h"
 #include "render/project_render.h"
 #include "video/encoder.h"
 #include "video/frame_manifest.h"
@@ -26,13 +29,12 @@ namespace vdtm::cli {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kPi = 3.14159265358979323846;
 
 struct FlyaroundOptions {
   ProjectOptions project;
   fs::path output;
   fs::path frames_dir;
-  std::string path = "orbit";
+  std::string path = "auto";
   int frames = 360;
   double fps = 30.0;
   std::string size = "1280x720";
@@ -54,6 +56,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Project& project,
                                      std::string* identity) {
   BoundingBox scene = ComputeBoundingBox(*project.mesh);
+  if (options.path == "auto") {
+    AutoPath chosen = MakeAutoPath(project.model, scene);
+    if (!options.quiet) std::fprintf(stderr, "flyaround: path auto: %s\n", chosen.description.c_str());
+    *identity = "auto";
+    return std::move(chosen.path);
+  }
   if (options.path == "orbit") {
     *identity = "orbit";
     return MakeOrbitPath(project.model, scene);
@@ -64,7 +72,7 @@ std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Proj
   }
   const fs::path file(options.path);
   if (file.extension() != ".json") {
-    throw InputError("--path", "expected orbit, photos or a keyframe FILE.json, got '" + options.path + "'");
+    throw InputError("--path", "expected auto, orbit, photos or a keyframe FILE.json, got '" + options.path + "'");
   }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string(), "cannot open camera path file");
@@ -93,6 +101,7 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
           {"depth_scale", r.source.depth_map_scale},
           {"depth_bias", r.depth_bias_pixels},
           {"fill", !options.render.no_fill},
+          {"fill_limit", r.fill_limit},
           {"mipmaps", !options.render.no_mipmaps},
           {"weights", options.render.weights},
           {"subdivide", r.subdivide},
@@ -143,7 +152,7 @@ int RunFlyaround(FlyaroundOptions& options) {
     options.frames_dir = options.output.parent_path() / (options.output.stem().string() + "_frames");
   }
   OutputPolicy outputs = ProjectInputs(project.paths);
-  if (options.path != "orbit" && options.path != "photos") outputs.AddInput(options.path, "camera path file");
+  if (options.path != "auto" && options.path != "orbit" && options.path != "photos") outputs.AddInput(options.path, "camera path file");
   if (!options.no_encode) outputs.CheckFile(options.output, "-o");
   if (!options.no_encode && options.gif) {
     outputs.CheckFile(fs::path(options.output).replace_extension(".gif"), "--gif");
@@ -181,22 +190,29 @@ int RunFlyaround(FlyaroundOptions& options) {
     if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
     prepare_seconds = Seconds(prepare_start);
 
+    // Before spending minutes on frames no photo can show, say which they are.
+    const PathSupport support =
+        MeasurePathSupport(renderer, project.model, *path, options.frames, todo, width, height);
+    if (!support.unsupported.empty()) {
+      std::fprintf(stderr, "vdtm: warning: %zu of %zu frames leave the photos' support (a photo within "
+                           "%.0f deg sees less than half of the proxy they show, or they show little "
+                           "of it): frames %s; --path auto stays where the photos are\n",
+                   support.unsupported.size(), todo.size(), SupportOptions{}.max_angle_deg,
+                   FrameRanges(support.unsupported).c_str());
+    }
 
     const auto render_start = std::chrono::steady_clock::now();
     int frames_over_budget = 0, most_dropped = 0;
+    std::vector<int> frames_with_holes;
     for (int frame : todo) {
       const PathPose pose = path->Frame(frame, options.frames);
-      PinholeIntrinsics intrinsics;
-      intrinsics.width = width;
-      intrinsics.height = height;
-      intrinsics.fy = 0.5 * height / std::tan(0.5 * pose.vertical_fov_deg * kPi / 180.0);
-      intrinsics.fx = intrinsics.fy;
-      intrinsics.cx = 0.5 * width;
-      intrinsics.cy = 0.5 * height;
-      const RenderResult result = renderer.Render(intrinsics, pose.cam_from_world);
+      const RenderResult result = renderer.Render(FrameIntrinsics(pose, width, height), pose.cam_from_world);
       if (result.dropped_for_budget > 0) {
         ++frames_over_budget;
         most_dropped = std::max(most_dropped, result.dropped_for_budget);
+      }
+      if (std::count(result.state.begin(), result.state.end(), PixelState::kHole) > 0) {
+        frames_with_holes.push_back(frame);
       }
       // Video frames are opaque: composite the straight-alpha render over black.
       FloatImage rgb(width, height, 3);
@@ -210,6 +226,12 @@ int RunFlyaround(FlyaroundOptions& options) {
     }
     render_seconds = Seconds(render_start);
     if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
+    if (!frames_with_holes.empty() && !options.quiet) {
+      std::fprintf(stderr, "flyaround: %zu frames keep holes no photo saw that are too large to "
+                           "fill (--fill-limit %.3g of the diagonal), black in the video: frames %s\n",
+                   frames_with_holes.size(), render_options.fill_limit,
+                   FrameRanges(frames_with_holes).c_str());
+    }
     if (frames_over_budget > 0) {
       std::fprintf(stderr, "vdtm: warning: %d of %zu frames blended from fewer photos than preselection "
                            "kept (up to %d left out) to fit --memory-budget %s; raise it for the full "
@@ -266,8 +288,10 @@ void RegisterFlyaround(CLI::App& app, Runner* runner) {
   command->add_option("-o,--output", options->output,
                       "Output video (.mp4, H.264 yuv420p); default <project name>_flyaround.mp4");
   command->add_option("--path", options->path,
-                      "orbit (circle around the scene at the photos' radius and height), photos "
-                      "(spline through the source cameras in name order), or keyframes FILE.json")
+                      "auto (orbit when the cameras surround the subject, else an arc over the "
+                      "azimuths they span, there and back), orbit (circle around the scene at the "
+                      "photos' radius and height), photos (spline through the source cameras in "
+                      "name order), or keyframes FILE.json")
       ->capture_default_str();
   command->add_option("--frames", options->frames, "Number of frames")->capture_default_str();
   command->add_option("--fps", options->fps, "Frames per second of the video")->capture_default_str();

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_for.h>
@@ -9,6 +10,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "cli/source_flags.h"
+#include "path/auto_path.h"
 #include "render/coverage.h"
 
 namespace vdtm::cli {
@@ -92,8 +94,20 @@ int RunInfo(InfoOptions& options) {
                               static_cast<size_t>(per_pixel * camera.width * camera.height));
   }
 
+  // The default fly-around's choice (flyaround frames the mesh; without one, the scene).
+  std::optional<AutoPath> auto_path;
+  if (!model.images.empty()) auto_path = MakeAutoPath(model, project.mesh ? mesh_box : scene_box);
+
   if (options.json) {
     nlohmann::json out;
+    if (auto_path) {
+      out["path"] = {{"span_deg", auto_path->coverage.span_deg},
+                     {"largest_gap_deg", auto_path->coverage.largest_gap_deg},
+                     {"surrounds", auto_path->coverage.surrounds},
+                     {"auto", auto_path->description}};
+    } else {
+      out["path"] = nullptr;
+    }
     out["memory"] = {{"budget_bytes", budget},
                      {"physical_bytes", PhysicalMemoryBytes()},
                      {"largest_source_bytes", largest_source}};
@@ -187,6 +201,11 @@ int RunInfo(InfoOptions& options) {
     std::printf("bounds    cameras  %s\n", BoxText(camera_box).c_str());
     std::printf("          points3D %s\n", BoxText(point_box).c_str());
     std::printf("          scene    %s\n", BoxText(scene_box).c_str());
+    if (auto_path) {
+      std::printf("path      the cameras span %.0f deg of azimuth around the subject (largest gap %.0f deg)\n",
+                  auto_path->coverage.span_deg, auto_path->coverage.largest_gap_deg);
+      std::printf("          --path auto: %s\n", auto_path->description.c_str());
+    }
     std::printf("memory    budget %s (%s; machine %s), a whole prepared source up to %s\n",
                 FormatBytes(budget).c_str(),
                 options.sources.memory_budget.empty() ? "default, half the machine's" : "--memory-budget",

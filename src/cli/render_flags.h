@@ -92,6 +92,11 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
   command->add_flag("--no-fill", flags->no_fill, "Leave holes transparent (no hole filling)");
+  command->add_option("--fill-limit", flags->render.fill_limit,
+                      "Fill only holes no deeper than this fraction of the frame diagonal (pixels "
+                      "to the nearest photographed pixel); deeper ones stay transparent; 1 fills all")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   command->add_flag("--no-mipmaps", flags->no_mipmaps,
                     "Sample photos bilinearly at full resolution even where they are minified");
   command->add_option("--weights", flags->weights,

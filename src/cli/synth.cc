@@ -75,6 +75,9 @@ void RegisterSynth(CLI::App& app, Runner* runner) {
   command->add_option("--exposure-variation", s.exposure_variation,
                       "Per-photo exposure gains drawn uniformly in +-this many stops")
       ->capture_default_str();
+  command->add_option("--arc", s.arc_deg,
+                      "Degrees of azimuth the photos cover, centred on the front (360: all around)")
+      ->capture_default_str();
   command->add_option("--seed", s.seed, "Random seed (same seed, same bytes)")->capture_default_str();
   command->add_flag("--binary", s.binary, "Write the COLMAP models as .bin instead of .txt");
   command->add_option("--samples", s.samples,

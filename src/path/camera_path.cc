@@ -121,10 +121,12 @@ double OrbitPath::AngleOf(const glm::dvec3& point) const {
   return std::atan2(glm::dot(offset, axis_v_), glm::dot(offset, axis_u_));
 }
 
+glm::dvec3 OrbitPath::PointAt(double angle, double radius, double height) const {
+  return look_at_ + up_ * height + radius * (std::cos(angle) * axis_u_ + std::sin(angle) * axis_v_);
+}
+
 PathPose OrbitPath::At(double t) const {
-  const double angle = start_angle_ + 2.0 * kPi * t;
-  const glm::dvec3 center = look_at_ + up_ * height_ +
-                            radius_ * (std::cos(angle) * axis_u_ + std::sin(angle) * axis_v_);
+  const glm::dvec3 center = PointAt(start_angle_ + 2.0 * kPi * t, radius_, height_);
   return PathPose{LookAt(center, look_at_, up_), vertical_fov_deg_};
 }
 

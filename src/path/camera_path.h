@@ -6,6 +6,8 @@
 //            and applications of Catmull-Rom curves"), rotations by SQUAD on the quaternion
 //            sphere (Shoemake 1987)
 //   FILE     keyframes from JSON (see ReadKeyframesJson), interpolated like `photos`
+//   auto     (auto_path.h) the orbit when the cameras surround the subject, else an arc over
+//            the azimuths the photos span, there and back
 // Poses are COLMAP's cam_from_world (x right, y down, z forward).
 #pragma once
 
@@ -63,6 +65,9 @@ class OrbitPath : public CameraPath {
   bool closed() const override { return true; }
   // Azimuth of `point` around the orbit's axis, in the convention At() uses.
   double AngleOf(const glm::dvec3& point) const;
+  // The point at azimuth `angle` (radians, AngleOf's convention), `radius` from the axis and
+  // `height` above look_at along up.
+  glm::dvec3 PointAt(double angle, double radius, double height) const;
 
   const glm::dvec3& look_at() const { return look_at_; }
   const glm::dvec3& up() const { return up_; }

@@ -32,12 +32,19 @@ struct Probe {
   float d2, n_dot_d;  // |p - c|^2 and n . (p - c), for the incidence angle if it is tested
 };
 
+// A visible candidate with its sample, in the running selection of one pixel.
 struct Sample {
   int32_t candidate;
-  float penalty;
-  float u, v;
-  float footprint;  // source pixels per output pixel
+  float penalty;    // D, or the mode's rank
+  glm::vec4 texel;  // premultiplied colour, feather in alpha
+  float share;      // of a blend slot: SlotShare(feather)
 };
+
+// How much of one of the k+1 slots a photo takes at a sample of feather f: all of it from
+// kFullSlotFeather up, falling linearly to none at 0 (continuous; most of the feather ramp
+// counts whole, so the blend there keeps to k photos as ULR's does).
+constexpr float kFullSlotFeather = 0.5f;
+inline float SlotShare(float feather) { return std::min(1.0f, feather / kFullSlotFeather); }
 
 // The kept candidates of one tile as structure-of-arrays, so that the per-pixel projection and
 // fitness loop runs branch-free over contiguous floats (vectorised by the compiler).
@@ -386,50 +393,67 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   probes[at] = pr;
                 }
 
-                // 2. Walk candidates by increasing penalty; keep the first k+1 visible ones
-                // (the k to blend and the threshold of ULR's falloff).
+                // 2. Walk candidates by increasing penalty D, keep the visible ones whose
+                // feather (frame edge, mask, silhouette) is not 0, until their feathers add up
+                // to k+1: the k to blend and the threshold of ULR's falloff, each photo counted
+                // by its feather. A masked photo counts for nothing and leaves its slot to the
+                // next; one fading out at the edge of its support fades out of the count, so
+                // the threshold, hence every weight, is continuous across every such edge.
                 chosen.clear();
-                const int wanted = mode == BlendMode::kViewDependent ? k + 1
-                                   : mode == BlendMode::kAverage     ? n
-                                                                     : 1;
-                for (int q = 0; q < valid && static_cast<int>(chosen.size()) < wanted; ++q) {
+                const int wanted = mode == BlendMode::kAverage ? n : 1;  // the baselines
+                const float needed = static_cast<float>(k + 1);
+                float mass = 0.0f;
+                for (int q = 0; q < valid; ++q) {
+                  if (mode != BlendMode::kViewDependent && static_cast<int>(chosen.size()) == wanted) break;
                   const Probe& pr = probes[q];
                   const float tan_incidence =
                       std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
                       std::abs(pr.n_dot_d);
-                  if (VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) {
-                    // Source pixels per output pixel: the surface patch one output pixel
-                    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
-                    const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
-                    const float footprint = SourceFootprint(
-                        pixel_footprint, candidates[pr.candidate].focal, pr.z, cos_r, cos_v);
-                    chosen.push_back({pr.candidate, pr.penalty, pr.u, pr.v, footprint});
-                  }
+                  if (!VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) continue;
+                  // Source pixels per output pixel: the surface patch one output pixel
+                  // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
+                  const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
+                  const Candidate& c = candidates[pr.candidate];
+                  const float footprint = SourceFootprint(pixel_footprint, c.focal, pr.z, cos_r, cos_v);
+                  // The frame's own edge: the feather's outermost texels are not 0 (a photo
+                  // reproduces itself to its border), so it is ramped to 0 over the last half
+                  // pixel, where bilinear sampling clamps: continuous at the frame edge too.
+                  const float edge = std::min({pr.u, c.width - pr.u, pr.v, c.height - pr.v});
+                  glm::vec4 texel = SampleFiltered(*c.view, c.first_level, pr.u, pr.v, footprint);
+                  if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
+                  if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
+                  chosen.push_back({pr.candidate, pr.penalty, texel, SlotShare(texel.w)});
+                  mass += chosen.back().share;
+                  if (mode == BlendMode::kViewDependent && mass >= needed) break;
                 }
 
-                // 3. Weights: ULR falloff x feather (or the baselines' flat weights).
-                int blend_count = static_cast<int>(chosen.size());
+                // 3. Weights: ULR falloff x feather (or the baselines' flat weights). The
+                // threshold is where the feathers, in order of D, add up to k+1, interpolated
+                // within the photo that completes the count (with feathers 1: the (k+1)-th
+                // photo's D, ULR's threshold). Short of k+1, it grows as the count falls
+                // ((k+1) / count times the last D), which meets the full case continuously.
                 float thresh = kInf;
-                if (mode == BlendMode::kViewDependent && blend_count == k + 1) {
-                  thresh = UlrThreshold(chosen[0].penalty, chosen[k].penalty);
-                  blend_count = k;
+                if (mode == BlendMode::kViewDependent && !chosen.empty()) {
+                  const Sample& last = chosen.back();
+                  if (mass >= needed && chosen.size() >= 2) {
+                    const float before = chosen[chosen.size() - 2].penalty;
+                    const float fraction = (needed - (mass - last.share)) / last.share;
+                    thresh = before + (last.penalty - before) * fraction;
+                  } else {
+                    thresh = last.penalty * needed / mass;
+                  }
+                  thresh = UlrThreshold(chosen[0].penalty, thresh);
                 }
                 PixelBlend blend;
-                for (int s = 0; s < blend_count; ++s) {
-                  const Sample& sample = chosen[s];
-                  const Candidate& c = candidates[sample.candidate];
-                  const glm::vec4 texel =
-                      SampleFiltered(*c.view, c.first_level, sample.u, sample.v, sample.footprint);
-                  const float feather = texel.w;
-                  if (!(feather > 0.0f)) continue;
-                  float weight = feather;
+                for (const Sample& sample : chosen) {
+                  float weight = sample.texel.w;
                   if (mode == BlendMode::kViewDependent) {
                     weight *= UlrWeight(sample.penalty, thresh, options.epsilon);
                   } else if (mode == BlendMode::kAverage) {
                     weight = 1.0f;
                   }
                   if (!(weight > 0.0f)) continue;
-                  blend.Add(texel, weight, c.source);
+                  blend.Add(sample.texel, weight, candidates[sample.candidate].source);
                 }
                 write(i, blend);
               }

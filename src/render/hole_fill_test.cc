@@ -132,3 +132,93 @@ TEST(FillHoles, UnreachableHolesStayHoles) {
 
 }  // namespace
 }  // namespace vdtm
+
+namespace vdtm {
+namespace {
+
+// A coloured frame with two square holes on one face: a small one (half-width 3, depth 3) and a
+// large one (half-width 10, depth 10).
+struct TwoHoles {
+  static constexpr int kW = 64, kH = 32;
+  FloatImage color{kW, kH, 4};
+  std::vector<PixelState> state = std::vector<PixelState>(kW * kH, PixelState::kColoured);
+  std::vector<int32_t> face = std::vector<int32_t>(kW * kH, 0);
+  TwoHoles() {
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        const bool small = std::abs(x - 10) <= 2 && std::abs(y - 16) <= 2;
+        const bool large = std::abs(x - 40) <= 9 && std::abs(y - 16) <= 9;
+        // The compositor leaves holes without colour.
+        color.at(x, y, 0) = small || large ? 0.0f : 0.25f;
+        if (small || large) state[static_cast<size_t>(y) * kW + x] = PixelState::kHole;
+      }
+    }
+  }
+  PixelState At(int x, int y) const { return state[static_cast<size_t>(y) * kW + x]; }
+};
+
+TEST(HoleFill, DepthLimitLeavesDeepHolesAlone) {
+  TwoHoles limited;
+  FillHoles(limited.face, &limited.color, &limited.state, /*max_depth=*/5);
+  // The small hole (depth 3) is filled, every pixel of the large one (depth 10) stays a hole,
+  // its rim included: no ring of smeared colour around a black middle.
+  EXPECT_EQ(limited.At(10, 16), PixelState::kFilled);
+  EXPECT_NEAR(limited.color.at(10, 16, 0), 0.25f, 1e-6f);
+  EXPECT_EQ(limited.At(40, 16), PixelState::kHole);
+  EXPECT_EQ(limited.At(31, 16), PixelState::kHole);
+  EXPECT_EQ(limited.At(40, 7), PixelState::kHole);
+  EXPECT_EQ(limited.color.at(31, 16, 0), 0.0f);
+  // The boundary: a hole exactly as deep as the limit is filled.
+  TwoHoles exact;
+  FillHoles(exact.face, &exact.color, &exact.state, /*max_depth=*/10);
+  EXPECT_EQ(exact.At(40, 16), PixelState::kFilled);
+  TwoHoles unlimited;
+  FillHoles(unlimited.face, &unlimited.color, &unlimited.state);
+  EXPECT_EQ(unlimited.At(40, 16), PixelState::kFilled);
+}
+
+TEST(HoleFill, DepthLimitIsAFractionOfTheDiagonal) {
+  EXPECT_EQ(FillDepthLimit(1280, 720, 0.02), 30);  // 0.02 * 1468.6 = 29.4, rounded up
+  EXPECT_EQ(FillDepthLimit(2560, 1440, 0.02), 59);  // scale-free: twice the pixels, twice the depth
+  EXPECT_EQ(FillDepthLimit(1280, 720, 0.0), 0);
+  EXPECT_EQ(FillDepthLimit(1280, 720, -1.0), -1);
+}
+
+}  // namespace
+}  // namespace vdtm
+
+namespace vdtm {
+namespace {
+
+// A quad (faces 0 and 1) beside another face (2) across a crease: face 0 red, face 2 blue, face 1
+// unseen. Filled by planar region, the unseen triangle takes its quad's red; by triangle, it
+// waits for the second phase and mixes red and blue across the crease.
+TEST(HoleFill, UnseenTriangleFillsFromItsQuad) {
+  const int w = 30, h = 6;
+  for (const bool regions : {true, false}) {
+    FloatImage color(w, h, 4);
+    std::vector<PixelState> state(w * h, PixelState::kColoured);
+    std::vector<int32_t> face(w * h);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const size_t i = static_cast<size_t>(y) * w + x;
+        face[i] = x < 10 ? 0 : x < 20 ? 1 : 2;
+        if (face[i] == 1) state[i] = PixelState::kHole;
+        if (face[i] == 0) color.at(x, y, 0) = 1.0f;
+        if (face[i] == 2) color.at(x, y, 2) = 1.0f;
+      }
+    }
+    const std::vector<int32_t> face_region = {0, 0, 1};
+    FillHoles(face, &color, &state, -1, regions ? &face_region : nullptr);
+    const float red = color.at(18, 3, 0), blue = color.at(18, 3, 2);
+    if (regions) {
+      EXPECT_FLOAT_EQ(red, 1.0f);
+      EXPECT_FLOAT_EQ(blue, 0.0f);
+    } else {
+      EXPECT_GT(blue, 0.5f);  // smeared in from across the crease
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vdtm

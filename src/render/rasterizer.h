@@ -37,6 +37,9 @@ struct LocalMesh {
   // copies of the mesh and the sources prepared on it: a face id and a ray give the depth of the
   // surface exactly (depth maps store face ids only; source_view.h).
   std::shared_ptr<const std::vector<glm::vec4>> face_planes;
+  // The planar region of each face (PlanarRegions, geometry/mesh.h), for hole filling; empty
+  // unless the user of the mesh computes it (Renderer does).
+  std::vector<int32_t> face_region;
 
   static LocalMesh Make(const TriangleMesh& mesh, const LocalFrame& frame);
 };

@@ -46,6 +46,10 @@ struct RenderOptions {
   // within z * (bias / f_depthmap) * (1 + tan(incidence)) of the depth map (scale-free).
   float depth_bias_pixels = 1.5f;
   bool fill_holes = true;
+  // The deepest hole filled, as a fraction of the frame's diagonal (hole_fill.h: the largest
+  // distance, in pixels, from a hole pixel to the nearest photographed one); deeper holes stay
+  // transparent. 1 fills every hole.
+  double fill_limit = 0.02;
   SourceViewOptions source;
   // Weights per pixel (exact) or interpolated from per-face evaluation points (kViewDependent
   // only; the baselines choose per frame or per face already).

@@ -86,6 +86,10 @@ bool RenderOptions::Validate(std::string* why) const {
     *why = "supersample must lie in [1, 4] subsamples per pixel and axis";
     return false;
   }
+  if (!(fill_limit >= 0.0 && fill_limit <= 1.0)) {
+    *why = "fill limit must lie in [0, 1] (a fraction of the frame diagonal)";
+    return false;
+  }
   return source.Validate(why);
 }
 
@@ -101,6 +105,7 @@ Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options, SourceStoreO
       store_(std::make_unique<SourceStore>(std::move(store))) {
   std::string why;
   VDTM_CHECK_MSG(options_.Validate(&why), why);
+  if (options_.fill_holes) mesh_.face_region = PlanarRegions(mesh);
   SourceKeyHasher key;
   key.AddString("proxy");
   key.AddValue(frame_.origin);
@@ -321,7 +326,9 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, virtual_focal, options_, face_rank,
             &result, interpolated ? &*interpolated : nullptr);
   if (options_.fill_holes) {
-    FillHoles(result.gbuffer.face_id, &result.color, &result.state);
+    FillHoles(result.gbuffer.face_id, &result.color, &result.state,
+              FillDepthLimit(result.color.width, result.color.height, options_.fill_limit),
+              mesh_.face_region.empty() ? nullptr : &mesh_.face_region);
     for (size_t i = 0; i < result.state.size(); ++i) {
       if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
     }

@@ -13,8 +13,12 @@
 //                     the pixels then interpolate instead of the per-pixel selection below
 //   per pixel         for every candidate photo: project the surface point, check frame and
 //                     side, score its fitness D (fitness.h); walk the candidates by increasing D,
-//                     keep the first k+1 that pass the depth-map visibility test; weight the k
-//                     best by ULR's continuous falloff times the sample's feather; normalise
+//                     keep those that pass the depth-map visibility test and whose feather is
+//                     not 0 until their feathers add up to k+1 (so a masked photo leaves its
+//                     slot to the next, and one at the edge of its support fades out of the
+//                     count: the weights are continuous there); weight them by ULR's falloff
+//                     below the threshold where the count reaches k+1, times the feather;
+//                     normalise
 //   per frame         FillHoles (thesis §6.5.3) on surface pixels no photo saw; with
 //                     supersampling, the box filter down to the output size (supersample.h)
 //

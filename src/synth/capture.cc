@@ -30,6 +30,16 @@ glm::dvec3 RingPoint(const SynthScene& scene, double azimuth_deg, double radius,
           height * scene.size};
 }
 
+// Azimuth of position i of a ring of n photos (fractional i: between photos). The low ring
+// (`low`) starts at the front, the high one half a step later. A full ring spaces its photos
+// 360/n apart; an arc centred on the front puts the low ring's first and last photos on its
+// ends and the high ring's halfway between.
+double RingAzimuth(double i, int n, bool low, double arc_deg) {
+  if (arc_deg >= 360.0) return kFrontAzimuth + 360.0 * (i + (low ? 0.0 : 0.5)) / n;
+  const double fraction = low ? (n > 1 ? i / (n - 1) : 0.5) : (i + 0.5) / n;
+  return kFrontAzimuth + arc_deg * (fraction - 0.5);
+}
+
 }  // namespace
 
 Rigid3d SynthLookAt(const glm::dvec3& eye, const glm::dvec3& target) {
@@ -49,25 +59,23 @@ glm::dvec3 SynthTarget(const SynthScene& scene) {
   return {c.x, c.y, 0.38 * (scene.building_max.z - scene.building_min.z)};
 }
 
-std::vector<Rigid3d> SynthPhotoPoses(const SynthScene& scene, int num_photos) {
-  VDTM_CHECK(num_photos >= 2);
+std::vector<Rigid3d> SynthPhotoPoses(const SynthScene& scene, int num_photos, double arc_deg) {
+  VDTM_CHECK(num_photos >= 2 && arc_deg > 0.0 && arc_deg <= 360.0);
   const int low = std::min(LowRingCount(num_photos), num_photos - 1);
   const int high = num_photos - low;
   std::vector<Rigid3d> poses;
   const glm::dvec3 target = SynthTarget(scene);
   for (int i = 0; i < low; ++i) {
-    const double az = kFrontAzimuth + 360.0 * i / low;
-    poses.push_back(SynthLookAt(RingPoint(scene, az, kLowRadius, kLowHeight), target));
+    poses.push_back(SynthLookAt(RingPoint(scene, RingAzimuth(i, low, true, arc_deg), kLowRadius, kLowHeight), target));
   }
   for (int i = 0; i < high; ++i) {
-    const double az = kFrontAzimuth + 360.0 * (i + 0.5) / high;
-    poses.push_back(SynthLookAt(RingPoint(scene, az, kHighRadius, kHighHeight), target));
+    poses.push_back(SynthLookAt(RingPoint(scene, RingAzimuth(i, high, false, arc_deg), kHighRadius, kHighHeight), target));
   }
   return poses;
 }
 
 std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num_photos,
-                                                int count) {
+                                                int count, double arc_deg) {
   const int low = std::min(LowRingCount(num_photos), num_photos - 1);
   const int high = num_photos - low;
   const glm::dvec3 target = SynthTarget(scene);
@@ -78,7 +86,9 @@ std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num
     const bool is_low = k % 2 == 0;
     const int n = is_low ? low : high;
     const int slot = (k / 2 * 5 + 1) % n;
-    const double az = kFrontAzimuth + 360.0 * (slot + (is_low ? 0.5 : 1.0)) / n;
+    // Halfway to the next photo of the ring (within an arc, never past its last photo).
+    const double az = arc_deg >= 360.0 ? RingAzimuth(slot + 0.5, n, is_low, arc_deg)
+                                       : RingAzimuth(slot % std::max(1, n - 1) + 0.5, n, is_low, arc_deg);
     const glm::dvec3 eye = is_low ? RingPoint(scene, az, kLowRadius, kLowHeight)
                                   : RingPoint(scene, az, kHighRadius, kHighHeight);
     views.push_back({SynthLookAt(eye, target), true});
@@ -86,7 +96,10 @@ std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num
   for (int k = 0; k < count - on_ring; ++k) {
     // A low-discrepancy walk over azimuth (golden angle), radius and height; radii of at least
     // 0.75 scene sizes keep the camera outside the building and the tree crown.
-    const double az = 30.0 + 137.50776 * k;
+    // Within a partial arc, the same walk over the arc's middle 80%.
+    const double az = arc_deg >= 360.0
+                          ? 30.0 + 137.50776 * k
+                          : kFrontAzimuth + arc_deg * 0.8 * (std::fmod(0.5 + 0.381966 * k, 1.0) - 0.5);
     const double u = std::fmod(0.5 + 0.6180339887 * k, 1.0);
     const double v = std::fmod(0.25 + 0.7548776662 * k, 1.0);
     const double radius = 0.75 + 0.8 * u;

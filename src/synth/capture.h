@@ -23,7 +23,9 @@ glm::dvec3 SynthTarget(const SynthScene& scene);
 
 // Photographs as a person would take them walking around the building: a ring at eye level
 // (~58% of the photos) and a higher ring (~42%), offset by half a step, all aimed at the building.
-std::vector<Rigid3d> SynthPhotoPoses(const SynthScene& scene, int num_photos);
+// `arc_deg` < 360: both rings cover only that arc of azimuths, centred on the front (a capture
+// of one side of a building).
+std::vector<Rigid3d> SynthPhotoPoses(const SynthScene& scene, int num_photos, double arc_deg = 360.0);
 
 struct SynthHeldoutView {
   Rigid3d cam_from_world;
@@ -32,7 +34,9 @@ struct SynthHeldoutView {
 
 // Novel views for evaluation: half on the photo rings (halfway between photos), half off them
 // (closer, farther, higher, lower), never inside the building or the tree.
-std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num_photos, int count);
+// Within the photos' arc when `arc_deg` < 360.
+std::vector<SynthHeldoutView> SynthHeldoutPoses(const SynthScene& scene, int num_photos, int count,
+                                                double arc_deg = 360.0);
 
 // The synthetic camera (PINHOLE, SIMPLE_RADIAL or OPENCV) with a ~56 degree horizontal field of
 // view and, for the distorted models, mild barrel distortion. VDTM_CHECKs the model is supported.

@@ -46,6 +46,7 @@ bool SynthOptions::Validate(std::string* why) const {
   if (samples < 1 || samples > 16) return fail("--samples must be in [1, 16]");
   if (num_heldout < 0 || num_heldout > 100) return fail("--heldout must be in [0, 100]");
   if (num_blue < 0 || num_blue > num_photos) return fail("--blue must be in [0, number of photos]");
+  if (!(arc_deg >= 10.0 && arc_deg <= 360.0)) return fail("--arc must be in [10, 360] degrees");
   return true;
 }
 
@@ -131,7 +132,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   // The exact model: one shared camera, photos on two rings.
   Reconstruction truth;
   truth.cameras.push_back(camera);
-  const std::vector<Rigid3d> poses = SynthPhotoPoses(scene, options.num_photos);
+  const std::vector<Rigid3d> poses = SynthPhotoPoses(scene, options.num_photos, options.arc_deg);
   for (size_t i = 0; i < poses.size(); ++i) {
     Image image;
     image.image_id = static_cast<uint32_t>(i + 1);
@@ -196,7 +197,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   // Held-out views: exact poses, no exposure change, the tree left in (it is part of the truth).
   Reconstruction heldout;
   heldout.cameras.push_back(camera);
-  const auto heldout_views = SynthHeldoutPoses(scene, options.num_photos, options.num_heldout);
+  const auto heldout_views = SynthHeldoutPoses(scene, options.num_photos, options.num_heldout, options.arc_deg);
   for (size_t k = 0; k < heldout_views.size(); ++k) {
     Image image;
     image.image_id = static_cast<uint32_t>(k + 1);

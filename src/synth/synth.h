@@ -37,6 +37,7 @@ struct SynthOptions {
   int samples = 3;                 // supersampling: samples x samples stratified per pixel
   int num_heldout = 8;
   int num_blue = 2;                // photos whose tree is painted (0, 0, 255) instead of masked
+  double arc_deg = 360.0;          // the photos (and held-out views) cover this arc of azimuths
 
   // False with a reason when a value is out of range.
   bool Validate(std::string* why) const;

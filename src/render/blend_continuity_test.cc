@@ -1,0 +1,137 @@
+// The blend's weights are continuous in the view and across every edge of a photo's support
+// (frame edges, masks), and a masked photo leaves its blend slot to the next best one.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "render/render_test_util.h"
+#include "render/renderer.h"
+
+namespace vdtm {
+namespace {
+
+// A wall 8 x 4 in z = 0, photographed head-on by 7 cameras 6 in front of it, 1 apart along x:
+// each sees 6.4 of its 8 width, so their frame edges cross the wall. Every photo is one flat
+// colour, so a pixel's colour is its weights' mix: a jump in the weights is a jump in colour.
+// Photo 3 (the middle) is masked on its left half.
+struct Wall {
+  TriangleMesh mesh;
+  Camera camera;
+  std::vector<Rigid3d> poses;
+  std::vector<FloatImage> photos, validity;
+
+  Wall() {
+    mesh.vertices = {{-4, -2, 0}, {4, -2, 0}, {4, 2, 0}, {-4, 2, 0}};
+    mesh.faces = {{0, 1, 2}, {0, 2, 3}};
+    camera.camera_id = 1;
+    camera.model = CameraModelId::kPinhole;
+    camera.width = 160;
+    camera.height = 120;
+    camera.params = {150.0, 150.0, 80.0, 60.0};
+    for (int i = 0; i < 7; ++i) {
+      const double x = i - 3.0;
+      poses.push_back(LookAt({x, 0, -6}, {x, 0, 0}, {0, -1, 0}));
+      FloatImage photo(160, 120, 3);
+      const glm::vec3 colour(0.15f + 0.12f * i, 0.85f - 0.11f * i, 0.3f + 0.2f * (i % 3));
+      for (size_t p = 0; p < 160 * 120; ++p) {
+        for (int c = 0; c < 3; ++c) photo.data[3 * p + c] = colour[c];
+      }
+      photos.push_back(photo);
+      FloatImage valid(160, 120, 1, 1.0f);
+      if (i == 3) {
+        for (int y = 0; y < 120; ++y) {
+          for (int xp = 0; xp < 80; ++xp) valid.at(xp, y, 0) = 0.0f;
+        }
+      }
+      validity.push_back(valid);
+    }
+  }
+  Renderer MakeRenderer(const RenderOptions& options) const {
+    Renderer renderer(mesh, options);
+    for (size_t i = 0; i < poses.size(); ++i) {
+      renderer.AddSource("photo" + std::to_string(i), camera, poses[i], photos[i], &validity[i]);
+    }
+    return renderer;
+  }
+};
+
+PinholeIntrinsics VirtualCamera() {
+  PinholeIntrinsics k;
+  k.width = 200;
+  k.height = 100;
+  k.fx = k.fy = 90.0;
+  k.cx = 100.0;
+  k.cy = 50.0;
+  return k;
+}
+
+// The largest change of any pixel's colour between consecutive views of a sweep of the virtual
+// camera along x from -0.3 to 0.3, above the photos (so no view lines up with a photo's, where
+// ULR's 1 / D peaks), in `steps`, over the pixels away from the wall's outline (the proxy's
+// silhouette in every photo, where the depth maps' visibility is a per-texel test).
+double LargestStepChange(const Renderer& renderer, int steps) {
+  const PinholeIntrinsics k = VirtualCamera();
+  RenderResult previous;
+  double largest = 0.0;
+  for (int s = 0; s <= steps; ++s) {
+    const double x = -0.3 + 0.6 * s / steps;
+    const RenderResult r = renderer.Render(k, LookAt({x, -2.0, -9}, {x, 0, 0}, {0, -1, 0}));
+    if (s > 0) {
+      for (size_t i = 0; i < r.state.size(); ++i) {
+        if (r.state[i] != PixelState::kColoured || previous.state[i] != PixelState::kColoured) continue;
+        // Away from the wall's outline (a silhouette in every photo).
+        const glm::vec3 p = r.gbuffer.position[i];
+        if (std::abs(p.x) > 3.5f || std::abs(p.y) > 1.5f) continue;
+        for (int c = 0; c < 3; ++c) {
+          const double d = std::abs(r.color.data[4 * i + c] - previous.color.data[4 * i + c]);
+          largest = std::max(largest, d);
+        }
+      }
+    }
+    previous = r;
+  }
+  return largest;
+}
+
+TEST(BlendContinuity, ChangeBetweenViewsShrinksWithTheStep) {
+  const Wall wall;
+  RenderOptions options;
+  options.fill_holes = false;
+  const Renderer renderer = wall.MakeRenderer(options);
+  const double coarse = LargestStepChange(renderer, 12);
+  const double fine = LargestStepChange(renderer, 96);
+  // Continuous weights: an eighth of the step, about an eighth of the change (measured: 0.0755
+  // -> 0.0178). A jump does not shrink: ranking by fitness alone, with the feather applied after
+  // it, gave 0.0997 (12 steps) -> 0.096 (768 steps), at photo 3's mask edge and the frame edges
+  // of photos 0 and 6.
+  std::printf("largest change between views: %.4f (12 steps), %.4f (96 steps)\n", coarse, fine);
+  EXPECT_GT(coarse, 0.0);
+  EXPECT_LT(fine, 0.4 * coarse) << "coarse " << coarse << ", fine " << fine;
+}
+
+TEST(BlendContinuity, MaskedBestPhotoLeavesItsSlotToTheNext) {
+  // The view from photo 3's own centre: photo 3 is the best everywhere it sees, and masked on
+  // the left half of its frame. With k = 1 and no hole filling, the next best photo serves there.
+  const Wall wall;
+  for (const int k : {1, 4}) {
+    RenderOptions options;
+    options.k = k;
+    options.fill_holes = false;
+    const Renderer renderer = wall.MakeRenderer(options);
+    const PinholeIntrinsics view = IdealPinholeOf(wall.camera);
+    const RenderResult r = renderer.Render(view, LookAt({0.0, -0.05, -6.2}, {0, 0, 0}, {0, -1, 0}));
+    size_t proxy = 0, holes = 0;
+    for (PixelState s : r.state) {
+      proxy += s != PixelState::kEmpty;
+      holes += s == PixelState::kHole;
+    }
+    EXPECT_GT(proxy, 0u);
+    EXPECT_EQ(holes, 0u) << "k = " << k << ": " << holes << " of " << proxy << " proxy pixels are holes";
+  }
+}
+
+}  // namespace
+}  // namespace vdtm
