@@ -232,7 +232,9 @@ TEST(SourceStore, AFrameOverTheBudgetBlendsFromItsBestPhotosDownToKPlusOne) {
   const Project project = MakeCapture(dir.path() / "capture", 12);
   const Reconstruction heldout = HeldOut(dir.path() / "capture");
   fs::create_directories(dir.path() / "cache");
-  Renderer probe(*project.mesh, RenderOptions{});
+  RenderOptions options;
+  options.fill_limit = 1.0;  // every hole filled, so both frames cover the same pixels
+  Renderer probe(*project.mesh, options);
   AddProjectSources(project, {}, &probe);
   size_t one_photo = 0, shells = 0;
   for (const SourceView& v : probe.sources()) {
@@ -244,7 +246,7 @@ TEST(SourceStore, AFrameOverTheBudgetBlendsFromItsBestPhotosDownToKPlusOne) {
   EXPECT_EQ(full.result.dropped_for_budget, 0);
   // Room for 6 whole photos: the k + 1 = 5 best fit, not all 12 the frame keeps.
   const size_t budget = shells + 6 * one_photo;
-  Renderer renderer(*project.mesh, RenderOptions{}, SourceStoreOptions{budget, dir.path() / "cache"});
+  Renderer renderer(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
   AddProjectSources(project, {}, &renderer);
   const ViewRender r = RenderCameraView(renderer, heldout.CameraOf(view), view.cam_from_world, 0, 0);
   EXPECT_GT(r.result.dropped_for_budget, 0);

@@ -233,7 +233,11 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
       return glm::length(glm::cross(u, uv)) / std::abs(glm::dot(n, u));
     };
     const float feather_a = FeatherAt(renderer, 0, p_local), feather_b = FeatherAt(renderer, 1, p_local);
-    const double expected = penalty(scene.b_centre) / penalty(scene.a_centre) * feather_a / feather_b;
+    // Alone, a photo is short of the k+1 slots: ULR's threshold is (k+1) / its slot share times
+    // its penalty (SlotThreshold), so w = feather (1 - share / (k+1)) / D.
+    const double slots = options.k + 1;
+    const double expected = penalty(scene.b_centre) / penalty(scene.a_centre) * feather_a / feather_b *
+                            (1.0 - SlotShare(feather_a) / slots) / (1.0 - SlotShare(feather_b) / slots);
     const double measured = only_a.total_weight[i] / only_b.total_weight[i];
     const size_t unseen_a = WronglyUnseen(only_a, renderer, 0);
     const size_t unseen_b = WronglyUnseen(only_b, renderer, 1);
@@ -531,12 +535,13 @@ TEST(StabilityRender, AllPhotosMaskedAtAPixelGiveAHole) {
   const Capture capture = BoxCapture();
   const glm::dvec3 centre(0.0, -0.7, 0.0);  // the middle of the box's top face
   // The photos see the top face at ~80 degrees, where one pixel spans ~0.35 across it.
-  const double radius = 0.6;
+  const double radius = 0.75;
   const std::vector<FloatImage> masks = MaskAround(capture, centre, radius);
   const Rigid3d pose = LookAt({0.3, -5.0, 0.6}, {0, 0, 0}, {0, 0, -1});  // from above
   for (const bool fill : {false, true}) {
     RenderOptions options;
     options.fill_holes = fill;
+    options.fill_limit = 1.0;  // every hole, however deep
     const Renderer renderer =
         MakeRenderer(capture.mesh, capture.camera, capture.poses, capture.photos, options, &masks);
     const RenderResult r = renderer.Render(capture.intrinsics(), pose);
@@ -546,7 +551,10 @@ TEST(StabilityRender, AllPhotosMaskedAtAPixelGiveAHole) {
       if (!r.gbuffer.Covered(i)) continue;
       const double d =
           glm::length(glm::dvec3(r.gbuffer.position[i]) + renderer.frame().origin - centre);
-      if (d < radius - 0.35) {
+      // Well inside the mask: a photo seeing the face more obliquely samples a
+      // coarser mip level, whose feather reaches a level texel into the mask (from the unmasked
+      // side only: texels are premultiplied, nothing masked leaks).
+      if (d < radius - 0.5) {
         ++inside;
         const bool ok = fill ? (r.state[i] == PixelState::kFilled && r.color.data[4 * i + 3] == 1.0f)
                              : (r.state[i] == PixelState::kHole && r.color.data[4 * i + 3] == 0.0f &&
@@ -641,22 +649,26 @@ TEST(StabilityRender, KLargerThanTheVisiblePhotos) {
     const RenderResult r = many.Render(capture.intrinsics(), pose);
     ASSERT_TRUE(AllFinite(r));
     float worst = 0.0f;
-    size_t bottom = 0, bottom_holes = 0;
+    size_t bottom = 0, bottom_holes = 0, other_photos = 0;
     for (size_t i = 0; i < r.state.size(); ++i) {
       for (int c = 0; c < 4; ++c) {
         worst = std::max(worst, std::abs(r.color.data[4 * i + c] - expected.color.data[4 * i + c]));
       }
+      other_photos += r.contributors[i] != expected.contributors[i] || r.state[i] != expected.state[i];
       if (r.gbuffer.Covered(i) && std::abs(r.gbuffer.position[i].y - 0.7f) < 1e-4f) {
         ++bottom;
         bottom_holes += r.state[i] == PixelState::kHole && r.color.data[4 * i + 3] == 0.0f &&
                         r.total_weight[i] == 0.0f;
       }
     }
-    std::printf("k = 64 with %zu photos: largest difference to k = %zu %.2g; %zu coloured; "
-                "unseen bottom face %zu of %zu px holes\n",
-                capture.poses.size(), capture.poses.size(), worst,
+    std::printf("k = 64 with %zu photos: largest difference to k = %zu %.2g, %zu px blend other "
+                "photos; %zu coloured; unseen bottom face %zu of %zu px holes\n",
+                capture.poses.size(), capture.poses.size(), worst, other_photos,
                 CountState(r, PixelState::kColoured), bottom_holes, bottom);
-    EXPECT_EQ(worst, 0.0f);
+    // Short of k+1 photos, every photo that sees a pixel blends, for any k; the threshold grows
+    // with k (SlotThreshold), so the weights differ a little, approaching 1 / D.
+    EXPECT_EQ(other_photos, 0u);
+    EXPECT_LT(worst, 0.1f);
     EXPECT_GT(CountState(r, PixelState::kColoured), 300u);
     EXPECT_EQ(bottom_holes, bottom);
   }

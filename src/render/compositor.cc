@@ -40,11 +40,7 @@ struct Sample {
   float share;      // of a blend slot: SlotShare(feather)
 };
 
-// How much of one of the k+1 slots a photo takes at a sample of feather f: all of it from
-// kFullSlotFeather up, falling linearly to none at 0 (continuous; most of the feather ramp
-// counts whole, so the blend there keeps to k photos as ULR's does).
-constexpr float kFullSlotFeather = 0.5f;
-inline float SlotShare(float feather) { return std::min(1.0f, feather / kFullSlotFeather); }
+
 
 // The kept candidates of one tile as structure-of-arrays, so that the per-pixel projection and
 // fitness loop runs branch-free over contiguous floats (vectorised by the compiler).
@@ -394,9 +390,9 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 }
 
                 // 2. Walk candidates by increasing penalty D, keep the visible ones whose
-                // feather (frame edge, mask, silhouette) is not 0, until their feathers add up
-                // to k+1: the k to blend and the threshold of ULR's falloff, each photo counted
-                // by its feather. A masked photo counts for nothing and leaves its slot to the
+                // feather (frame edge, mask, silhouette) is not 0, until their slot shares
+                // (SlotShare, fitness.h) add up to k+1: the k to blend and the threshold of
+                // ULR's falloff, each photo counted by its feather. A masked photo counts for nothing and leaves its slot to the
                 // next; one fading out at the edge of its support fades out of the count, so
                 // the threshold, hence every weight, is continuous across every such edge.
                 chosen.clear();
@@ -427,22 +423,14 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   if (mode == BlendMode::kViewDependent && mass >= needed) break;
                 }
 
-                // 3. Weights: ULR falloff x feather (or the baselines' flat weights). The
-                // threshold is where the feathers, in order of D, add up to k+1, interpolated
-                // within the photo that completes the count (with feathers 1: the (k+1)-th
-                // photo's D, ULR's threshold). Short of k+1, it grows as the count falls
-                // ((k+1) / count times the last D), which meets the full case continuously.
+                // 3. Weights: ULR falloff x feather (or the baselines' flat weights), with the
+                // threshold where the slot shares reach k+1 (SlotThreshold).
                 float thresh = kInf;
                 if (mode == BlendMode::kViewDependent && !chosen.empty()) {
                   const Sample& last = chosen.back();
-                  if (mass >= needed && chosen.size() >= 2) {
-                    const float before = chosen[chosen.size() - 2].penalty;
-                    const float fraction = (needed - (mass - last.share)) / last.share;
-                    thresh = before + (last.penalty - before) * fraction;
-                  } else {
-                    thresh = last.penalty * needed / mass;
-                  }
-                  thresh = UlrThreshold(chosen[0].penalty, thresh);
+                  const float before = chosen.size() >= 2 ? chosen[chosen.size() - 2].penalty : 0.0f;
+                  thresh = UlrThreshold(chosen[0].penalty,
+                                        SlotThreshold(before, last.penalty, last.share, mass, needed));
                 }
                 PixelBlend blend;
                 for (const Sample& sample : chosen) {

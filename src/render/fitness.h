@@ -7,6 +7,7 @@
 // the rays is the cheaper alternative the thesis mentions. Both penalties are dimensionless.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/glm.hpp>
@@ -34,13 +35,33 @@ inline float FitnessPenalty(FitnessMetric metric, const glm::vec3& to_point_from
 // Unstructured Lumigraph Rendering's blending weight (Buehler et al. 2001, §4): with `thresh`
 // the (k+1)-th best penalty, w = (1 - D / thresh) / max(D, epsilon): it falls to 0 exactly as a
 // view leaves the k best, so weights are continuous, and a coincident view (D = 0) dominates
-// all others by 1/epsilon. `thresh` = +inf when fewer than k+1 views qualify.
+// all others by 1/epsilon. The compositor counts the k+1 views by their feathers (SlotShare), so
+// the threshold moves continuously as a view fades out at the edge of its support.
 // ULR's threshold from the best penalty and the (k+1)-th: when the (k+1)-th is no worse than the
 // best, all k+1 views are equally fit (e.g. the same photo registered twice) and the falloff
 // would zero every weight, leaving a hole where photos see the surface; they then blend with
 // equal falloff (+inf), the symmetric choice at a tie that no continuous weighting can break.
 inline float UlrThreshold(float best_penalty, float next_penalty) {
   return next_penalty > best_penalty ? next_penalty : INFINITY;
+}
+
+// How much of one of the k+1 slots a view takes at a sample of feather f (frame edge, mask,
+// silhouette): all of it from kFullSlotFeather up, falling linearly to none at 0. Continuous,
+// and most of the feather ramp counts whole, so the blend there keeps to k views as ULR's does
+// (counting f itself blended more views in the ramps: 0.04 dB less held-out PSNR).
+inline constexpr float kFullSlotFeather = 0.5f;
+inline float SlotShare(float feather) { return std::min(1.0f, feather / kFullSlotFeather); }
+
+// ULR's threshold with views counted by their slot shares: walking the views by increasing
+// penalty, the penalty where the shares reach `slots` (= k+1), interpolated within the view
+// that completes the count (all shares 1: the (k+1)-th penalty); short of `slots` after the last
+// view, (slots / total share) times its penalty, which meets the full case continuously and
+// grows without bound as the views fade. `before` is the penalty of the view before the last
+// (unused when the count falls short), `last` the last view's, `total` the shares up to and
+// including it.
+inline float SlotThreshold(float before, float last, float last_share, float total, float slots) {
+  if (total >= slots) return before + (last - before) * (slots - (total - last_share)) / last_share;
+  return last * slots / total;
 }
 
 inline float UlrWeight(float penalty, float thresh, float epsilon) {
