@@ -75,6 +75,8 @@ if(VDTM_BUILD_TESTS)
   vdtm_module_tests()
   # The ceres::Jet instantiation of the camera models (geometry itself does not link Ceres).
   target_link_libraries(camera_models_jet_test PRIVATE Ceres::ceres)
+  # ceres/manifold_test_utils.h checks manifolds with gmock matchers.
+  target_link_libraries(cost_functions_test PRIVATE GTest::gmock)
   add_subdirectory(tests)
 endif()
 

@@ -234,11 +234,13 @@ TEST(StabilityRefine, PointsAtInfinityLikeDepth) {
                 report.stages.back().iterations, report.stages.back().termination.c_str());
     EXPECT_LT(change.rotation_deg, 1e-6) << far;
     EXPECT_LT(change.centre, 1e-6) << far;
-    // Up to 1e8 (3e7 scene sizes) the solve converges fully; at 1e12 the far points' columns are
-    // ~1e-10 of the others and Levenberg-Marquardt ends on its function tolerance sooner.
-    const double gain = far <= 1e8 ? 1e6 : 10.0;
-    EXPECT_LT(after.median_rotation_deg * gain, before.median_rotation_deg) << far;
-    EXPECT_LT(after.median_centre_error * gain, before.median_centre_error) << far;
+    // Every depth converges fully. At 1e12 the far points' Jacobian columns are ~1e-10 of the
+    // near ones'; stepped in model units, Levenberg-Marquardt's damping held them to about a
+    // trust radius per iteration and the solve ended on its function tolerance with a gain of
+    // about 10 (0.331 -> 0.03 deg). Stepped in units of their distance (ScaledPointManifold,
+    // cost_functions.h) they converge as near points do.
+    EXPECT_LT(after.median_rotation_deg * 1e6, before.median_rotation_deg) << far;
+    EXPECT_LT(after.median_centre_error * 1e6, before.median_centre_error) << far;
   }
 }
 

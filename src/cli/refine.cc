@@ -3,8 +3,6 @@
 // with --json, writes it as JSON.
 #include "refine/refine.h"
 
-#include <tbb/parallel_for.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -14,11 +12,12 @@
 
 #include "cli/commands.h"
 #include "cli/project_flags.h"
+#include "cli/source_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "importers/colmap/colmap_io.h"
-#include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
+#include "render/project_render.h"
 
 namespace vdtm::cli {
 namespace {
@@ -31,6 +30,7 @@ struct RefineCommandOptions {
   fs::path json;
   std::string free = "poses";
   bool quiet = false;
+  SourceFlags sources;  // --memory-budget only: refine prepares no cached sources
   RefineOptions refine;
 };
 
@@ -85,6 +85,16 @@ nlohmann::json ReportJson(const RefineReport& report, const fs::path& output) {
                          {"trials", trials},
                          {"freed_parameters", report.freed_parameters},
                          {"gauge", report.gauge},
+                         {"datum_points", report.datum_points},
+                         {"datum_median_residual", report.datum_median_residual},
+                         {"points_moved",
+                          {{"count", report.points.count},
+                           {"median", report.points.median},
+                           {"p95", report.points.p95},
+                           {"max", report.points.max},
+                           {"median_fraction", report.points.median_fraction},
+                           {"p95_fraction", report.points.p95_fraction},
+                           {"max_fraction", report.points.max_fraction}}},
                          {"before", ResidualsJson(report.before)},
                          {"after", ResidualsJson(report.after)},
                          {"samples", report.samples},
@@ -121,6 +131,17 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
   }
   for (const std::string& line : report.freed_parameters) std::printf("  freed %s\n", line.c_str());
   std::printf("gauge     %s\n", report.gauge.c_str());
+  if (report.datum_points > 0) {
+    std::printf("datum     %zu points, median distance from the input's %.4g (%.2e of the scene)\n",
+                report.datum_points, report.datum_median_residual,
+                report.datum_median_residual / report.scene_size);
+  }
+  if (report.points.count > 0) {
+    const RefinePointChange& p = report.points;
+    std::printf("points    %zu moved: median %.4g, 95th percentile %.4g, largest %.4g (%.2e, %.2e, "
+                "%.2e of the scene)\n",
+                p.count, p.median, p.p95, p.max, p.median_fraction, p.p95_fraction, p.max_fraction);
+  }
   if (report.mesh_aligned) {
     std::printf("mesh      aligned: scale %.6f, median point-to-proxy distance %.4g -> %.4g\n",
                 report.aligned_from_mesh.scale, report.mesh_distance_before,
@@ -153,7 +174,7 @@ void PrintReport(const RefineReport& report, const fs::path& output) {
   std::printf("time      %.2f s\n", report.seconds);
 }
 
-int RunRefine(RefineCommandOptions options) {
+int RunRefine(RefineCommandOptions& options) {
   if (options.free == "auto") {
     options.refine.auto_freedom = true;
   } else if (options.free == "focal") {
@@ -180,35 +201,36 @@ int RunRefine(RefineCommandOptions options) {
     throw InputError(options.project.project_dir.string(), "--align-mesh needs a proxy mesh");
   }
 
-  // The photos in linear light with their validity (masks, pure blue), loaded in parallel. A
-  // load error is kept and thrown after the loop (nothing throws out of the parallel region).
-  const size_t n = project.model.images.size();
-  std::vector<FloatImage> rgb(photometric ? n : 0), validity(photometric ? n : 0);
-  std::vector<std::string> errors(n);
+  // The photos through the project's one loader (8-bit sRGB with their validity from masks and
+  // pure blue, loaded in parallel; render/project_render.h), after checking that they and what
+  // the refinement builds from them fit in --memory-budget.
+  std::vector<ProjectPhoto> loaded;
   if (photometric) {
-    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-      try {
-        const Image& image = project.model.images[i];
-        rgb[i] = ReadImageLinear(project.ImagePath(image));
-        const Camera& camera = project.model.CameraOf(image);
-        if (static_cast<uint64_t>(rgb[i].width) != camera.width ||
-            static_cast<uint64_t>(rgb[i].height) != camera.height) {
-          errors[i] = project.ImagePath(image).string() + ": " + std::to_string(rgb[i].width) +
-                      "x" + std::to_string(rgb[i].height) + " pixels, but its camera is " +
-                      std::to_string(camera.width) + "x" + std::to_string(camera.height);
-          return;
-        }
-        validity[i] = LoadValidity(project, image, rgb[i]);
-      } catch (const std::exception& e) {
-        errors[i] = e.what();
-      }
-    });
-    for (const std::string& e : errors) {
-      if (!e.empty()) throw InputError(options.project.project_dir.string(), e);
+    size_t pixels = 0;
+    for (const Image& image : project.model.images) {
+      const Camera& camera = project.model.CameraOf(image);
+      pixels += static_cast<size_t>(camera.width) * camera.height;
     }
+    const size_t faces = project.mesh->faces.size();
+    const size_t need = 4 * pixels + RefineMemoryBytes(pixels, faces) +
+                        FrameReserveBytes(faces, project.mesh->vertices.size(), 0, 0, 1);
+    const size_t budget = options.sources.Budget();
+    if (need > budget) {
+      throw InputError("--memory-budget",
+                       "the photometric term needs " + FormatBytes(need) + " for " +
+                           std::to_string(project.model.images.size()) + " photos (" +
+                           std::to_string(pixels / 1000000) + " MP in all: photos, grey pyramids and "
+                           "visibility maps), but the budget is " + FormatBytes(budget) +
+                           ": raise --memory-budget, or refine on the sparse points alone "
+                           "(--photometric-weight 0)");
+    }
+    CheckFitsInMemory(need, "--memory-budget", "refining " +
+                                                   std::to_string(project.model.images.size()) +
+                                                   " photos photometrically");
+    loaded = LoadProjectPhotos(project, {});
   }
-  std::vector<RefinePhoto> photos(photometric ? n : 0);
-  for (size_t i = 0; i < photos.size(); ++i) photos[i] = {&rgb[i], &validity[i]};
+  std::vector<RefinePhoto> photos(loaded.size());
+  for (size_t i = 0; i < photos.size(); ++i) photos[i] = {&loaded[i].photo, &loaded[i].validity};
 
   Reconstruction refined;
   TriangleMesh aligned;
@@ -295,6 +317,7 @@ void RegisterRefine(CLI::App& app, Runner* runner) {
       ->capture_default_str();
   command->add_option("--threads", r.num_threads, "Solver threads (0: all)")->capture_default_str();
   command->add_option("--seed", r.seed, "Seed of the held-out split")->capture_default_str();
+  AddMemoryBudgetFlag(command, &options->sources);
   command->add_flag("-q,--quiet", options->quiet, "No report on stdout");
   command->callback([runner, options] { *runner = [options] { return RunRefine(*options); }; });
 }

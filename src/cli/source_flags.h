@@ -1,5 +1,6 @@
 // --memory-budget and --cache, shared by the subcommands that render (render, flyaround, eval,
-// bench, prepare): where prepared sources are cached and how much of them may be resident.
+// bench, prepare; refine takes --memory-budget alone): where prepared sources are cached and
+// how much of them may be resident.
 #pragma once
 
 #include <unistd.h>
@@ -68,6 +69,13 @@ struct SourceFlags {
     return StoreOptionsFor(Budget(), FrameReserveBytes(faces, vertices, width, height, supersample), dir);
   }
 };
+
+// --memory-budget alone (for `refine`, which keeps no prepared sources).
+inline void AddMemoryBudgetFlag(CLI::App* command, SourceFlags* flags) {
+  command->add_option("--memory-budget", flags->memory_budget,
+                      "Memory the command may use, e.g. 2G (default half of the machine's "
+                      "memory; `vdtm info` prints it)");
+}
 
 inline void AddSourceFlags(CLI::App* command, SourceFlags* flags) {
   command->add_option("--memory-budget", flags->memory_budget,

@@ -19,6 +19,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
 #include <ceres/cubic_interpolation.h>
+#include <ceres/manifold.h>
 #include <ceres/rotation.h>
 
 #include <memory>
@@ -179,6 +180,39 @@ struct PointToPlaneCost {
                              {plane_normal[0], plane_normal[1], plane_normal[2]},
                              1.0 / sigma});
   }
+};
+
+// A sparse point stepped in units of `unit` instead of model units: Plus(x, d) = x + unit d.
+// Levenberg-Marquardt damps each tangent direction by its Jacobian column (clamped below at
+// Ceres' min_lm_diagonal), so a point 1e12 away, whose column is 1e-12 of a near one's, moved
+// by about a trust radius per iteration and the solve ended long before it arrived (the
+// stability suite's points at 1e12 gained a factor 10 where nearer ones gained 1e6). With the
+// unit at the point's distance from the cameras, every point's column has the size of a near
+// one's (f / depth x distance ~ f), whatever its depth.
+class ScaledPointManifold : public ceres::Manifold {
+ public:
+  explicit ScaledPointManifold(double unit) : unit_(unit) { VDTM_CHECK(unit > 0.0); }
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    for (int i = 0; i < 3; ++i) x_plus_delta[i] = x[i] + unit_ * delta[i];
+    return true;
+  }
+  bool PlusJacobian(const double* /*x*/, double* jacobian) const override {
+    for (int i = 0; i < 9; ++i) jacobian[i] = i % 4 == 0 ? unit_ : 0.0;
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int i = 0; i < 3; ++i) y_minus_x[i] = (y[i] - x[i]) / unit_;
+    return true;
+  }
+  bool MinusJacobian(const double* /*x*/, double* jacobian) const override {
+    for (int i = 0; i < 9; ++i) jacobian[i] = i % 4 == 0 ? 1.0 / unit_ : 0.0;
+    return true;
+  }
+
+ private:
+  double unit_;
 };
 
 }  // namespace vdtm

@@ -5,6 +5,7 @@
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
+#include <ceres/manifold_test_utils.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -218,6 +219,23 @@ TEST(PointToPlaneCost, DistanceUnderIdentity) {
   double residual = 0.0;
   ASSERT_TRUE(cost->Evaluate(blocks, &residual, nullptr));
   EXPECT_NEAR(residual, 1.0, 1e-12);  // 0.5 / 0.5
+}
+
+TEST(ScaledPointManifold, SatisfiesTheManifoldInvariantsAndScalesTheStep) {
+  for (const double unit : {1.0, 3e11}) {
+    const ScaledPointManifold manifold(unit);
+    // A point as far as its unit (the numeric Jacobians need steps above its rounding).
+    const ceres::Vector x = Eigen::Vector3d(4.0 * unit, -2.0, 0.5);
+    const ceres::Vector delta = Eigen::Vector3d(0.25, -1.0, 2.0);
+    const ceres::Vector y = Eigen::Vector3d(4.5 * unit, 1.0, -0.5);
+    {
+      using namespace ceres;  // the macro names Ceres' matchers and types unqualified
+      EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, 1e-9 * unit);
+    }
+    double moved[3];
+    ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), moved));
+    EXPECT_DOUBLE_EQ(moved[1], -2.0 - unit);
+  }
 }
 
 }  // namespace

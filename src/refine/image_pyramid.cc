@@ -18,6 +18,26 @@ GreyPyramid::GreyPyramid(const FloatImage& linear_rgb, int levels, double sigma_
     float* row = grey.ptr<float>(y);
     for (int x = 0; x < w; ++x) row[x] = GreyOf(linear_rgb.pixel(x, y));
   }
+  Build(grey, levels, sigma_pixels);
+}
+
+GreyPyramid::GreyPyramid(const Image8& srgb, int levels, double sigma_pixels) {
+  VDTM_CHECK(levels >= 1 && srgb.channels >= 3 && !srgb.empty());
+  const float* decode = SrgbDecodeTable();
+  cv::Mat grey(srgb.height, srgb.width, CV_32F);
+  for (int y = 0; y < srgb.height; ++y) {
+    float* row = grey.ptr<float>(y);
+    const uint8_t* in = srgb.data.data() + static_cast<size_t>(y) * srgb.width * srgb.channels;
+    for (int x = 0; x < srgb.width; ++x, in += srgb.channels) {
+      const float rgb[3] = {decode[in[0]], decode[in[1]], decode[in[2]]};
+      row[x] = GreyOf(rgb);
+    }
+  }
+  Build(grey, levels, sigma_pixels);
+}
+
+void GreyPyramid::Build(const cv::Mat& grey, int levels, double sigma_pixels) {
+  const int w = grey.cols, h = grey.rows;
   cv::Mat level;
   if (sigma_pixels > 0.0) {
     cv::GaussianBlur(grey, level, cv::Size(0, 0), sigma_pixels, sigma_pixels, cv::BORDER_REPLICATE);

@@ -8,6 +8,8 @@
 #include <memory>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "core/image.h"
 #include "refine/cost_functions.h"
 
@@ -22,6 +24,8 @@ class GreyPyramid {
   // Level 0 is the photo at full size blurred by a Gaussian of `sigma_pixels`; level l + 1 is
   // level l blurred and halved (cv::pyrDown). `levels` >= 1.
   GreyPyramid(const FloatImage& linear_rgb, int levels, double sigma_pixels);
+  // The same from an 8-bit sRGB photo (3 or more channels), decoded exactly (SrgbDecodeTable).
+  GreyPyramid(const Image8& srgb, int levels, double sigma_pixels);
 
   int levels() const { return static_cast<int>(grids_.size()); }
   const PyramidLevelGrid& level(int l) const { return *grids_[static_cast<size_t>(l)]; }
@@ -31,6 +35,7 @@ class GreyPyramid {
   double GradientMagnitude(int l, double x, double y) const;
 
  private:
+  void Build(const cv::Mat& grey, int levels, double sigma_pixels);
   std::vector<std::vector<float>> data_;
   std::vector<std::unique_ptr<PyramidLevelGrid>> grids_;
 };

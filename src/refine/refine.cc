@@ -18,6 +18,7 @@
 #include "refine/image_pyramid.h"
 #include "refine/mesh_alignment.h"
 #include "refine/surface_samples.h"
+#include "render/source_view.h"
 
 namespace vdtm {
 namespace {
@@ -94,14 +95,17 @@ class Refiner {
   void PreparePhotometric(const TriangleMesh* mesh, const std::vector<RefinePhoto>& photos,
                           TriangleMesh* aligned_mesh, RefineReport* report);
   void ChooseFixedAndGauge(RefineReport* report);
+  // datum_points_ and point_unit_, from the points' distances to the free cameras' centroid.
+  void ChooseDatumPoints();
   State InitialState() const;
   // One Ceres solve; `level` < 0 leaves the photometric term out.
   RefineStage Solve(State* state, RefineFreedom freedom, int level) const;
   // The coarse-to-fine sequence of solves for one level of freedom.
   void SolveLevelOfFreedom(State* state, RefineFreedom freedom, RefineReport* report);
-  // The inner-constraint datum: moves cameras and points together by the similarity that best
-  // maps the camera centres back onto the input's, then re-centres the frame on the reference.
-  void RestoreDatum(State* state) const;
+  // The datum (refine.h): moves cameras and points together by the similarity that best maps
+  // the refined points back onto the input's (robustly; the camera centres onto the input's
+  // when there are too few points), then re-centres the frame on the reference.
+  void RestoreDatum(State* state);
   // The samples in the state's frame.
   std::vector<std::array<double, 3>> SamplesIn(const State& state) const;
   RefineResiduals Evaluate(const State& state) const;
@@ -132,6 +136,10 @@ class Refiner {
   std::vector<Sample> samples_;
   std::vector<bool> fixed_;
   int reference_image_ = -1;
+  std::vector<size_t> datum_points_;  // the points near the scene that define the datum
+  std::vector<double> point_unit_;    // per point: its step unit (ScaledPointManifold)
+  size_t last_datum_points_ = 0;      // of the last RestoreDatum (0: camera centres)
+  double last_datum_residual_ = 0.0;
   int sphere_image_ = -1;  // the image whose centre keeps its distance to the reference's
   bool photometric_ = false;
   int threads_ = 1;
@@ -188,7 +196,7 @@ void Refiner::PreparePhotometric(const TriangleMesh* mesh, const std::vector<Ref
     proxy = &moved;
   }
   bool have_photos = photos.size() == n;
-  for (const RefinePhoto& photo : photos) have_photos = have_photos && photo.linear_rgb != nullptr;
+  for (const RefinePhoto& photo : photos) have_photos = have_photos && photo.srgb != nullptr;
   if (options_.photometric_weight <= 0.0 || proxy == nullptr || !have_photos || n < 2) {
     if (options_.photometric_weight > 0.0) {
       report->warnings.push_back(proxy == nullptr ? "no proxy mesh: photometric term off"
@@ -198,13 +206,14 @@ void Refiner::PreparePhotometric(const TriangleMesh* mesh, const std::vector<Ref
   }
   pyramids_.resize(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-    pyramids_[i] = std::make_unique<GreyPyramid>(*photos[i].linear_rgb, options_.pyramid_levels,
+    pyramids_[i] = std::make_unique<GreyPyramid>(*photos[i].srgb, options_.pyramid_levels,
                                                  options_.blur_sigma_pixels);
   });
-  std::vector<const FloatImage*> rgb(n), validity(n);
+  std::vector<const Image8*> rgb(n);
+  std::vector<const std::vector<uint8_t>*> validity(n);
   std::vector<const GreyPyramid*> pyramids(n);
   for (size_t i = 0; i < n; ++i) {
-    rgb[i] = photos[i].linear_rgb;
+    rgb[i] = photos[i].srgb;
     validity[i] = photos[i].validity;
     pyramids[i] = pyramids_[i].get();
   }
@@ -266,16 +275,54 @@ void Refiner::ChooseFixedAndGauge(RefineReport* report) {
       }
     }
     reference_image_ = reference;
+    ChooseDatumPoints();
     report->gauge = "sparse-point solves: " + input_.images[reference].name + " holds its pose";
     if (sphere_image_ >= 0) {
-      report->gauge += " and " + input_.images[sphere_image_].name +
-                       " its distance to it (the scale), then cameras and points move together "
-                       "by the similarity that best restores the input's camera centres";
+      report->gauge += " and " + input_.images[sphere_image_].name + " its distance to it";
     }
     if (photometric_) report->gauge += "; photometric solves: the fixed proxy holds the frame";
+    report->gauge +=
+        datum_points_.size() >= 3
+            ? "; after each, cameras and points move together by the similarity that best maps " +
+                  std::to_string(datum_points_.size()) +
+                  " refined points back onto the input's (robust fit; the proxy's frame)"
+            : "; after each, cameras and points move together by the similarity that best "
+              "restores the input's camera centres (too few points near the scene)";
   }
   for (Sample& s : samples_) {
     for (int a = 0; a < 3; ++a) s.point[a] -= origin_[a];
+  }
+}
+
+void Refiner::ChooseDatumPoints() {
+  point_unit_.assign(input_.points3D.size(), 1.0);
+  glm::dvec3 centroid(0.0);
+  int cameras = 0;
+  for (size_t i = 0; i < input_.images.size(); ++i) {
+    if (fixed_[i]) continue;
+    centroid += input_.images[i].CenterInWorld();
+    ++cameras;
+  }
+  if (cameras == 0) return;
+  centroid /= cameras;
+  std::vector<bool> observed(input_.points3D.size(), false);
+  for (const PointObservation& o : observations_) observed[o.point] = true;
+  std::vector<double> distance(input_.points3D.size(), 0.0), observed_distances;
+  for (size_t k = 0; k < input_.points3D.size(); ++k) {
+    if (!observed[k]) continue;
+    distance[k] = glm::length(input_.points3D[k].xyz - centroid);
+    observed_distances.push_back(distance[k]);
+  }
+  const double typical = Median(observed_distances);
+  if (!(typical > 0.0)) return;
+  // Far points (depth nearly free, a lever arm that would decide the similarity) stay out of
+  // the datum; they step in units of their distance (ScaledPointManifold).
+  constexpr double kNearScene = 10.0;
+  for (size_t k = 0; k < input_.points3D.size(); ++k) {
+    if (!observed[k]) continue;
+    const double ratio = distance[k] / typical;
+    point_unit_[k] = std::max(1.0, ratio);
+    if (ratio <= kNearScene) datum_points_.push_back(k);
   }
 }
 
@@ -416,9 +463,13 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
       problem.SetManifold(params, new ceres::SubsetManifold(size, constant));
     }
   }
-  if (options_.fix_points) {
-    for (auto& p : state->points) {
-      if (problem.HasParameterBlock(p.data())) problem.SetParameterBlockConstant(p.data());
+  for (size_t k = 0; k < state->points.size(); ++k) {
+    double* p = state->points[k].data();
+    if (!problem.HasParameterBlock(p)) continue;
+    if (options_.fix_points) {
+      problem.SetParameterBlockConstant(p);
+    } else if (point_unit_[k] > 1.0) {
+      problem.SetManifold(p, new ScaledPointManifold(point_unit_[k]));
     }
   }
 
@@ -474,18 +525,36 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
   return stage;
 }
 
-void Refiner::RestoreDatum(State* state) const {
+void Refiner::RestoreDatum(State* state) {
   if (options_.fix_points || reference_image_ < 0) return;
-  // Over the free photos only: the fixed ones keep their poses.
   std::vector<glm::dvec3> from, to;
-  for (size_t i = 0; i < input_.images.size(); ++i) {
-    if (fixed_[i]) continue;
-    const auto& c = state->poses[i].centre;
-    from.push_back(state->origin + glm::dvec3(c[0], c[1], c[2]));
-    to.push_back(input_.images[i].CenterInWorld());
+  std::optional<Similarity3d> input_from_refined;
+  last_datum_points_ = 0;
+  if (datum_points_.size() >= 3) {
+    for (size_t k : datum_points_) {
+      const auto& p = state->points[k];
+      from.push_back(state->origin + glm::dvec3(p[0], p[1], p[2]));
+      to.push_back(input_.points3D[k].xyz);
+    }
+    if (const auto fit = FitSimilarityRobust(from, to)) {
+      input_from_refined = fit->b_from_a;
+      last_datum_points_ = from.size();
+      last_datum_residual_ = fit->median_residual;
+    }
+  }
+  if (!input_from_refined) {
+    // Without usable points: the free photos' centres (the fixed ones keep their poses).
+    from.clear();
+    to.clear();
+    for (size_t i = 0; i < input_.images.size(); ++i) {
+      if (fixed_[i]) continue;
+      const auto& c = state->poses[i].centre;
+      from.push_back(state->origin + glm::dvec3(c[0], c[1], c[2]));
+      to.push_back(input_.images[i].CenterInWorld());
+    }
+    input_from_refined = FitSimilarity(from, to);
   }
   // In the refinement frame: x' = S(x + origin) - origin', with origin' the reference's new centre.
-  const std::optional<Similarity3d> input_from_refined = FitSimilarity(from, to);
   if (!input_from_refined) return;
   const Similarity3d& s = *input_from_refined;
   const auto& rc = state->poses[static_cast<size_t>(reference_image_)].centre;
@@ -645,6 +714,26 @@ double SceneSize(const Reconstruction& model, const TriangleMesh* mesh) {
   return squared > 0.0 ? std::sqrt(squared) : 1.0;
 }
 
+RefinePointChange PointChange(const Reconstruction& input, const Reconstruction& output,
+                             double scene_size) {
+  std::vector<double> moved;
+  for (size_t k = 0; k < input.points3D.size(); ++k) {
+    if (input.points3D[k].track.size() < 2) continue;
+    moved.push_back(glm::length(output.points3D[k].xyz - input.points3D[k].xyz));
+  }
+  RefinePointChange change;
+  change.count = moved.size();
+  if (moved.empty()) return change;
+  std::sort(moved.begin(), moved.end());
+  change.median = Median(moved);
+  change.p95 = moved[std::min(moved.size() - 1, moved.size() * 95 / 100)];
+  change.max = moved.back();
+  change.median_fraction = change.median / scene_size;
+  change.p95_fraction = change.p95 / scene_size;
+  change.max_fraction = change.max / scene_size;
+  return change;
+}
+
 RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhoto>& photos,
                           Reconstruction* output, TriangleMesh* aligned_mesh) {
   const auto start = Clock::now();
@@ -719,6 +808,9 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
   }
 
   WriteOutput(kept, output);
+  report.datum_points = last_datum_points_;
+  report.datum_median_residual = last_datum_residual_;
+  if (!options_.fix_points) report.points = PointChange(input_, *output, report.scene_size);
   for (size_t i = 0; i < input_.images.size(); ++i) {
     RefineCameraChange change;
     const Image& before = input_.images[i];
@@ -755,6 +847,11 @@ const char* RefineFreedomName(RefineFreedom freedom) {
       return "all-intrinsics";
   }
   return "?";
+}
+
+size_t RefineMemoryBytes(size_t pixels, size_t faces) {
+  return static_cast<size_t>(static_cast<double>(pixels) *
+                             (4.0 * 4.0 / 3.0 + SourceBytesPerPixel(faces)));
 }
 
 bool RefineOptions::Validate(std::string* why) const {

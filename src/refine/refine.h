@@ -28,16 +28,28 @@
 //                  reprojection RMS fell 0.178 -> 0.006 px); the reprojection score alone would
 //                  reward parameters that only fit the points.
 //
-// Gauge. The reprojection term alone is blind to a similarity of cameras and points together.
-// With --fix-points the points hold the frame. Otherwise every level of freedom starts with a
-// sparse-points-only solve in which the reference camera's pose is held and a second camera's
-// centre moves on the sphere around it (ceres::SphereManifold), fixing the scale; then cameras and
-// points move together by the similarity that best maps the camera centres back onto the input's
-// (an inner-constraint datum: the model as a whole stays where the input put it, so a proxy built
-// in the input's frame still fits). The photometric solves that follow need no held camera: the
-// proxy, fixed, holds the frame (moving every camera rigidly changes where its samples project),
-// but only weakly (its missing relief pulls the whole rig a little), so the datum is restored once
-// more after them; `auto_freedom` scores each level before that last restoration.
+// Gauge. The reprojection term alone is blind to a similarity of cameras and points together,
+// and the datum is chosen so that the refined model stays in the frame of the proxy, which is
+// the frame the user renders in (COLMAP's world, where the proxy was made from or aligned to the
+// sparse points). With --fix-points the points hold that frame. Otherwise every level of freedom
+// starts with a sparse-points-only solve in which the reference camera's pose is held and a
+// second camera's centre moves on the sphere around it (ceres::SphereManifold), fixing the scale
+// for the solver; then cameras and points move together by the similarity that maps the refined
+// points back onto the input points, fitted robustly (Cauchy-reweighted Umeyama,
+// similarity.h) over the points near the scene (within 10 median distances of its median point:
+// a far point's depth is nearly free and would decide the fit). The points, not the cameras,
+// because they are the reference the proxy was built on, there are hundreds to thousands of
+// them, and a camera's pose error is what refinement corrects: restoring the datum from the noisy
+// input cameras inherited their mean error, a similarity of 0.2-0.7 degrees on sample_project
+// with 0.5 degree noise (issue 18), while the points' own noise averages out over their number
+// and the few dragged by outlier observations are down-weighted. Only without usable points
+// (fewer than 3 near ones) do the input camera centres define the datum instead. The
+// photometric solves that follow need no held camera: the proxy, fixed, holds the frame (moving
+// every camera rigidly changes where its samples project), but only weakly (its missing relief
+// pulls the whole rig a little), so the datum is restored once more after them; `auto_freedom`
+// scores each level before that last restoration. Sparse points are stepped in units of their
+// distance from the cameras (ScaledPointManifold, cost_functions.h), so that points at
+// infinity-like depth converge as near ones do.
 // Rotations are unit quaternions on ceres::QuaternionManifold. A photo with too few constraints
 // keeps its pose, with a warning naming it.
 #pragma once
@@ -83,12 +95,21 @@ struct RefineOptions {
   bool Validate(std::string* why) const;
 };
 
-// One registered image's photo (linear RGB at the camera's size) and its validity (1 channel,
-// 1 = usable; null for all-valid). Photos may be absent (null) when the photometric term is off.
+// One registered image's photo as the project loader decodes it (ProjectPhoto,
+// render/project_render.h): 8-bit sRGB RGB at the camera's size, and its validity (1 byte per
+// pixel, 1 = usable; null or empty for all-valid). Photos may be absent (null) when the
+// photometric term is off. They are read only while the refinement prepares its photometric
+// term (grey pyramids, surface samples); RefineMemoryBytes says what it holds.
 struct RefinePhoto {
-  const FloatImage* linear_rgb = nullptr;
-  const FloatImage* validity = nullptr;
+  const Image8* srgb = nullptr;
+  const std::vector<uint8_t>* validity = nullptr;
 };
+
+// Peak bytes the photometric term holds besides the photos themselves, for `pixels` photo
+// pixels in all on a proxy of `faces` faces: the grey pyramids (4 bytes per pixel, x 4/3) and,
+// while surface samples are chosen, every photo prepared as a render source
+// (SourceBytesPerPixel). The photos as loaded add 4 bytes per pixel (RGB + validity).
+size_t RefineMemoryBytes(size_t pixels, size_t faces);
 
 struct RefineResiduals {
   size_t reprojection_count = 0;
@@ -137,11 +158,24 @@ struct RefineTrial {
   bool kept = false;
 };
 
+// How far the sparse points moved (refined against input, both in the input's frame), over the
+// points with observations. Model units; the fractions are of RefineReport::scene_size.
+struct RefinePointChange {
+  size_t count = 0;
+  double median = 0.0, p95 = 0.0, max = 0.0;
+  double median_fraction = 0.0, p95_fraction = 0.0, max_fraction = 0.0;
+};
+
 struct RefineReport {
   RefineFreedom freedom = RefineFreedom::kPoses;  // the level whose result was written
   std::vector<RefineTrial> trials;                // every level tried (one unless auto)
   std::vector<std::string> freed_parameters;      // e.g. "camera 1 (PINHOLE): fx fy"
   std::string gauge;
+  // The last datum restoration: the points it was fitted on and their median distance from the
+  // input's after it (model units); 0 points when the camera centres defined it.
+  size_t datum_points = 0;
+  double datum_median_residual = 0.0;
+  RefinePointChange points;  // all zero with --fix-points
   RefineResiduals before, after;
   std::vector<RefineCameraChange> cameras;
   std::vector<RefineStage> stages;

@@ -27,13 +27,29 @@ struct Similarity3d {
 // or (numerically) collinear ones.
 std::optional<Similarity3d> FitSimilarity(const std::vector<glm::dvec3>& from,
                                           const std::vector<glm::dvec3>& to);
+// The same minimising sum weight[i] |b_from_a * from[i] - to[i]|^2 (weights >= 0; Umeyama's
+// closed form with weighted means and cross-covariance).
+std::optional<Similarity3d> FitSimilarityWeighted(const std::vector<glm::dvec3>& from,
+                                                  const std::vector<glm::dvec3>& to,
+                                                  const std::vector<double>& weight);
+
+// A robust fit: iteratively reweighted least squares with Cauchy weights 1 / (1 + (r / s)^2) of
+// the residuals r, s = 1.4826 x their median (the MAD scale of a normal distribution), so that a
+// minority of pairs far off (points dragged by outlier observations) barely tilts the result.
+struct RobustSimilarityFit {
+  Similarity3d b_from_a;
+  double residual_scale = 0.0;    // s of the last iteration, b's units
+  double median_residual = 0.0;   // median |b_from_a * from[i] - to[i]|, b's units
+};
+std::optional<RobustSimilarityFit> FitSimilarityRobust(const std::vector<glm::dvec3>& from,
+                                                       const std::vector<glm::dvec3>& to);
 
 // Angle of the rotation taking a to b, degrees.
 double RotationAngleDegrees(const glm::dquat& a, const glm::dquat& b);
 
-// Pose errors of `estimate` against `truth`, images matched by name, after the similarity that
-// best maps the estimate's camera centres onto the truth's (the gauge of a reconstruction is
-// arbitrary). Centre errors are in the truth's units.
+// Pose errors of `estimate` against `truth`, images matched by name, by default after the
+// similarity that best maps the estimate's camera centres onto the truth's (the gauge of a
+// reconstruction is arbitrary). Centre errors are in the truth's units.
 struct PoseComparison {
   std::vector<double> rotation_deg;
   std::vector<double> centre_error;
@@ -41,7 +57,11 @@ struct PoseComparison {
   double median_centre_error = 0.0;
   size_t matched = 0;
 };
-PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction& truth);
+// kAligned compares after the similarity; kAsGiven in the truth's own frame, which is what a
+// renderer on the truth's proxy sees (a refinement must not move the whole rig, refine.h).
+enum class PoseFrame { kAligned, kAsGiven };
+PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction& truth,
+                            PoseFrame frame = PoseFrame::kAligned);
 
 double Median(std::vector<double> values);
 

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "refine/mesh_alignment.h"
@@ -42,6 +44,48 @@ TEST(FitSimilarity, RejectsDegenerateInput) {
   EXPECT_FALSE(FitSimilarity({{0, 0, 0}, {1, 0, 0}}, {{0, 0, 0}, {1, 0, 0}}).has_value());
   EXPECT_FALSE(FitSimilarity({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}})
                    .has_value());
+}
+
+TEST(FitSimilarityRobust, IgnoresAFifthOfPairsFarOff) {
+  // 200 pairs within 1 mm of the truth, 40 dragged by up to 2 m: the least-squares fit tilts,
+  // the Cauchy-reweighted one stays within 0.1 mm (the refinement's datum, refine.h).
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  const Similarity3d truth = KnownSimilarity();
+  std::vector<glm::dvec3> from, to;
+  for (int i = 0; i < 240; ++i) {
+    from.emplace_back(u(rng), u(rng), u(rng));
+    const double drag = i % 6 == 0 ? 0.2 : 0.0;
+    to.push_back(truth * from.back() +
+                 glm::dvec3(noise(rng), noise(rng), noise(rng)) + drag * glm::dvec3(u(rng), u(rng), u(rng)));
+  }
+  const auto plain = FitSimilarity(from, to);
+  const auto robust = FitSimilarityRobust(from, to);
+  ASSERT_TRUE(plain.has_value() && robust.has_value());
+  const auto error = [&](const Similarity3d& s) {
+    double worst = 0.0;
+    for (const glm::dvec3& p : from) worst = std::max(worst, glm::length(s * p - truth * p));
+    return worst;
+  };
+  std::printf("largest error over the points: least squares %.3g, robust %.3g (scale %.3g)\n",
+              error(*plain), error(robust->b_from_a), robust->residual_scale);
+  EXPECT_GT(error(*plain), 1e-2);
+  EXPECT_LT(error(robust->b_from_a), 1e-3);
+  EXPECT_LT(robust->median_residual, 3e-3);
+}
+
+TEST(FitSimilarityWeighted, ZeroWeightsLeaveOutTheirPairs) {
+  const Similarity3d truth = KnownSimilarity();
+  std::vector<glm::dvec3> from = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 3}, {5, 5, 5}};
+  std::vector<glm::dvec3> to;
+  for (const glm::dvec3& p : from) to.push_back(truth * p);
+  to.back() += glm::dvec3(100.0, 0.0, 0.0);
+  const auto fit = FitSimilarityWeighted(from, to, {1, 1, 1, 1, 0});
+  ASSERT_TRUE(fit.has_value());
+  EXPECT_NEAR(fit->scale, truth.scale, 1e-9);
+  EXPECT_LT(RotationAngleDegrees(fit->rotation, truth.rotation), 1e-7);
+  EXPECT_FALSE(FitSimilarityWeighted(from, to, {1, 1, -1, 1, 1}).has_value());
 }
 
 TEST(ComparePoses, ZeroUnderAGaugeChange) {

@@ -65,8 +65,8 @@ struct ScoredSample {
 
 std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
                                                 const TriangleMesh& mesh,
-                                                const std::vector<const FloatImage*>& photos,
-                                                const std::vector<const FloatImage*>& validity,
+                                                const std::vector<const Image8*>& photos,
+                                                const std::vector<const std::vector<uint8_t>*>& validity,
                                                 const std::vector<const GreyPyramid*>& pyramids,
                                                 const SurfaceSampleOptions& options) {
   const size_t n = model.images.size();
@@ -75,12 +75,16 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
 
   const RenderOptions render_options;
   Renderer renderer(mesh, render_options);
-  std::vector<Renderer::SourceInput> inputs(n);
-  for (size_t i = 0; i < n; ++i) {
+  std::vector<SourceView> prepared(n);
+  static const std::vector<uint8_t> kAllValid;
+  // PrepareSource throws nothing (it only checks invariants), so nothing leaves the region.
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
     const Image& image = model.images[i];
-    inputs[i] = {image.name, &model.CameraOf(image), image.cam_from_world, photos[i], validity[i]};
-  }
-  renderer.AddSources(inputs);
+    VDTM_CHECK(photos[i] != nullptr);
+    prepared[i] = renderer.PrepareSource(image.name, model.CameraOf(image), image.cam_from_world,
+                                         *photos[i], validity[i] ? *validity[i] : kAllValid);
+  });
+  for (SourceView& view : prepared) renderer.AddPreparedSource(std::move(view), std::nullopt);
   const auto& views = renderer.sources();
   const LocalMesh& local_mesh = renderer.mesh();
   const LocalFrame& frame = renderer.frame();

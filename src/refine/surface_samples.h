@@ -32,12 +32,15 @@ struct SurfaceSampleOptions {
   uint64_t seed = 1;
 };
 
-// `photos[i]` (linear RGB) and `validity[i]` (may be null) belong to model.images[i];
-// `pyramids[i]` is that photo's grey pyramid (texture is measured on its level 0).
+// `photos[i]` (8-bit sRGB RGB, as a project's photos are loaded: render/project_render.h) and
+// `validity[i]` (1 byte per pixel, 1 = usable; may be null or empty for all-valid) belong to
+// model.images[i]; `pyramids[i]` is that photo's grey pyramid (texture is measured on its level
+// 0). The photos are prepared as the renderer prepares its sources (depth maps, feather weights)
+// and dropped before this returns.
 std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
                                                 const TriangleMesh& mesh,
-                                                const std::vector<const FloatImage*>& photos,
-                                                const std::vector<const FloatImage*>& validity,
+                                                const std::vector<const Image8*>& photos,
+                                                const std::vector<const std::vector<uint8_t>*>& validity,
                                                 const std::vector<const GreyPyramid*>& pyramids,
                                                 const SurfaceSampleOptions& options);
 

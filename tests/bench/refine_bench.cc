@@ -2,17 +2,17 @@
 // pose noise 0.5 deg / 1 % of the scene size, poses only, default options; target <= 20 s. The
 // capture is generated once (cached under the system temporary folder); the photos are loaded
 // before timing, as `vdtm refine` loads them before refining. Counters report the median
-// rotation and centre errors against the truth (after a similarity alignment) before and after.
+// rotation and centre errors against the truth before and after, after a similarity alignment
+// and in the truth's own frame (the proxy's: *_unaligned).
 #include <benchmark/benchmark.h>
-#include <tbb/parallel_for.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include "importers/image_io.h"
 #include "importers/project.h"
 #include "refine/refine.h"
 #include "refine/similarity.h"
+#include "render/project_render.h"
 #include "synth/synth.h"
 
 namespace vdtm {
@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 struct BenchCapture {
   Project project;
   Reconstruction truth;
-  std::vector<FloatImage> rgb, validity;
+  std::vector<ProjectPhoto> loaded;
   std::vector<RefinePhoto> photos;
 
   BenchCapture() {
@@ -45,14 +45,8 @@ struct BenchCapture {
     project_options.project_dir = dir;
     project = LoadProject(project_options);
     truth = ReadReconstruction(dir / "truth" / "sparse" / "0");
-    const size_t n = project.model.images.size();
-    rgb.resize(n);
-    validity.resize(n);
-    tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-      rgb[i] = ReadImageLinear(project.ImagePath(project.model.images[i]));
-      validity[i] = LoadValidity(project, project.model.images[i], rgb[i]);
-    });
-    for (size_t i = 0; i < n; ++i) photos.push_back({&rgb[i], &validity[i]});
+    loaded = LoadProjectPhotos(project, {});
+    for (const ProjectPhoto& p : loaded) photos.push_back({&p.photo, &p.validity});
   }
 };
 
@@ -75,6 +69,13 @@ void BM_Refine24Photos1MP(benchmark::State& state) {
   state.counters["rot_after_deg"] = after.median_rotation_deg;
   state.counters["centre_before"] = before.median_centre_error;
   state.counters["centre_after"] = after.median_centre_error;
+  // In the truth's own frame, the proxy's (no alignment): what rendering sees.
+  const PoseComparison before_as_given = ComparePoses(c.project.model, c.truth, PoseFrame::kAsGiven);
+  const PoseComparison as_given = ComparePoses(refined, c.truth, PoseFrame::kAsGiven);
+  state.counters["rot_before_unaligned_deg"] = before_as_given.median_rotation_deg;
+  state.counters["rot_after_unaligned_deg"] = as_given.median_rotation_deg;
+  state.counters["centre_before_unaligned"] = before_as_given.median_centre_error;
+  state.counters["centre_after_unaligned"] = as_given.median_centre_error;
   state.counters["samples"] = static_cast<double>(report.samples);
   state.counters["seconds"] = report.seconds;
 }
