@@ -316,13 +316,17 @@ void Refiner::ChooseDatumPoints() {
   const double typical = Median(observed_distances);
   if (!(typical > 0.0)) return;
   // Far points (depth nearly free, a lever arm that would decide the similarity) stay out of
-  // the datum; they step in units of their distance (ScaledPointManifold).
+  // the datum, and step in units of their distance relative to the typical point's
+  // (ScaledPointManifold); near ones step in model units.
   constexpr double kNearScene = 10.0;
   for (size_t k = 0; k < input_.points3D.size(); ++k) {
     if (!observed[k]) continue;
     const double ratio = distance[k] / typical;
-    point_unit_[k] = std::max(1.0, ratio);
-    if (ratio <= kNearScene) datum_points_.push_back(k);
+    if (ratio <= kNearScene) {
+      datum_points_.push_back(k);
+    } else {
+      point_unit_[k] = ratio;
+    }
   }
 }
 
