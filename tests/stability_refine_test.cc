@@ -236,9 +236,9 @@ TEST(StabilityRefine, PointsAtInfinityLikeDepth) {
     EXPECT_LT(change.centre, 1e-6) << far;
     // Every depth converges fully. At 1e12 the far points' Jacobian columns are ~1e-10 of the
     // near ones'; stepped in model units, Levenberg-Marquardt's damping held them to about a
-    // trust radius per iteration and the solve ended on its function tolerance with a gain of
-    // about 10 (0.331 -> 0.03 deg). Stepped in units of their distance (ScaledPointManifold,
-    // cost_functions.h) they converge as near points do.
+    // trust radius per iteration and the solve ended on its function tolerance after 2
+    // iterations at 0.331 -> 0.0139 deg. Stepped in units of their distance (ScaledPointManifold,
+    // cost_functions.h) they converge as near points do: 0.331 -> 8.3e-11 deg in 4 iterations.
     EXPECT_LT(after.median_rotation_deg * 1e6, before.median_rotation_deg) << far;
     EXPECT_LT(after.median_centre_error * 1e6, before.median_centre_error) << far;
   }

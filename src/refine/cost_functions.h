@@ -186,7 +186,7 @@ struct PointToPlaneCost {
 // Levenberg-Marquardt damps each tangent direction by its Jacobian column (clamped below at
 // Ceres' min_lm_diagonal), so a point 1e12 away, whose column is 1e-12 of a near one's, moved
 // by about a trust radius per iteration and the solve ended long before it arrived (the
-// stability suite's points at 1e12 gained a factor 10 where nearer ones gained 1e6). With the
+// stability suite's points at 1e12: 0.331 -> 0.0139 deg, where nearer ones reached 1e-9). With the
 // unit at the point's distance from the cameras, every point's column has the size of a near
 // one's (f / depth x distance ~ f), whatever its depth.
 class ScaledPointManifold : public ceres::Manifold {
