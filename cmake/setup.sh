@@ -10,6 +10,7 @@ packages=(
   libopenimageio-dev openimageio-tools
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev
   colmap ffmpeg parallel bc gnuplot-nox
+  slurm-wlm munge
 )
 
 missing=()

@@ -12,16 +12,11 @@ namespace vdtm {
 namespace {
 
 namespace fs = std::filesystem;
+using test_util::FrameName;
 using test_util::Quote;
 using test_util::ReadText;
 using test_util::RunCommand;
 using test_util::Vdtm;
-
-// (append, not `"frame_0000" + ... + ".png"`: GCC 12 warns falsely on that, bug 105329)
-std::string FrameName(int i) {
-  std::string name("frame_0000");
-  return name.append(std::to_string(i)).append(".png");
-}
 
 class Flyaround : public test_util::CaptureSuite<Flyaround> {
  public:

@@ -34,12 +34,6 @@ std::string Pipeline() {
          Quote(fs::path(VDTM_SOURCE_DIR) / "pipelines" / "photos_to_flyaround.sh");
 }
 
-int VideoFrames(const fs::path& video) {
-  const auto probe = RunCommand("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                                "stream=nb_read_frames -of csv=p=0 " + Quote(video));
-  return probe.exit_code == 0 ? std::atoi(probe.out.c_str()) : -1;
-}
-
 // Fraction of a frame's pixels that are not the black background.
 double Coverage(const fs::path& frame) {
   const FloatImage image = ReadImageLinear(frame);
@@ -63,11 +57,10 @@ TEST(PhotosToFlyaround, RealCaptureLundDoor) {
   const auto run = RunCommand(command);
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("registers 12 of 12 photos"), std::string::npos) << run.out;
-  EXPECT_EQ(VideoFrames(out / "flyaround.mp4"), 12);
+  EXPECT_EQ(test_util::VideoFrameCount(out / "flyaround.mp4"), 12);
   // Along the photos' own path the proxy fills most of every frame.
   for (int i = 0; i < 12; i += 5) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "frame_%05d.png", i);
+    const std::string name = test_util::FrameName(i);
     EXPECT_GT(Coverage(out / "flyaround_frames" / name), 0.5) << name;
   }
   // Idempotent: a second run reuses every finished step.
@@ -86,7 +79,7 @@ TEST(PhotosToFlyaround, SyntheticCaptureImagesAlone) {
   const auto run = RunCommand(Pipeline() + " " + Quote(images) + " " + Quote(out) +
                               " -- --frames 8 --size 160x120 -q");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
-  EXPECT_EQ(VideoFrames(out / "flyaround.mp4"), 8);
+  EXPECT_EQ(test_util::VideoFrameCount(out / "flyaround.mp4"), 8);
 }
 
 TEST(PhotosToFlyaround, FailureNamesTheStep) {

@@ -107,6 +107,20 @@ class CaptureSuite : public ::testing::Test {
   static inline TempDir* dir_ = nullptr;
 };
 
+// The name vdtm gives frame `i` of a fly-around of under 100000 frames: frame_00042.png.
+inline std::string FrameName(int i) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%05d.png", i);
+  return name;
+}
+
+// Frames in `video`'s first video stream, decoded and counted by ffprobe; -1 when it cannot tell.
+inline int VideoFrameCount(const std::filesystem::path& video) {
+  const CommandResult probe = RunCommand("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                         "stream=nb_read_frames -of csv=p=0 " + Quote(video));
+  return probe.exit_code == 0 ? std::atoi(probe.out.c_str()) : -1;
+}
+
 inline bool HaveColmap() { return std::system("command -v colmap >/dev/null 2>&1") == 0; }
 
 }  // namespace vdtm::test_util
