@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "test_util.h"
 
@@ -48,6 +49,13 @@ class OneNodeCluster {
   }
 
   explicit OneNodeCluster(fs::path dir) : dir_(std::move(dir)) {
+    // Only this cluster: no options or job context from a Slurm this process may run under.
+    std::vector<std::string> inherited;
+    for (char** entry = environ; *entry != nullptr; ++entry) {
+      const std::string name = std::string(*entry).substr(0, std::string(*entry).find('='));
+      if (name.rfind("SLURM_", 0) == 0 || name.rfind("SBATCH_", 0) == 0) inherited.push_back(name);
+    }
+    for (const std::string& name : inherited) ::unsetenv(name.c_str());
     const CommandResult start = RunCommand("bash " + Quote(ClusterScript()) + " start " + Quote(dir_) + " " +
                                            std::to_string(::getpid()));
     started_ = start.exit_code == 0;
@@ -107,8 +115,8 @@ class SlurmFlyaround : public ::testing::Test {
 
   // slurm_flyaround.sh PROJECT OUT --shards 4 --wait, bounded by `timeout` so a job that never
   // ends fails the test instead of hanging it.
-  static CommandResult Submit(const fs::path& video, const std::string& environment = "") {
-    return RunCommand(environment + " VDTM=" + test_util::Vdtm() + " timeout 90 bash " +
+  static CommandResult Submit(const fs::path& video) {
+    return RunCommand("VDTM=" + test_util::Vdtm() + " timeout 90 bash " +
                       Quote(fs::path(VDTM_SOURCE_DIR) / "pipelines" / "slurm_flyaround.sh") + " " +
                       Quote(SampleProject()) + " " + Quote(video) + " --shards " + std::to_string(kShards) +
                       " --wait --poll 0.5" + kFlyaroundOptions);
@@ -149,6 +157,12 @@ TEST_F(SlurmFlyaround, ShardsMatchASingleProcessAfterOnePreparation) {
   std::printf("%s%s", run.out.c_str(), run.err.c_str());
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("slurm_flyaround: done: " + video.string()), std::string::npos) << run.out;
+
+  // --status reads the same jobs back later.
+  const CommandResult status = RunCommand("bash " + Quote(fs::path(VDTM_SOURCE_DIR) / "pipelines" / "slurm_flyaround.sh") +
+                                          " --status " + Quote(video));
+  EXPECT_EQ(status.exit_code, 0) << status.out << status.err;
+  EXPECT_NE(status.out.find("  encode   -      COMPLETED"), std::string::npos) << status.out;
 
   EXPECT_EQ(test_util::VideoFrameCount(video), kFrames);
   for (int i = 0; i < kFrames; ++i) {
@@ -216,7 +230,9 @@ TEST_F(SlurmFlyaround, AFailedShardCancelsTheEncodeAndResubmissionKeepsFrames) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.out << resumed.err;
   EXPECT_EQ(test_util::VideoFrameCount(video), kFrames);
   for (int i = 0; i < kFrames; ++i) {
-    if (i != 5) EXPECT_EQ(fs::last_write_time(frames / FrameName(i)), finished[i]) << FrameName(i) << " rendered again";
+    if (i != 5) {
+      EXPECT_EQ(fs::last_write_time(frames / FrameName(i)), finished[i]) << FrameName(i) << " rendered again";
+    }
     EXPECT_EQ(ReadText(frames / FrameName(i)), ReadText(Out("single_frames") / FrameName(i))) << FrameName(i);
   }
   EXPECT_NE(ReadText(Log(video, "shard_1")).find("1 frames rendered (1 already there)"), std::string::npos)
