@@ -19,7 +19,7 @@ set -euo pipefail
 SCRIPT_NAME=slurm_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 
 # The states of the jobs in LOGS/jobs, one line per job or array task: NAME TASK STATE EXIT RUNTIME.
 # scontrol knows a job until MinJobAge after its end; sacct (where accounting runs) after that.
