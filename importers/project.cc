@@ -39,7 +39,8 @@ ProjectPaths ResolveProjectPaths(const ProjectOptions& options) {
   const fs::path& root = options.project_dir;
   if (!root.empty() && !IsDir(root)) {
     throw InputError(root.string(), "project folder not found; expected a COLMAP workspace "
-                                    "(images/, sparse/0/, optional masks/ and proxy.ply)");
+                                    "(images/, sparse/0/ or sparse/, optional masks/ and "
+                                    "proxy.ply or meshed-poisson.ply)");
   }
   ProjectPaths paths;
   if (!options.images_dir.empty()) {
@@ -66,13 +67,17 @@ ProjectPaths ResolveProjectPaths(const ProjectOptions& options) {
   } else if (IsDir(root / "masks")) {
     paths.masks_dir = root / "masks";
   }
-  if (!options.mesh_path.empty()) {
-    paths.mesh_path = Override(options.mesh_path, "--mesh", false);
-  } else if (IsFile(root / "proxy.ply")) {
-    paths.mesh_path = root / "proxy.ply";
-  } else if (IsFile(root / "proxy.obj")) {
-    paths.mesh_path = root / "proxy.obj";
+  if (!options.mesh_path.empty()) paths.mesh_path = Override(options.mesh_path, "--mesh", false);
+  for (const char* name : kProjectMeshNames) {
+    const fs::path candidate = root / name;
+    if (!IsFile(candidate)) continue;
+    if (paths.mesh_path.empty()) {
+      paths.mesh_path = candidate;
+    } else if (fs::weakly_canonical(candidate) != fs::weakly_canonical(paths.mesh_path)) {
+      paths.other_meshes.push_back(candidate);
+    }
   }
+  if (IsFile(root / "fused.ply")) paths.fused_path = root / "fused.ply";
   return paths;
 }
 

@@ -4,6 +4,17 @@
 //   masks/             optional, COLMAP's convention masks/<image name>.png, black = ignore
 //   proxy.ply | proxy.obj  the proxy mesh (optional for `info`, needed for rendering)
 // Each part can be overridden.
+//
+// COLMAP's dense workspace (what `colmap image_undistorter` + patch_match_stereo + stereo_fusion
+// + poisson_mesher / delaunay_mesher write) is a project as it stands: images/ (undistorted),
+// sparse/ (the PINHOLE model, directly), stereo/ (ignored), fused.ply (the fused points, which
+// `info` reports) and meshed-poisson.ply / meshed-delaunay.ply. Without proxy.ply or proxy.obj
+// the Poisson mesh is the proxy, else the Delaunay one: Poisson's surface is closed and smooth,
+// so it covers what the photos saw without holes (a hole in the proxy is a hole in every render,
+// where the photos could only be blended onto a surface that exists), and the faces it invents
+// where no photo looked (the closed back, far skirts) are dropped before rendering
+// (simplify/proxy_detail.h). The Delaunay mesh keeps COLMAP's free-space constraints, but is
+// rough (spikes where the fused points are noisy) and open where points are missing.
 #pragma once
 
 #include <filesystem>
@@ -25,14 +36,23 @@ struct ProjectOptions {
   std::filesystem::path images_dir;  // empty: project_dir/images
   std::filesystem::path sparse_dir;  // empty: project_dir/sparse/0, else project_dir/sparse
   std::filesystem::path masks_dir;   // empty: project_dir/masks if it exists
-  std::filesystem::path mesh_path;   // empty: project_dir/proxy.ply, else proxy.obj, if present
+  // empty: project_dir/proxy.ply, else proxy.obj, else meshed-poisson.ply, else
+  // meshed-delaunay.ply, if present
+  std::filesystem::path mesh_path;
 };
+
+// The mesh files a project folder is searched for, in the order the first found wins.
+inline constexpr const char* kProjectMeshNames[] = {"proxy.ply", "proxy.obj", "meshed-poisson.ply",
+                                                    "meshed-delaunay.ply"};
 
 struct ProjectPaths {
   std::filesystem::path images_dir;
   std::filesystem::path sparse_dir;
   std::filesystem::path masks_dir;  // empty when the project has no masks
   std::filesystem::path mesh_path;  // empty when the project has no mesh
+  // Meshes of kProjectMeshNames found in the folder but not chosen (mesh_path won, or --mesh).
+  std::vector<std::filesystem::path> other_meshes;
+  std::filesystem::path fused_path;  // the dense workspace's fused.ply; empty when absent
 };
 
 // Throws InputError when a required part (images folder, model folder) is missing, or an

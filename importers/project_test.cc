@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "importers/image_io.h"
+#include "importers/mesh/point_cloud.h"
 
 namespace vdtm {
 namespace {
@@ -79,6 +80,45 @@ TEST_F(ProjectTest, ModelDirectlyInSparse) {
   }
   fs::remove(root_ / "sparse" / "0");
   EXPECT_EQ(Load().paths.sparse_dir, root_ / "sparse");
+}
+
+// COLMAP's dense workspace: the model directly in sparse/, stereo/, fused.ply and both meshes.
+TEST_F(ProjectTest, DenseWorkspacePrefersPoissonThenDelaunay) {
+  for (const char* file : {"cameras.txt", "images.txt", "points3D.txt"}) {
+    fs::rename(root_ / "sparse" / "0" / file, root_ / "sparse" / file);
+  }
+  fs::remove(root_ / "sparse" / "0");
+  fs::create_directories(root_ / "stereo" / "depth_maps");
+  TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.faces = {{0, 1, 2}};
+  WritePly(root_ / "meshed-delaunay.ply", mesh);
+  mesh.vertices.push_back({1, 1, 0});
+  mesh.faces.push_back({1, 3, 2});
+  WritePly(root_ / "meshed-poisson.ply", mesh);
+  std::ofstream(root_ / "fused.ply") << "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n"
+                                        "property float y\nproperty float z\nend_header\n0 0 0\n1 1 1\n";
+
+  Project project = Load();
+  EXPECT_EQ(project.paths.sparse_dir, root_ / "sparse");
+  EXPECT_EQ(project.paths.mesh_path, root_ / "meshed-poisson.ply");
+  ASSERT_TRUE(project.mesh.has_value());
+  EXPECT_EQ(project.mesh->faces.size(), 2u);
+  ASSERT_EQ(project.paths.other_meshes.size(), 1u);
+  EXPECT_EQ(project.paths.other_meshes[0], root_ / "meshed-delaunay.ply");
+  EXPECT_EQ(project.paths.fused_path, root_ / "fused.ply");
+  EXPECT_EQ(PlyVertexCount(project.paths.fused_path), 2u);
+
+  fs::remove(root_ / "meshed-poisson.ply");
+  project = Load();
+  EXPECT_EQ(project.paths.mesh_path, root_ / "meshed-delaunay.ply");
+  EXPECT_TRUE(project.paths.other_meshes.empty());
+
+  // A proxy of the user's own wins over both.
+  WritePly(root_ / "proxy.ply", mesh);
+  project = Load();
+  EXPECT_EQ(project.paths.mesh_path, root_ / "proxy.ply");
+  ASSERT_EQ(project.paths.other_meshes.size(), 1u);
 }
 
 TEST_F(ProjectTest, MissingAndWrongSizeImagesAreReported) {

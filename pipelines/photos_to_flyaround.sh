@@ -10,6 +10,13 @@
 # matching) unless --plain-sift; --camera-params passes known intrinsics ("f,cx,cy,k" for
 # SIMPLE_RADIAL) to COLMAP instead of guessing them from EXIF.
 #
+# --mesh takes any PLY or OBJ as it is, COLMAP's dense meshes included (meshed-poisson.ply,
+# meshed-delaunay.ply: millions of faces, colours and normals; `vdtm flyaround` drops what no
+# photo sees and simplifies the rest, --mesh-faces). A mesh lies in the frame of the model it
+# was made from: when M sits in COLMAP's dense workspace (M's folder holds images/ and a model in
+# sparse/), that workspace is rendered as it is, undistorted photos and model included, and no
+# COLMAP step runs here; any other mesh must be in the frame of the model made here.
+#
 # OUT_DIR becomes a COLMAP workspace (database.db, sparse/N, proxy.ply, logs/) that vdtm reads with
 # --images IMAGES_DIR. Every exit code is checked; a failure names its step and leaves the
 # workspace. Re-running reuses the steps that finished (delete OUT_DIR/.state to redo them).
@@ -17,7 +24,7 @@ set -euo pipefail
 SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
@@ -38,8 +45,26 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$(ls -A "$IMAGES")" ] || die "$IMAGES: no photographs"
-command -v colmap >/dev/null || die "colmap not found (cmake/setup.sh installs it)"
 VDTM_BIN=$(vdtm_binary)
+
+# A mesh of COLMAP's dense workspace: that workspace is the project (its frame is the mesh's).
+if [ -n "$MESH" ]; then
+  DENSE=$(dirname "$MESH")
+  if [ -d "$DENSE/images" ] && { [ -f "$DENSE/sparse/cameras.bin" ] || [ -f "$DENSE/sparse/cameras.txt" ]; }; then
+    mkdir -p "$OUT/logs" "$OUT/.state"
+    OUT=$(cd "$OUT" && pwd)
+    STATE_DIR="$OUT/.state"
+    echo "$SCRIPT_NAME: $MESH lies in COLMAP's dense workspace $DENSE; rendering that workspace"
+    VIDEO="$OUT/flyaround.mp4"
+    rm -f "$STATE_DIR/flyaround.done"
+    run_step flyaround "$OUT/logs/flyaround.log" \
+      "$VDTM_BIN" flyaround "$DENSE" --mesh "$MESH" -o "$VIDEO" ${FLY_ARGS[@]+"${FLY_ARGS[@]}"}
+    tail -n 2 "$OUT/logs/flyaround.log"
+    echo "$SCRIPT_NAME: video $VIDEO"
+    exit 0
+  fi
+fi
+command -v colmap >/dev/null || die "colmap not found (cmake/setup.sh installs it)"
 
 mkdir -p "$OUT/logs" "$OUT/.state"
 OUT=$(cd "$OUT" && pwd)

@@ -105,7 +105,8 @@ TEST(InfoCommand, NotAProject) {
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_EQ(result.err,
             "vdtm: error: /nonexistent/project: project folder not found; expected a COLMAP "
-            "workspace (images/, sparse/0/, optional masks/ and proxy.ply)\n");
+            "workspace (images/, sparse/0/ or sparse/, optional masks/ and proxy.ply or "
+            "meshed-poisson.ply)\n");
 }
 
 TEST(InfoCommand, InputsAreNeverModified) {

@@ -12,6 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
@@ -37,6 +38,7 @@ struct BenchCommandOptions {
   bool scaling = false;
   bool list_modes = false;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 // A mode's flags parsed as `vdtm render` parses them; false with CLI11's or Validate's reason
@@ -236,7 +238,9 @@ int RunBench(BenchCommandOptions& options) {
   std::vector<std::string> skipped;
   const std::vector<ResolvedMode> modes = ResolveModes(options.modes, &skipped);
 
-  const Project project = LoadProjectWithMesh(options.project);
+  Project project = LoadProjectWithMesh(options.project);
+  const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
+  PrintProxyDetail(project, detail);
   const EvalViewSet views = LoadScoredViews(options.views, project, options.sample);
   const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
   std::printf("views     %zu %s views at %dx%d from %zu photos; 1 warm-up, median of %d\n",
@@ -323,6 +327,7 @@ void RegisterBench(CLI::App& app, Runner* runner) {
                     "Also time exact and preselect against output pixels (0.25-4 MP) and photos "
                     "(12-96, synthetic captures generated under -o)");
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->callback([runner, options] { *runner = [options] { return RunBench(*options); }; });
 }
 

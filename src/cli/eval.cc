@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
@@ -24,6 +25,7 @@ struct EvalCommandOptions {
   std::filesystem::path output = "eval";
   RenderFlags flags;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 int RunEval(EvalCommandOptions& options) {
@@ -33,7 +35,8 @@ int RunEval(EvalCommandOptions& options) {
   }
   const RenderOptions render_options = options.flags.Resolve();
   ScoringInputs(options.project, options.views).CheckFolder(options.output, "-o");
-  const Project project = LoadProjectWithMesh(options.project);
+  Project project = LoadProjectWithMesh(options.project);
+  const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
   const EvalViewSet views = LoadScoredViews(options.views, project, 0);
   int width = 1, height = 1;
   for (const EvalView& view : views.views) {
@@ -58,6 +61,7 @@ int RunEval(EvalCommandOptions& options) {
               report.kind.c_str(), report.views.size(), report.sources, report.prepare_ms,
               options.output.string().c_str());
   std::printf("%s\n", DescribeSources(sources, prepared.renderer->store()).c_str());
+  PrintProxyDetail(project, detail);
   return 0;
 }
 
@@ -89,7 +93,7 @@ Project LoadProjectWithMesh(const ProjectOptions& options) {
   Project project = LoadProject(options);
   if (!project.mesh) {
     throw InputError(options.project_dir.string(),
-                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh): rendering needs one");
   }
   return project;
 }
@@ -125,6 +129,7 @@ void RegisterEval(CLI::App& app, Runner* runner) {
       ->capture_default_str();
   AddRenderFlags(command, &options->flags);
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->callback([runner, options] { *runner = [options] { return RunEval(*options); }; });
 }
 

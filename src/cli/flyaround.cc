@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
@@ -45,6 +46,7 @@ struct FlyaroundOptions {
   int progress_every = 0;
   RenderFlags render;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -97,7 +99,9 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
           {"weights", options.render.weights},
           {"subdivide", r.subdivide},
           {"preselect", options.render.Resolve().PreselectCap()},
-          {"supersample", r.supersample}};
+          {"supersample", r.supersample},
+          {"mesh_faces", options.mesh.faces},
+          {"mesh_error", options.mesh.error_pixels}};
 }
 
 int RunFlyaround(FlyaroundOptions& options) {
@@ -129,10 +133,10 @@ int RunFlyaround(FlyaroundOptions& options) {
   }
   if (!selection.Validate(options.frames, &why)) throw InputError("--frames-range", why);
 
-  const Project project = LoadProject(options.project);
+  Project project = LoadProject(options.project);
   if (!project.mesh) {
     throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh); fit one with `vdtm proxy`");
+                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh); fit one with `vdtm proxy`");
   }
   if (options.output.empty()) {
     fs::path name = fs::absolute(options.project.project_dir).lexically_normal().filename();
@@ -149,6 +153,8 @@ int RunFlyaround(FlyaroundOptions& options) {
     outputs.CheckFile(fs::path(options.output).replace_extension(".gif"), "--gif");
   }
   outputs.CheckFolder(options.frames_dir, "--frames-dir");
+  // Before the path: an orbit frames the mesh the photos saw, not the skirts of a Poisson mesh.
+  const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
   std::string path_identity;
   const std::unique_ptr<CameraPath> path = MakePath(options, project, &path_identity);
 
@@ -252,6 +258,7 @@ int RunFlyaround(FlyaroundOptions& options) {
                 "%.1f ms/frame, total %.1f s\n",
                 todo.size(), frames.size() - todo.size(), width, height, source_count, prepare_seconds,
                 todo.empty() ? 0.0 : 1000.0 * render_seconds / todo.size(), Seconds(start));
+    PrintProxyDetail(project, detail);
   }
   return 0;
 }
@@ -287,6 +294,7 @@ void RegisterFlyaround(CLI::App& app, Runner* runner) {
                       "When stderr is not a terminal, print progress every N frames (default 10%)");
   AddRenderFlags(command, &options->render);
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->callback([runner, options] { *runner = [options] { return RunFlyaround(*options); }; });
 }
 

@@ -7,8 +7,10 @@
 #include <tbb/parallel_for.h>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/source_flags.h"
+#include "importers/mesh/point_cloud.h"
 #include "render/coverage.h"
 
 namespace vdtm::cli {
@@ -19,6 +21,7 @@ struct InfoOptions {
   bool json = false;
   int coverage_resolution = 256;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 nlohmann::json BoxJson(const BoundingBox& box) {
@@ -81,6 +84,15 @@ int RunInfo(InfoOptions& options) {
   for (const Image& image : model.images) masks_found += !project.MaskPath(image).empty();
   const std::vector<std::string> problems = ProjectProblems(project, files);
 
+  // What rendering will model of the mesh (simplify/proxy_detail.h), on a copy.
+  ProxyDetailReport detail;
+  if (project.mesh) {
+    Project reduced = project;
+    detail = ReduceProjectMesh(&reduced, options.mesh, &options.sources);
+  }
+  uint64_t fused_points = 0;
+  if (!project.paths.fused_path.empty()) fused_points = PlyVertexCount(project.paths.fused_path);
+
   // What rendering this project will hold in memory and where its prepared sources go.
   const size_t budget = options.sources.Budget();
   const std::filesystem::path cache_dir = options.sources.CacheDir();
@@ -122,10 +134,21 @@ int RunInfo(InfoOptions& options) {
                      {"faces", project.mesh->faces.size()},
                      {"polygons_in_file", project.mesh_report.polygons},
                      {"degenerate_dropped", project.mesh_report.degenerate_dropped},
-                     {"bounding_box", BoxJson(mesh_box)}};
+                     {"bounding_box", BoxJson(mesh_box)},
+                     {"render", {{"reduced", detail.reduced},
+                                 {"faces", detail.faces_after},
+                                 {"unseen_dropped", detail.unseen_dropped},
+                                 {"error_bound_pixels", detail.error_bound_pixels},
+                                 {"error_pixels", detail.error_pixels},
+                                 {"cache_file", detail.cache_file.string()}}}};
+      for (const auto& other : project.paths.other_meshes) out["mesh"]["not_used"].push_back(other.string());
     } else {
       out["mesh"] = nullptr;
     }
+    out["fused_points"] = project.paths.fused_path.empty()
+                              ? nlohmann::json(nullptr)
+                              : nlohmann::json({{"file", project.paths.fused_path.string()},
+                                                {"points", fused_points}});
     out["bounds"] = {{"cameras", BoxJson(camera_box)}, {"points3D", BoxJson(point_box)},
                      {"scene", BoxJson(scene_box)}};
     out["warnings"] = project.warnings;
@@ -181,8 +204,17 @@ int RunInfo(InfoOptions& options) {
                   project.mesh->faces.size(), project.mesh_report.polygons,
                   project.mesh_report.degenerate_dropped);
       std::printf("  bounding box %s\n", BoxText(mesh_box).c_str());
+      if (detail.reduced) std::printf("  rendered as %s\n", detail.Describe().c_str());
+      for (const auto& other : project.paths.other_meshes) {
+        std::printf("  not used: %s (give it with --mesh to render on it)\n", other.string().c_str());
+      }
     } else {
-      std::printf("mesh      none: no proxy.ply or proxy.obj in the project (give one with --mesh, or fit one with `vdtm proxy`)\n");
+      std::printf("mesh      none: no proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply in the project (give one with --mesh, or fit one with `vdtm proxy`)\n");
+    }
+    if (!project.paths.fused_path.empty()) {
+      std::printf("fused     %s: %llu points (COLMAP's stereo fusion; not rendered)\n",
+                  project.paths.fused_path.string().c_str(),
+                  static_cast<unsigned long long>(fused_points));
     }
     std::printf("bounds    cameras  %s\n", BoxText(camera_box).c_str());
     std::printf("          points3D %s\n", BoxText(point_box).c_str());
@@ -223,6 +255,7 @@ void RegisterInfo(CLI::App& app, Runner* runner) {
   AddProjectFlags(command, &options->project);
   command->add_flag("--json", options->json, "Print the report as JSON");
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->add_option("--coverage-resolution", options->coverage_resolution,
                       "Larger side, in pixels, of the rasterisation that measures proxy coverage")
       ->check(CLI::Range(16, 8192));

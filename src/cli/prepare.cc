@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
@@ -18,14 +19,16 @@ struct PrepareCommandOptions {
   ProjectOptions project;
   RenderFlags render;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 int RunPrepare(PrepareCommandOptions& options) {
   const RenderOptions render_options = options.render.Resolve();
-  const Project project = LoadProjectWithMesh(options.project);
+  Project project = LoadProjectWithMesh(options.project);
   if (options.sources.cache == "none") {
     throw InputError("--cache", "prepare fills a cache folder; `none` would discard it at exit");
   }
+  const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
   // Preparation holds no frame: the whole budget goes to the sources being prepared.
   Renderer renderer(*project.mesh, render_options, options.sources.Resolve(project, 1, 1, 1));
   const PrepareReport report = AddProjectSources(project, {}, &renderer);
@@ -40,6 +43,7 @@ int RunPrepare(PrepareCommandOptions& options) {
               report.megapixels > 0.0 ? 1000.0 * report.seconds / report.megapixels : 0.0,
               renderer.store().options().cache_dir.string().c_str(), usage.files,
               FormatBytes(usage.bytes).c_str());
+  PrintProxyDetail(project, detail);
   return 0;
 }
 
@@ -52,6 +56,7 @@ void RegisterPrepare(CLI::App& app, Runner* runner) {
   AddProjectFlags(command, &options->project);
   AddRenderFlags(command, &options->render);
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->callback([runner, options] { *runner = [options] { return RunPrepare(*options); }; });
 }
 

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
@@ -31,6 +32,7 @@ struct RenderCommandOptions {
   double scale = 1.0;
   RenderFlags flags;
   SourceFlags sources;
+  MeshFlags mesh;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -41,10 +43,10 @@ int RunRender(RenderCommandOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const RenderOptions render_options = options.flags.Resolve();
 
-  const Project project = LoadProject(options.project);
+  Project project = LoadProject(options.project);
   if (!project.mesh) {
     throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply or proxy.obj, or --mesh): rendering needs one");
+                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh): rendering needs one");
   }
 
   // The viewpoint: from --views DIR (e.g. truth/heldout/sparse/0) or the project's model.
@@ -80,6 +82,7 @@ int RunRender(RenderCommandOptions& options) {
   if (!options.layers_dir.empty()) outputs.CheckFolder(options.layers_dir, "--layers");
   outputs.CheckFile(options.output, "-o");
 
+  const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
   Renderer renderer(*project.mesh, render_options,
                     options.sources.Resolve(project, width, height, render_options.supersample));
   std::vector<std::string> exclude;
@@ -111,6 +114,7 @@ int RunRender(RenderCommandOptions& options) {
               covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
               load_seconds, render_seconds, Seconds(start));
   std::printf("%s\n", DescribeSources(prepared, renderer.store()).c_str());
+  PrintProxyDetail(project, detail);
   if (frame.result.dropped_for_budget > 0) {
     std::fprintf(stderr, "vdtm: warning: %d photos preselection kept were left out to fit "
                          "--memory-budget; raise it for the full blend\n",
@@ -154,6 +158,7 @@ void RegisterRender(CLI::App& app, Runner* runner) {
       ->excludes(size);
   AddRenderFlags(command, &options->flags);
   AddSourceFlags(command, &options->sources);
+  AddMeshFlags(command, &options->mesh);
   command->add_option("--layers", options->layers_dir,
                       "Also write diagnostic layers (weights, top photo + legend, photo count, "
                       "holes) into this folder");

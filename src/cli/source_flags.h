@@ -46,10 +46,10 @@ struct SourceFlags {
     return cache.empty() ? DefaultCacheDir() : std::filesystem::path(cache);
   }
 
-  // The store for rendering `width` x `height` frames (supersample s) of `project`: the budget
-  // less the frame's reserve, the cache folder created (never an input or inside one: the
-  // output policy, core/output_policy.h).
-  SourceStoreOptions Resolve(const Project& project, int width, int height, int supersample) {
+  // The cache folder, created (never an input or inside one: the output policy,
+  // core/output_policy.h); the default folder falls back to a private one when it cannot be
+  // created.
+  std::filesystem::path PreparedCacheDir(const Project& project) {
     const std::filesystem::path dir = CacheDir();
     ProjectInputs(project.paths).CheckFolder(dir, "--cache");
     std::error_code error;
@@ -60,9 +60,16 @@ struct SourceFlags {
                            "temporary one for this run (give --cache to keep prepared sources)\n",
                    dir.string().c_str(), error.message().c_str());
       cache = "none";
-      return Resolve(project, width, height, supersample);
+      return PreparedCacheDir(project);
     }
     if (error) throw InputError(dir.string(), "cannot create the source cache: " + error.message());
+    return dir;
+  }
+
+  // The store for rendering `width` x `height` frames (supersample s) of `project`: the budget
+  // less the frame's reserve, in PreparedCacheDir.
+  SourceStoreOptions Resolve(const Project& project, int width, int height, int supersample) {
+    const std::filesystem::path dir = PreparedCacheDir(project);
     const size_t faces = project.mesh ? project.mesh->faces.size() : 0;
     const size_t vertices = project.mesh ? project.mesh->vertices.size() : 0;
     return StoreOptionsFor(Budget(), FrameReserveBytes(faces, vertices, width, height, supersample), dir);
