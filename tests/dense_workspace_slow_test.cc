@@ -114,10 +114,10 @@ TEST_F(DenseWorkspace, InfoNamesTheMeshesTheFusedPointsAndTheReduction) {
   EXPECT_EQ(j["fused_points"]["points"].get<size_t>(), points_);
   const nlohmann::json& render = j["mesh"]["render"];
   EXPECT_TRUE(render["reduced"].get<bool>());
-  // The closed back and the ground beyond every frame are dropped; the planes collapse back
-  // to few faces within the bound.
+  // The closed back and the ground beyond every frame are dropped; the planes collapse to a
+  // fiftieth of the faces or fewer within the bound.
   EXPECT_GE(render["unseen_dropped"].get<size_t>(), back_faces_);
-  EXPECT_LT(render["faces"].get<size_t>(), 5000u);
+  EXPECT_LT(render["faces"].get<size_t>(), faces_ / 50);
   EXPECT_LE(render["error_pixels"].get<double>(), render["error_bound_pixels"].get<double>());
   EXPECT_TRUE(fs::exists(render["cache_file"].get<std::string>()));
   std::printf("dense workspace: %zu faces -> %zu unseen dropped -> %zu (error %.3g px)\n", faces_,

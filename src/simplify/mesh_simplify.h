@@ -21,10 +21,14 @@ struct SimplifiedMesh {
   double error = 0.0;
 };
 
-// `mesh` with vertices at equal positions welded, then simplified until `max_error` (world units)
+// `mesh` simplified until `max_error` (world units)
 // would be exceeded or `target_faces` (0: as few as the bound allows) is reached, whichever comes
-// first; unused vertices removed. Positions are handed to meshoptimizer as floats re-centred on
-// the mesh's bounding box, so large (geo-registered) coordinates keep their precision.
+// first; unused vertices removed. Tight bounds are met tile by tile (mesh_simplify.cc: the
+// simplifier's single-precision floor). Positions are handed to meshoptimizer as floats re-centred on
+// the mesh's bounding box, so large (geo-registered) coordinates keep their precision. The
+// file's connectivity is the topology: vertices at equal positions are not welded, which would
+// join surfaces that only touch (a wall standing on another, its vertices on the other's grid)
+// into non-manifold edges that no collapse may cross, and keep thousands of faces on planes.
 SimplifiedMesh SimplifyMesh(const TriangleMesh& mesh, double max_error, size_t target_faces = 0);
 
 }  // namespace vdtm

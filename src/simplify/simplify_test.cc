@@ -85,6 +85,23 @@ TEST(SimplifyMesh, CurvedSurfaceKeepsMoreFacesForATighterBound) {
   }
 }
 
+// A tilted 20 m plane, far from the origin, at 15 cm faces, with a 2 mm bound (1e-4 of its
+// extent: below meshoptimizer's single-precision floor for one call, met tile by tile).
+TEST(SimplifyMesh, TightBoundOnALargePlaneIsMetTileByTile) {
+  const glm::dvec3 origin(512345.6, 5412345.1, 231.5), u(0.8, 0.6, 0.0), v(-0.36, 0.48, 0.8);
+  TriangleMesh plane;
+  plane.vertices = {origin, origin + 20.0 * u, origin + 20.0 * (u + v), origin + 20.0 * v};
+  plane.faces = {{0, 1, 2}, {0, 2, 3}};
+  const TriangleMesh fine = SubdivideMesh(plane, 7);
+  const SimplifiedMesh simplified = SimplifyMesh(fine, 2e-3);
+  EXPECT_LT(simplified.mesh.faces.size(), fine.faces.size() / 20);
+  EXPECT_LE(simplified.error, 2e-3);
+  const glm::dvec3 normal = glm::normalize(glm::cross(u, v));
+  for (const glm::dvec3& p : simplified.mesh.vertices) {
+    EXPECT_NEAR(glm::dot(p - origin, normal), 0.0, 1e-6);
+  }
+}
+
 TEST(SeenFaces, TheBackOfTheBoxAndAHiddenBoxAreUnseen) {
   TriangleMesh mesh = SubdivideMesh(testing::MakeBox({-1, -1, -1}, {1, 1, 1}), 4);
   const size_t box_faces = mesh.faces.size();
