@@ -142,6 +142,24 @@ TEST_F(DenseWorkspace, HeldOutViewsScoreAsTheSampleSimplifiedOrNot) {
   EXPECT_NEAR(reduced, full, 0.1);
 }
 
+// pipelines/photos_to_flyaround.sh --mesh with the dense workspace's mesh renders that workspace
+// (the mesh is in its model's frame) and runs no COLMAP step.
+TEST_F(DenseWorkspace, PipelineTakesTheDenseMeshAsItIs) {
+  const fs::path script = fs::path(VDTM_SOURCE_DIR) / "pipelines" / "photos_to_flyaround.sh";
+  const test_util::CommandResult run = RunCommand(
+      "VDTM=" + Vdtm() + " bash " + Quote(script) + " " + Quote(Dense() / "images") + " " +
+      Quote(Out("pipeline")) + " --mesh " + Quote(Dense() / "meshed-poisson.ply") +
+      " -- --frames 2 --size 160x120 --cache " + Quote(Out("cache")));
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("lies in COLMAP's dense workspace"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("proxy     " + (Dense() / "meshed-poisson.ply").string() + ": " +
+                         std::to_string(faces_) + " faces -> "),
+            std::string::npos)
+      << run.out;
+  EXPECT_TRUE(fs::exists(Out("pipeline") / "flyaround.mp4"));
+  EXPECT_FALSE(fs::exists(Out("pipeline") / "database.db"));
+}
+
 // lund_door (12 real photos): its fitted proxy subdivided past the auto threshold, scored by
 // leave-one-out at 1/4 resolution with and without the reduction.
 TEST_F(DenseWorkspace, RealCaptureScoresTheSameSimplified) {
