@@ -104,6 +104,7 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
           {"depth_bias", r.depth_bias_pixels},
           {"fill", !options.render.no_fill},
           {"fill_limit", r.fill_limit},
+          {"background", options.render.background},
           {"mipmaps", !options.render.no_mipmaps},
           {"weights", options.render.weights},
           {"subdivide", r.subdivide},
@@ -207,6 +208,8 @@ int RunFlyaround(FlyaroundOptions& options) {
                    FrameRanges(support.unsupported).c_str());
     }
 
+    Background video_background = options.render.ResolveBackground();
+    if (video_background.kind == Background::Kind::kTransparent) video_background.kind = Background::Kind::kBlack;
     const auto render_start = std::chrono::steady_clock::now();
     int frames_over_budget = 0, most_dropped = 0;
     std::vector<int> frames_with_holes;
@@ -220,13 +223,9 @@ int RunFlyaround(FlyaroundOptions& options) {
       if (std::count(result.state.begin(), result.state.end(), PixelState::kHole) > 0) {
         frames_with_holes.push_back(frame);
       }
-      // Video frames are opaque: composite the straight-alpha render over black.
-      FloatImage rgb(width, height, 3);
-      for (size_t i = 0; i < static_cast<size_t>(width) * height; ++i) {
-        const float* rgba = &result.color.data[i * 4];
-        for (int c = 0; c < 3; ++c) rgb.data[i * 3 + c] = rgba[c] * rgba[3];
-      }
-      WriteImageLinear(FramePath(options.frames_dir, frame, options.frames), rgb);
+      // Video frames are opaque: the render over its background (transparent is black here).
+      WriteImageLinear(FramePath(options.frames_dir, frame, options.frames),
+                       OverBackground(result.color, video_background, result.environment));
       done[frame] = true;
       progress.Step();
     }
@@ -234,7 +233,7 @@ int RunFlyaround(FlyaroundOptions& options) {
     if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
     if (!frames_with_holes.empty() && !options.quiet) {
       std::fprintf(stderr, "flyaround: %zu frames keep holes no photo saw that are too large to "
-                           "fill (--fill-limit %.3g of the diagonal), black in the video: frames %s\n",
+                           "fill (--fill-limit %.3g of the diagonal), which show the --background: frames %s\n",
                    frames_with_holes.size(), render_options.fill_limit,
                    FrameRanges(frames_with_holes).c_str());
     }
@@ -316,6 +315,7 @@ void RegisterFlyaround(CLI::App& app, Runner* runner) {
   command->add_flag("-q,--quiet", options->quiet, "No progress or summary output");
   command->add_option("--progress-every", options->progress_every,
                       "When stderr is not a terminal, print progress every N frames (default 10%)");
+  options->render.background = "environment";
   AddRenderFlags(command, &options->render);
   AddSourceFlags(command, &options->sources);
   AddMeshFlags(command, &options->mesh);

@@ -97,7 +97,9 @@ int RunRender(RenderCommandOptions& options) {
   const ViewRender frame = RenderCameraView(renderer, camera, view->cam_from_world, width, height);
   const double render_seconds = Seconds(render_start);
 
-  WriteImageLinear(options.output, frame.rgba);
+  // With a background the image is opaque (RGB); transparent keeps the alpha of the coverage.
+  WriteImageLinear(options.output,
+                   OverBackground(frame.rgba, options.flags.ResolveBackground(), frame.environment));
   if (!options.layers_dir.empty()) {
     WriteRenderLayers(options.layers_dir, frame.result, names, render_options.k);
   }

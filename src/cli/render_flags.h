@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/error.h"
+#include "render/environment.h"
 #include "render/render_options.h"
 
 namespace vdtm::cli {
@@ -21,6 +22,15 @@ struct RenderFlags {
   bool no_mipmaps = false;
   std::string weights = "pixel";
   std::string preselect = "auto";
+  // What lies behind the proxy (environment.h); the command sets its default before AddRenderFlags.
+  std::string background = "transparent";
+
+  Background ResolveBackground() const {
+    Background b;
+    std::string why;
+    if (!ParseBackground(background, &b, &why)) throw InputError("--background", why);
+    return b;
+  }
 
   // The options these flags describe; throws InputError (naming the flag where one is at fault)
   // when they do not validate.
@@ -36,6 +46,7 @@ struct RenderFlags {
     options.blend = kBlends.at(blend);
     options.fill_holes = !no_fill;
     options.source.mipmaps = !no_mipmaps;
+    options.environment = ResolveBackground().kind == Background::Kind::kEnvironment;
     const auto weight_mode = kWeights.find(weights);
     if (weight_mode == kWeights.end()) {
       throw InputError("--weights", "expected pixel, vertex, face or subdivided, got '" + weights + "'");
@@ -111,6 +122,12 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
                       "Candidate photos kept per frame, chosen by frustum overlap and viewing "
                       "direction on a sparse sample of the seen surface: a cap N, 0 = all, "
                       "auto = max(4(k+1), 16)")
+      ->capture_default_str();
+  command->add_option("--background", flags->background,
+                      "Behind the proxy: environment (the photos projected onto a background at "
+                      "infinity, blended view-dependently: sky, far scenery), black, transparent "
+                      "(alpha; videos are black there) or #RRGGBB; alpha and --layers still tell "
+                      "what the proxy covered")
       ->capture_default_str();
   command->add_option("--supersample", flags->render.supersample,
                       "Render s x s subsamples per output pixel and box-filter them (alpha-aware), "

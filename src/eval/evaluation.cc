@@ -283,6 +283,15 @@ ViewScore EvaluateView(const PreparedRenderer& prepared, const EvalView& view, i
                        int repeats, FloatImage* rgba_out) {
   double ms = 0.0;
   ViewRender frame = RenderTimed(prepared, view, view.width, view.height, warmup, repeats, &ms);
+  if (!frame.environment.data.empty()) {
+    // `--background environment`: the all-pixel score sees the render over the environment (the
+    // colour is premultiplied where alpha is fractional, 0 where empty); alpha, the coverage,
+    // stays for the covered score.
+    for (size_t i = 0; i + 3 < frame.rgba.data.size(); i += 4) {
+      const float behind = 1.0f - frame.rgba.data[i + 3];
+      for (int c = 0; c < 3; ++c) frame.rgba.data[i + c] += behind * frame.environment.data[i + c];
+    }
+  }
   ViewScore score = ScoreRender(frame.rgba, view);
   score.render_ms = ms;
   if (rgba_out != nullptr) *rgba_out = std::move(frame.rgba);

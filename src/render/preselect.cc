@@ -171,7 +171,15 @@ std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GB
   for (size_t j = 0; j < n; ++j) {
     if (levels[j] >= 0) continue;
     const int last = candidates[j].view->color_levels() - 1;
-    levels[j] = finest_seen == std::numeric_limits<int>::max() ? 0 : std::min(finest_seen, last);
+    if (finest_seen != std::numeric_limits<int>::max()) {
+      levels[j] = std::min(finest_seen, last);
+    } else {
+      // No sample blends any photo (the frame shows no proxy): the level the environment
+      // (environment.h) samples, a direction's footprint: the photo's focal over the view's.
+      const float footprint = candidates[j].focal / virtual_focal;
+      const int level = footprint > 1.41421356f ? static_cast<int>(std::floor(std::log2(footprint) - 0.5f)) : 0;
+      levels[j] = std::clamp(level, 0, std::max(0, last));
+    }
   }
   return levels;
 }

@@ -47,7 +47,8 @@ std::vector<size_t> PreselectCandidates(const std::vector<Candidate>& candidates
 // samples that would want a finer level samples this one). Where a photo sees the surface at a grazing angle it is not
 // blended, and its foreshortened footprint does not drag in its finest level (a 1280 x 720
 // frame of 24 MP photos needed 3.7 GB at level 0 that way, 0.9 GB at its real levels). A photo
-// blended at no sample gets the finest level of the others; 0 without mip levels. The frame
+// blended at no sample gets the finest level of the others (when no sample blends any, the level
+// of a direction's footprint, for the environment); 0 without mip levels. The frame
 // samples no level finer than this (SampleFiltered's first_level), so what it loads, and its
 // pixels, depend only on the frame, never on what happens to be resident.
 std::vector<int> FinestLevels(const std::vector<Candidate>& candidates, const GBuffer& g,

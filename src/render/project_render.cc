@@ -181,6 +181,7 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
   if (IsPinholeModel(camera)) {
     out.result = renderer.Render(k.Resized(width, height), cam_from_world, enabled);
     out.rgba = out.result.color;
+    out.environment = out.result.environment;
     return out;
   }
   // A distorted camera at another size: its focal length(s) and principal point scale with the
@@ -206,14 +207,19 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
   }
   const DistortedOutputPlan plan = PlanDistortedOutput(sized);
   out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
-  out.rgba = ResampleToCamera(out.result.color, plan);
-  if (width != plan.width || height != plan.height) {
-    FloatImage resized(width, height, 4);
-    const cv::Mat src(plan.height, plan.width, CV_32FC4, out.rgba.data.data());
-    cv::Mat dst(height, width, CV_32FC4, resized.data.data());
-    cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-    out.rgba = std::move(resized);
-  }
+  const auto to_output = [&](const FloatImage& canvas) {
+    FloatImage image = ResampleToCamera(canvas, plan);
+    if (width != plan.width || height != plan.height) {
+      FloatImage resized(width, height, 4);
+      const cv::Mat src(plan.height, plan.width, CV_32FC4, image.data.data());
+      cv::Mat dst(height, width, CV_32FC4, resized.data.data());
+      cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+      image = std::move(resized);
+    }
+    return image;
+  };
+  out.rgba = to_output(out.result.color);
+  if (!out.result.environment.data.empty()) out.environment = to_output(out.result.environment);
   return out;
 }
 

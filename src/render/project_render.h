@@ -54,6 +54,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
 
 struct ViewRender {
   FloatImage rgba;      // linear RGB + alpha at the requested size
+  FloatImage environment;  // RenderOptions::environment: the background (environment.h), same size
   RenderResult result;  // on the (pinhole) canvas the renderer drew
 };
 

@@ -58,6 +58,9 @@ struct RenderOptions {
   // Candidate photos kept per frame (kViewDependent only; preselect.h): 0 keeps all, N >= 1 at
   // most N, kPreselectAuto the cap PreselectCap() gives.
   int preselect = kPreselectAuto;
+  // Render the background at infinity where no surface colour is (environment.h) into
+  // RenderResult::environment.
+  bool environment = false;
   // Subsamples per output pixel along each axis, in [1, 4]: the frame is rendered at s times the
   // output size and box-filtered down, alpha-aware (renderer.h).
   int supersample = 1;
@@ -78,6 +81,10 @@ struct RenderResult {
   std::vector<float> total_weight;  // sum of blending weights before normalisation
   std::vector<int32_t> top_source;  // index of the most-weighted source, -1 where none
   std::vector<uint8_t> contributors;  // sources with non-zero weight
+  // RenderOptions::environment: RGBA premultiplied, the photos' view of the environment at
+  // infinity where `state` is kEmpty or kHole (alpha: where a photo saw the direction); else
+  // empty.
+  FloatImage environment;
   GBuffer gbuffer;
   // Photos preselection kept but the memory budget left out of this frame (renderer.h); 0 when
   // the frame is the one an unlimited budget renders.
@@ -95,6 +102,7 @@ struct RenderResult {
     total_weight.assign(pixels, 0.0f);
     top_source.assign(pixels, -1);
     contributors.assign(pixels, 0);
+    environment = FloatImage();
   }
 };
 

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "render/compositor.h"
+#include "render/environment.h"
 #include "render/preselect.h"
 #include "render/supersample.h"
 #include "render/vertex_weights.h"
@@ -106,6 +107,7 @@ Renderer::Renderer(const TriangleMesh& mesh, RenderOptions options, SourceStoreO
   std::string why;
   VDTM_CHECK_MSG(options_.Validate(&why), why);
   if (options_.fill_holes) mesh_.face_region = PlanarRegions(mesh);
+  for (const glm::vec3& v : mesh_.vertices) mesh_radius_ = std::max(mesh_radius_, glm::length(v));
   SourceKeyHasher key;
   key.AddString("proxy");
   key.AddValue(frame_.origin);
@@ -224,6 +226,7 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
   RenderAtSize(intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world,
                enabled, &fine);
   BoxDownsample(fine, s, out);
+  if (!fine.environment.data.empty()) out->environment = BoxDownsampleImage(fine.environment, s);
   out->dropped_for_budget = fine.dropped_for_budget;
   Rasterize(mesh_, ViewCamera::Make(intrinsics, cam_from_world, frame_), GBufferContents::kFull,
             &out->gbuffer);
@@ -332,6 +335,9 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
     for (size_t i = 0; i < result.state.size(); ++i) {
       if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
     }
+  }
+  if (options_.environment) {
+    RenderEnvironment(candidates, virtual_camera, mesh_radius_, options_, result.state, &result.environment);
   }
 }
 

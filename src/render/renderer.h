@@ -119,6 +119,7 @@ class Renderer {
   LocalFrame frame_;
   LocalMesh mesh_;
   SourceKey mesh_key_;  // the proxy as the sources were prepared on it
+  float mesh_radius_ = 0.0f;  // of the proxy about the local origin (its bounding-box centre)
   std::unique_ptr<SourceStore> store_;
   std::unique_ptr<std::mutex> maps_mutex_ = std::make_unique<std::mutex>();
   std::deque<std::pair<Camera, UndistortionMap>> maps_;  // one per distinct camera

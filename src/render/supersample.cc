@@ -72,4 +72,23 @@ void BoxDownsample(const RenderResult& fine, int s, RenderResult* out) {
   });
 }
 
+FloatImage BoxDownsampleImage(const FloatImage& fine, int s) {
+  VDTM_CHECK(s >= 1 && fine.width % s == 0 && fine.height % s == 0);
+  const int w = fine.width / s, h = fine.height / s, channels = fine.channels;
+  FloatImage out(w, h, channels);
+  const float inv_area = 1.0f / static_cast<float>(s * s);
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < channels; ++c) {
+        float sum = 0.0f;
+        for (int dy = 0; dy < s; ++dy) {
+          for (int dx = 0; dx < s; ++dx) sum += fine.at(x * s + dx, y * s + dy, c);
+        }
+        out.at(x, y, c) = sum * inv_area;
+      }
+    }
+  });
+  return out;
+}
+
 }  // namespace vdtm

@@ -16,5 +16,8 @@ namespace vdtm {
 //   contributors the most among the subsamples.
 // `out`'s memory is reused.
 void BoxDownsample(const RenderResult& fine, int s, RenderResult* out);
+// The plain s x s box mean of every channel (images without alpha semantics, e.g. the
+// environment, whose alpha is a coverage to average).
+FloatImage BoxDownsampleImage(const FloatImage& fine, int s);
 
 }  // namespace vdtm
