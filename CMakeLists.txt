@@ -65,7 +65,18 @@ vdtm_module(simplify  DIR src/simplify  DEPS vdtm_render meshoptimizer::meshopti
 vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
 vdtm_module(video     DIR src/video     DEPS vdtm_importers nlohmann_json::nlohmann_json)
-vdtm_module(cli       DIR src/cli       DEPS vdtm_synth vdtm_eval vdtm_simplify vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
+vdtm_module(web       DIR src/web       DEPS vdtm_render nlohmann_json::nlohmann_json)
+# The viewer's HTML/JS/GLSL, embedded into vdtm_web (web/web_assets.h).
+file(GLOB web_site_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/web/site/*)
+string(REPLACE ";" "|" web_site_list "${web_site_files}")
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/generated/web_assets.cc
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_BINARY_DIR}/generated/web_assets.cc
+          "-DINPUTS=${web_site_list}" -P ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${web_site_files} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the web viewer" VERBATIM)
+target_sources(vdtm_web PRIVATE ${CMAKE_BINARY_DIR}/generated/web_assets.cc)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_synth vdtm_eval vdtm_simplify vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)

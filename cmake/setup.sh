@@ -9,7 +9,7 @@ packages=(
   libopencv-dev libceres-dev libeigen3-dev
   libopenimageio-dev openimageio-tools
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev
-  colmap ffmpeg parallel bc gnuplot-nox
+  colmap ffmpeg parallel bc gnuplot-nox chromium
   slurm-wlm munge
 )
 

@@ -218,4 +218,22 @@ void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linea
   output.Commit();
 }
 
+std::vector<unsigned char> EncodeImage8(const Image8& image, const std::string& extension,
+                                        int quality, const std::string& what) {
+  VDTM_CHECK(!image.data.empty() && (image.channels == 1 || image.channels == 3));
+  const std::string name = "memory" + extension;
+  auto out = OIIO::ImageOutput::create(name);
+  if (!out) throw InputError(what, "cannot encode " + extension + ": " + OIIO::geterror());
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::UINT8);
+  if (quality > 0) spec.attribute("CompressionQuality", quality);
+  std::vector<unsigned char> encoded;
+  OIIO::Filesystem::IOVecOutput memory(encoded);
+  if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) {
+    throw InputError(what, "cannot encode " + extension + " in memory");
+  }
+  const bool ok = out->open(name, spec) && out->write_image(OIIO::TypeDesc::UINT8, image.data.data());
+  if (!out->close() || !ok) throw InputError(what, "cannot encode image: " + out->geterror());
+  return encoded;
+}
+
 }  // namespace vdtm

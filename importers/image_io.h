@@ -4,6 +4,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "core/image.h"
 
@@ -32,5 +34,11 @@ FloatImage ReadImageRaw1(const std::filesystem::path& path);
 // Writes a linear-light image atomically; the extension picks the format. 8-bit formats get
 // the sRGB encoding; EXR keeps linear values. A 4th channel, if present, is written as alpha.
 void WriteImageLinear(const std::filesystem::path& path, const FloatImage& linear);
+
+// An 8-bit image (1 or 3 channels, codes written as they are) encoded in memory in the format of
+// `extension` (".jpg" at `quality` 1..100, ".png"); `what` names it in the InputError thrown
+// when the format cannot be written.
+std::vector<unsigned char> EncodeImage8(const Image8& image, const std::string& extension,
+                                        int quality, const std::string& what);
 
 }  // namespace vdtm

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterEval(app, &runner);
   vdtm::cli::RegisterBench(app, &runner);
   vdtm::cli::RegisterPrepare(app, &runner);
+  vdtm::cli::RegisterExportWeb(app, &runner);
   vdtm::cli::RejectNonFiniteNumbers(app);
 
   try {

@@ -30,6 +30,7 @@ void RegisterRefine(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
 void RegisterPrepare(CLI::App& app, Runner* runner);
+void RegisterExportWeb(CLI::App& app, Runner* runner);
 
 // Refuses (InputError naming `flag`) a width x height frame, supersampled, that cannot fit in
 // this machine's memory (core/memory_budget.h), before any work.
