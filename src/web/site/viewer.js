@@ -5,8 +5,8 @@
 //
 // URL fragment: #pos=X,Y,Z&q=QW,QX,QY,QZ&fov=DEG  camera centre (world), COLMAP's cam_from_world
 // quaternion, vertical field of view; written back as the camera moves. Also: ui=0 (no panel),
-// mode=0..2 (colour, top photo, photo count), hole=R,G,B (0..255), bench=N (time N frames of a
-// scripted orbit; results in #report).
+// mode=0..2 (colour, top photo, photo count), hole=R,G,B (0..255), size=WxH (canvas size in CSS
+// pixels), bench=N (time N frames of a scripted orbit; results in #report).
 'use strict';
 
 const errors = [];
@@ -27,24 +27,35 @@ function writeReport() {
   });
 }
 
+// Files are read synchronously while the page loads, and the photos as images of the document,
+// so that the page's load event (and with it a headless browser's --dump-dom or --screenshot)
+// waits until the first frame is drawn.
 function load(url, type) {
-  return new Promise((resolve, reject) => {
-    const request = new XMLHttpRequest();
-    request.open('GET', url);
-    request.responseType = type;
-    request.onload = () => (request.status === 0 || request.status === 200) && request.response
-      ? resolve(request.response) : reject(new Error('cannot load ' + url + ' (' + request.status + ')'));
-    request.onerror = () => reject(new Error('cannot load ' + url +
-      ' (from disk, start Chromium with --allow-file-access-from-files, or serve the folder)'));
+  const request = new XMLHttpRequest();
+  request.open('GET', url, false);
+  if (type === 'arraybuffer') request.overrideMimeType('text/plain; charset=x-user-defined');
+  try {
     request.send();
-  });
+  } catch (e) {
+    throw new Error('cannot load ' + url + ' (from disk, start Chromium with --allow-file-access-from-files, or serve the folder)');
+  }
+  if (!(request.status === 0 || request.status === 200) || !request.responseText) throw new Error('cannot load ' + url + ' (' + request.status + ')');
+  if (type === 'json') return JSON.parse(request.responseText);
+  if (type !== 'arraybuffer') return request.responseText;
+  const text = request.responseText, bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; ++i) bytes[i] = text.charCodeAt(i) & 0xff;
+  return bytes.buffer;
 }
+const imageHolder = document.createElement('div');
+imageHolder.style.display = 'none';
+document.body.appendChild(imageHolder);
 function loadImage(url) {
   return new Promise((resolve, reject) => {
     const image = new Image();
     image.onload = () => resolve(image);
     image.onerror = () => reject(new Error('cannot load ' + url));
     image.src = url;
+    imageHolder.appendChild(image);
   });
 }
 
@@ -432,43 +443,42 @@ function applyFragment() {
   if (params.fov) cam.fov = numbers(params.fov, 1, 'fov')[0];
   if (params.mode) mode = Math.max(0, Math.min(2, +params.mode));
   if (params.hole) hole = [...numbers(params.hole, 3, 'hole').map((v) => v / 255), 1];
+  if (params.size) {  // a fixed canvas size in CSS pixels, e.g. a photo's, for comparisons
+    const [w, h] = params.size.split('x').map(Number);
+    if (!(w > 0 && h > 0)) throw new Error('URL fragment: size needs WxH');
+    canvas.style.width = w + 'px';
+    canvas.style.height = h + 'px';
+  }
   if (params.ui === '0') document.getElementById('panel').classList.add('hidden');
-  extras = ['mode', 'hole', 'ui'].filter((k) => params[k] !== undefined).map((k) => '&' + k + '=' + params[k]).join('');
+  extras = ['mode', 'hole', 'ui', 'size'].filter((k) => params[k] !== undefined).map((k) => '&' + k + '=' + params[k]).join('');
   setCamera(cam);
   setTargetAhead();
   return params;
 }
 
-// A scripted orbit of `frames` frames about the target, each finished (readPixels) before the
-// next: the time per frame without waiting for the display (headless Chromium gives no
-// animation frames, so this runs on timers).
+// A scripted orbit of `frames` frames (a quarter turn about the target), each finished
+// (readPixels) before the next, timed by performance.now: the time per frame without waiting
+// for the display. It runs before the page's load event, so headless --dump-dom reports it.
 function bench(frames) {
   const start = state.camera, pixel = new Uint8Array(4), times = [];
-  let i = 0;
-  const step = () => {
+  for (let i = 0; i < frames; ++i) {
     const t0 = performance.now();
     const angle = 2 * Math.PI * 0.25 * i / frames;
     const cam = { ...start, R: rotateCamera(start.R, up, angle), center: add(target, rotate(sub(start.center, target), up, angle)) };
     render(cam, canvas.width, canvas.height, 0);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
     times.push(performance.now() - t0);
-    if (++i < frames) { setTimeout(step, 0); return; }
-    times.sort((a, b) => a - b);
-    state.bench = { frames, median_ms: +times[frames >> 1].toFixed(2), mean_ms: +(times.reduce((a, b) => a + b, 0) / frames).toFixed(2),
-                    width: canvas.width, height: canvas.height };
-    render(start, canvas.width, canvas.height, mode);  // the view the URL asked for, for screenshots
-    document.title = 'vdtm ready';
-    writeReport();
-  };
-  setTimeout(step, 0);
+  }
+  times.sort((a, b) => a - b);
+  state.bench = { frames, median_ms: +times[frames >> 1].toFixed(2), mean_ms: +(times.reduce((a, b) => a + b, 0) / frames).toFixed(2),
+                  width: canvas.width, height: canvas.height };
 }
 
 async function main() {
   if (!gl) throw new Error('this browser has no WebGL2');
-  const [sceneJson, proxy, vertex, depthFragment, blendFragment] = await Promise.all([
-    load('scene.json', 'json'), load('proxy.bin', 'arraybuffer'),
-    load('mesh.vert.glsl', 'text'), load('depth.frag.glsl', 'text'), load('blend.frag.glsl', 'text')]);
-  scene = sceneJson;
+  scene = load('scene.json', 'json');
+  const proxy = load('proxy.bin', 'arraybuffer');
+  const [vertex, depthFragment, blendFragment] = ['mesh.vert.glsl', 'depth.frag.glsl', 'blend.frag.glsl'].map((f) => load(f, 'text'));
   origin = scene.origin;
   const [colors, feathers] = await Promise.all([
     Promise.all(scene.photos.map((p) => loadImage(p.color))), Promise.all(scene.photos.map((p) => loadImage(p.feather)))]);
@@ -491,8 +501,11 @@ async function main() {
   const error = gl.getError();
   if (error !== gl.NO_ERROR) reportError('WebGL error 0x' + error.toString(16));
   dirty = false;
-  if (params.bench) bench(Math.max(1, +params.bench));
-  else if (!errors.length) document.title = 'vdtm ready';
+  if (params.bench) {
+    bench(Math.max(1, +params.bench));
+    render(state.camera, canvas.width, canvas.height, mode);  // the view asked for, for screenshots
+  }
+  if (!errors.length) document.title = 'vdtm ready';
   writeReport();
 }
 main().catch((e) => reportError(e.message || e));
