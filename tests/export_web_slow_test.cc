@@ -60,18 +60,15 @@ test_util::CommandResult Chromium(const std::filesystem::path& profile, int widt
                     std::to_string(height) + " " + action + " " + Quote(url));
 }
 
-// Console messages of the page at error level, and uncaught exceptions.
-std::string ConsoleErrors(const std::string& log) {
-  std::string errors;
+// The page's console messages (Chromium logs each as "CONSOLE", console.error and uncaught
+// exceptions alike, at INFO level): the viewer writes none, so every one is a failure.
+std::string ConsoleMessages(const std::string& log) {
+  std::string messages;
   std::istringstream lines(log);
   for (std::string line; std::getline(lines, line);) {
-    if (line.find("CONSOLE") != std::string::npos &&
-        (line.find("ERROR") != std::string::npos || line.find("Uncaught") != std::string::npos ||
-         line.find("WebGL") != std::string::npos)) {
-      errors += line + "\n";
-    }
+    if (line.find(":CONSOLE") != std::string::npos) messages += line + "\n";
   }
-  return errors;
+  return messages;
 }
 
 struct Shot {
@@ -85,7 +82,7 @@ Shot Screenshot(const std::filesystem::path& site, const std::filesystem::path& 
   const auto run = Chromium(profile, width, height, "--screenshot=" + Quote(png),
                             "file://" + (site / "index.html").string() + "#" + fragment);
   EXPECT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(ConsoleErrors(run.err), "");
+  EXPECT_EQ(ConsoleMessages(run.err), "");
   Shot shot;
   const Image8 codes = ReadImageSrgb8(png);
   EXPECT_EQ(codes.width, width);
@@ -167,10 +164,17 @@ TEST(ExportWeb, BrowserMatchesRenderAndPhotos) {
   const auto dom = Chromium(profile, w, h, "--dump-dom",
                             "file://" + (site / "index.html").string() + "#" + FragmentOf(views, view) + "&bench=3");
   ASSERT_EQ(dom.exit_code, 0) << dom.err;
-  EXPECT_EQ(ConsoleErrors(dom.err), "");
+  EXPECT_EQ(ConsoleMessages(dom.err), "");
   EXPECT_NE(dom.out.find("<title>vdtm ready</title>"), std::string::npos) << dom.out.substr(0, 2000);
   EXPECT_NE(dom.out.find("<pre id=\"errors\"></pre>"), std::string::npos);
+  // The camera the page reports back (and writes into its URL) is the one the URL set.
   std::smatch match;
+  ASSERT_TRUE(std::regex_search(dom.out, match, std::regex("\"camera\":\"pos=([-0-9.e]+),([-0-9.e]+),([-0-9.e]+)&amp;q=([-0-9.e]+),([-0-9.e]+),([-0-9.e]+),([-0-9.e]+)")));
+  const Image* heldout_image = views.FindImageByName(view);
+  const glm::dvec3 centre = heldout_image->CenterInWorld();
+  const glm::dquat q = heldout_image->cam_from_world.rotation;
+  const double expected[7] = {centre.x, centre.y, centre.z, q.w, q.x, q.y, q.z};
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(std::stod(match[i + 1].str()), expected[i], 1e-6) << i;
   ASSERT_TRUE(std::regex_search(dom.out, match, std::regex("\"median_ms\":([0-9.]+)")));
   std::printf("browser frame time (SwiftShader, %dx%d, median of 3): %s ms\n", w, h, match[1].str().c_str());
   EXPECT_GT(std::stod(match[1].str()), 0.0);

@@ -1,6 +1,7 @@
 // `vdtm export-web PROJECT OUT_DIR [options]`: a static site that renders the project by
 // view-dependent texture mapping in the browser (web/export_web.h).
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "cli/commands.h"

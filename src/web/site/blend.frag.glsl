@@ -16,7 +16,9 @@ precision highp sampler2D;
 uniform sampler2DArray uColor;    // SRGB8: texelFetch decodes to linear
 uniform sampler2DArray uFeather;  // R8
 uniform sampler2DArray uDepth;    // DEPTH_COMPONENT32F: z / far
-uniform sampler2D uCameras;       // RGBA32F, 5 texels per photo (row = photo)
+// Per photo 5 vectors: the rows of P = K [R | t] (pixels, local frame), (centre, far), (width,
+// height, focal, bias per depth). kMaxPhotos is set by the viewer to the site's photo count.
+layout(std140) uniform Cameras { vec4 uCam[5 * kMaxPhotos]; };
 uniform int uCount;
 uniform int uK;
 uniform float uEpsilon;
@@ -68,17 +70,16 @@ void main() {
   vec3 vr = normalize(p - uEye);
   float n_dot_v = dot(n, vr);
 
+  // Step 1: the visible photos, sorted by penalty (ties keep photo order, as the renderer's
+  // stable insertion does); their samples are taken in step 2 only as far as the walk goes.
   float pen[kMaxSelected];
-  float share[kMaxSelected];
-  vec4 texel[kMaxSelected];
+  vec2 uv[kMaxSelected];
   int id[kMaxSelected];
   int selected = 0;
   for (int j = 0; j < uCount; ++j) {
-    vec4 r0 = texelFetch(uCameras, ivec2(0, j), 0);
-    vec4 r1 = texelFetch(uCameras, ivec2(1, j), 0);
-    vec4 r2 = texelFetch(uCameras, ivec2(2, j), 0);
-    vec4 cf = texelFetch(uCameras, ivec2(3, j), 0);  // centre, far
-    vec4 sz = texelFetch(uCameras, ivec2(4, j), 0);  // width, height, focal, bias per depth
+    vec4 r0 = uCam[5 * j], r1 = uCam[5 * j + 1], r2 = uCam[5 * j + 2];
+    vec4 cf = uCam[5 * j + 3];  // centre, far
+    vec4 sz = uCam[5 * j + 4];  // width, height, focal, bias per depth
     vec4 ph = vec4(p, 1.0);
     float hx = dot(r0, ph), hy = dot(r1, ph), hz = dot(r2, ph);
     vec3 d = p - cf.xyz;
@@ -102,56 +103,68 @@ void main() {
     if (seen >= 1.0) continue;
     float tolerance = hz * sz.w * (1.0 + min(tan_incidence, kMaxTanIncidence));
     if (abs(seen * cf.w - hz) > tolerance) continue;
-    vec4 t = SampleBilinear(j, u, v, w, h);
-    float edge = min(min(u, sz.x - u), min(v, sz.y - v));
-    if (edge < 0.5) t *= 2.0 * max(edge, 0.0);
-    if (!(t.a > 0.0)) continue;
-    // Insert by penalty (ties keep photo order, as the renderer's stable insertion does).
     if (selected == kMaxSelected && penalty >= pen[kMaxSelected - 1]) continue;
     int at = selected < kMaxSelected ? selected++ : kMaxSelected - 1;
     while (at > 0 && pen[at - 1] > penalty) {
       pen[at] = pen[at - 1];
-      share[at] = share[at - 1];
-      texel[at] = texel[at - 1];
+      uv[at] = uv[at - 1];
       id[at] = id[at - 1];
       --at;
     }
     pen[at] = penalty;
-    share[at] = min(1.0, t.a / uFullSlot);
-    texel[at] = t;
+    uv[at] = vec2(u, v);
     id[at] = j;
   }
 
+  // Step 2: by increasing penalty, the photos whose feather is not 0, until their slot shares
+  // reach k + 1.
   float needed = float(uK + 1);
   float mass = 0.0;
   int used = 0;
+  float upen[kMaxSelected];
+  float share[kMaxSelected];
+  vec4 texel[kMaxSelected];
+  int uid[kMaxSelected];
   for (int q = 0; q < selected; ++q) {
-    mass += share[q];
-    used = q + 1;
+    int j = id[q];
+    vec4 sz = uCam[5 * j + 4];
+    float u = uv[q].x, v = uv[q].y;
+    vec4 t = SampleBilinear(j, u, v, int(sz.x), int(sz.y));
+    float edge = min(min(u, sz.x - u), min(v, sz.y - v));
+    if (edge < 0.5) t *= 2.0 * max(edge, 0.0);
+    if (!(t.a > 0.0)) continue;  // masked or outside: the next photo serves
+    upen[used] = pen[q];
+    share[used] = min(1.0, t.a / uFullSlot);
+    texel[used] = t;
+    uid[used] = j;
+    mass += share[used];
+    ++used;
     if (mass >= needed) break;
   }
+
+  // Step 3: ULR weights with the threshold where the shares reach k + 1.
   float thresh = kInf;
   if (used > 0) {
-    float last = pen[used - 1];
-    float before = used >= 2 ? pen[used - 2] : 0.0;
+    float last = upen[used - 1];
+    float before = used >= 2 ? upen[used - 2] : 0.0;
     float slot = mass >= needed
                      ? before + (last - before) * (needed - (mass - share[used - 1])) / share[used - 1]
                      : last * needed / mass;
-    thresh = slot > pen[0] ? slot : kInf;
+    thresh = slot > upen[0] ? slot : kInf;
   }
   vec3 sum = vec3(0.0);
   float total = 0.0, top_weight = 0.0;
   int top = -1, count = 0;
   for (int q = 0; q < used; ++q) {
-    float falloff = thresh >= kInf ? 1.0 : 1.0 - pen[q] / thresh;
-    float weight = falloff > 0.0 ? texel[q].a * falloff / max(pen[q], uEpsilon) : 0.0;
+    float falloff = thresh >= kInf ? 1.0 : 1.0 - upen[q] / thresh;
+    float weight = falloff > 0.0 ? texel[q].a * falloff / max(upen[q], uEpsilon) : 0.0;
     if (!(weight > 0.0)) continue;
     sum += (weight / texel[q].a) * texel[q].rgb;
     total += weight;
     ++count;
     if (weight > top_weight) {
       top_weight = weight;
-      top = id[q];
+      top = uid[q];
     }
   }
   gl_FragDepth = clamp(vDepth / uFar, 0.0, 1.0);

@@ -12,6 +12,7 @@
 const errors = [];
 function reportError(message) {
   errors.push(String(message));
+  console.error('vdtm: ' + message);
   document.getElementById('errors').textContent = errors.join('\n');
   document.title = 'vdtm error: ' + errors[0];
   writeReport();
@@ -206,7 +207,8 @@ function buildTextures(colors, feathers) {
   const color = array(gl.SRGB8, gl.RGB, colors);
   const feather = array(gl.R8, gl.RED, feathers);
   const depth = array(gl.DEPTH_COMPONENT32F, null, null);
-  // Cameras: 5 RGBA32F texels per photo (P rows, centre + far, size + focal + bias per depth).
+  // Cameras: 5 vectors per photo in a uniform block (P rows, centre + far, size + focal + bias
+  // per depth).
   const data = new Float32Array(n * 20);
   scene.photos.forEach((p, i) => {
     const cam = { center: p.center, R: p.cam_from_local_rotation };
@@ -214,11 +216,10 @@ function buildTextures(colors, feathers) {
     data.set([...p.center, farOf(p.center), p.width, p.height, Math.sqrt(p.fx * p.fy),
               scene.blend.depth_bias_pixels / Math.min(p.fx, p.fy)], 20 * i + 12);
   });
-  const cameras = gl.createTexture();
-  gl.bindTexture(gl.TEXTURE_2D, cameras);
-  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA32F, 5, n, 0, gl.RGBA, gl.FLOAT, data);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  const cameras = gl.createBuffer();
+  gl.bindBuffer(gl.UNIFORM_BUFFER, cameras);
+  gl.bufferData(gl.UNIFORM_BUFFER, data, gl.STATIC_DRAW);
+  gl.uniformBlockBinding(programs.blend.program, gl.getUniformBlockIndex(programs.blend.program, 'Cameras'), 0);
   // Depth maps, rendered here from the proxy: one layer per photo at the photo's size.
   const framebuffer = gl.createFramebuffer();
   gl.bindFramebuffer(gl.FRAMEBUFFER, framebuffer);
@@ -248,8 +249,9 @@ function render(cam, width, height, frameMode) {
   gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
   const b = programs.blend;
   gl.useProgram(b.program);
+  gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, textures.cameras);
   const units = [[gl.TEXTURE_2D_ARRAY, textures.color, 'uColor'], [gl.TEXTURE_2D_ARRAY, textures.feather, 'uFeather'],
-                 [gl.TEXTURE_2D_ARRAY, textures.depth, 'uDepth'], [gl.TEXTURE_2D, textures.cameras, 'uCameras']];
+                 [gl.TEXTURE_2D_ARRAY, textures.depth, 'uDepth']];
   units.forEach(([kind, texture, name], unit) => {
     gl.activeTexture(gl.TEXTURE0 + unit);
     gl.bindTexture(kind, texture);
@@ -482,7 +484,10 @@ async function main() {
   origin = scene.origin;
   const [colors, feathers] = await Promise.all([
     Promise.all(scene.photos.map((p) => loadImage(p.color))), Promise.all(scene.photos.map((p) => loadImage(p.feather)))]);
-  programs = { depth: compile(vertex, depthFragment), blend: compile(vertex, blendFragment) };
+  const photos = scene.photos.length, blockLimit = Math.floor(gl.getParameter(gl.MAX_UNIFORM_BLOCK_SIZE) / 80);
+  if (photos > blockLimit) throw new Error(photos + ' photos: this GPU\'s uniform blocks hold the cameras of ' + blockLimit + '; export fewer');
+  const blendSource = blendFragment.replace('#version 300 es\n', '#version 300 es\n#define kMaxPhotos ' + photos + '\n');
+  programs = { depth: compile(vertex, depthFragment), blend: compile(vertex, blendSource) };
   geometry = buildGeometry(proxy);
   textures = buildTextures(colors, feathers);
   // Up: the photos' mean "up" (-y in COLMAP's camera frame).
@@ -501,6 +506,7 @@ async function main() {
   const error = gl.getError();
   if (error !== gl.NO_ERROR) reportError('WebGL error 0x' + error.toString(16));
   dirty = false;
+  history.replaceState(null, '', '#' + fragmentOf(state.camera) + extraFragment());
   if (params.bench) {
     bench(Math.max(1, +params.bench));
     render(state.camera, canvas.width, canvas.height, mode);  // the view asked for, for screenshots
