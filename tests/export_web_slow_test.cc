@@ -113,6 +113,17 @@ TEST(ExportWeb, BrowserMatchesRenderAndPhotos) {
     EXPECT_TRUE(std::filesystem::is_regular_file(site / file)) << file;
   }
 
+  // A smaller budget: smaller photos, and the site within it.
+  const std::filesystem::path small = tmp.path() / "small";
+  const auto budget = RunCommand(Vdtm() + " export-web " + Quote(kSample) + " " + Quote(small) + " --budget 1M");
+  ASSERT_EQ(budget.exit_code, 0) << budget.err;
+  size_t small_bytes = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(small)) {
+    if (entry.is_regular_file()) small_bytes += entry.file_size();
+  }
+  EXPECT_LE(small_bytes, size_t{1} << 20);
+  EXPECT_LT(ReadImageHeader(small / "photos" / "000.jpg").width, 640);
+
   // A held-out view: the browser against `vdtm render`, and both against the photograph.
   const std::filesystem::path heldout = kSample / "truth" / "heldout";
   Reconstruction views = ReadReconstruction(heldout / "sparse" / "0");
@@ -176,6 +187,7 @@ TEST(ExportWeb, BrowserMatchesRenderAndPhotos) {
   const double expected[7] = {centre.x, centre.y, centre.z, q.w, q.x, q.y, q.z};
   for (int i = 0; i < 7; ++i) EXPECT_NEAR(std::stod(match[i + 1].str()), expected[i], 1e-6) << i;
   ASSERT_TRUE(std::regex_search(dom.out, match, std::regex("\"median_ms\":([0-9.]+)")));
+  EXPECT_NE(dom.out.find("\"snapped\":\"photo_"), std::string::npos);  // N snapped to a photo
   std::printf("browser frame time (SwiftShader, %dx%d, median of 3): %s ms\n", w, h, match[1].str().c_str());
   EXPECT_GT(std::stod(match[1].str()), 0.0);
 }

@@ -458,22 +458,30 @@ function applyFragment() {
   return params;
 }
 
-// A scripted orbit of `frames` frames (a quarter turn about the target), each finished
-// (readPixels) before the next, timed by performance.now: the time per frame without waiting
-// for the display. It runs before the page's load event, so headless --dump-dom reports it.
+// A scripted orbit of `frames` frames (a quarter turn about the target, through the mouse
+// handler's orbit and the interactive frame function), each finished (readPixels) before the
+// next, timed by performance.now: the time per frame without waiting for the display. Then the
+// keys N (snap to the nearest photo) and R (reset) as a user presses them. It runs before the
+// page's load event, so headless --dump-dom reports it (headless Chromium gives no animation
+// frames).
 function bench(frames) {
-  const start = state.camera, pixel = new Uint8Array(4), times = [];
+  const pixel = new Uint8Array(4), times = [];
+  const step = 0.25 * 2 * Math.PI / 0.005 / frames;  // orbit() turns 0.005 rad per pixel
   for (let i = 0; i < frames; ++i) {
     const t0 = performance.now();
-    const angle = 2 * Math.PI * 0.25 * i / frames;
-    const cam = { ...start, R: rotateCamera(start.R, up, angle), center: add(target, rotate(sub(start.center, target), up, angle)) };
-    render(cam, canvas.width, canvas.height, 0);
+    orbit(step, 0);
+    frame(t0);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
     times.push(performance.now() - t0);
   }
   times.sort((a, b) => a - b);
   state.bench = { frames, median_ms: +times[frames >> 1].toFixed(2), mean_ms: +(times.reduce((a, b) => a + b, 0) / frames).toFixed(2),
                   width: canvas.width, height: canvas.height };
+  window.dispatchEvent(new KeyboardEvent('keydown', { key: 'n' }));
+  frame(performance.now());
+  state.bench.snapped = document.getElementById('photo-name').textContent;
+  window.dispatchEvent(new KeyboardEvent('keydown', { key: 'r' }));
+  frame(performance.now());
 }
 
 async function main() {
@@ -507,10 +515,7 @@ async function main() {
   if (error !== gl.NO_ERROR) reportError('WebGL error 0x' + error.toString(16));
   dirty = false;
   history.replaceState(null, '', '#' + fragmentOf(state.camera) + extraFragment());
-  if (params.bench) {
-    bench(Math.max(1, +params.bench));
-    render(state.camera, canvas.width, canvas.height, mode);  // the view asked for, for screenshots
-  }
+  if (params.bench) bench(Math.max(1, +params.bench));
   if (!errors.length) document.title = 'vdtm ready';
   writeReport();
 }
