@@ -63,7 +63,7 @@ void RegisterExportWeb(CLI::App& app, Runner* runner) {
   command->add_option("--budget", options->budget, "Size budget of the whole site (default 60M)");
   command->add_option("--jpeg-quality", options->web.jpeg_quality, "JPEG quality 1..100 (default 90)")
       ->check(CLI::Range(1, 100));
-  AddRenderFlags(command, &options->flags);
+  AddBlendFlags(command, &options->flags);
   command->add_flag("--serve", options->serve,
                     "Then serve the site on 127.0.0.1 with python3 -m http.server until stopped");
   command->add_option("--port", options->port, "Port for --serve (default 8000)")->check(CLI::Range(1, 65535));

@@ -65,7 +65,9 @@ struct RenderFlags {
   }
 };
 
-inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
+// The flags of the blend itself (-k, --fitness, --feather, --depth-bias), which the web viewer
+// (export-web) shares.
+inline void AddBlendFlags(CLI::App* command, RenderFlags* flags) {
   command->add_option("-k", flags->render.k, "Photos blended per pixel")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
@@ -73,23 +75,27 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
                       "thesis: sin(u_r,u_v)/|cos(u_r,n)| (Debevec 1996 §6.3); angle: the plain angle")
       ->check(CLI::IsMember({"thesis", "angle"}))
       ->capture_default_str();
-  command->add_option("--blend", flags->blend,
-                      "vdtm (k best, ULR weights), or the baselines nearest (one nearest photo), "
-                      "face (one photo per face), average (unweighted)")
-      ->check(CLI::IsMember({"vdtm", "nearest", "face", "average"}))
-      ->capture_default_str();
   command->add_option("--feather", flags->render.source.feather_fraction,
                       "Feather ramp at borders, masks and silhouettes, as a fraction of the photo "
                       "diagonal")
       ->check(CLI::Range(0.0, 0.5))
       ->capture_default_str();
-  command->add_option("--depth-scale", flags->render.source.depth_map_scale,
-                      "Depth-map resolution relative to the photo, (0, 1]")
-      ->check(CLI::Range(0.01, 1.0))
-      ->capture_default_str();
   command->add_option("--depth-bias", flags->render.depth_bias_pixels,
                       "Visibility bias in depth-map pixels (scaled by depth and slope)")
       ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+}
+
+inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
+  AddBlendFlags(command, flags);
+  command->add_option("--blend", flags->blend,
+                      "vdtm (k best, ULR weights), or the baselines nearest (one nearest photo), "
+                      "face (one photo per face), average (unweighted)")
+      ->check(CLI::IsMember({"vdtm", "nearest", "face", "average"}))
+      ->capture_default_str();
+  command->add_option("--depth-scale", flags->render.source.depth_map_scale,
+                      "Depth-map resolution relative to the photo, (0, 1]")
+      ->check(CLI::Range(0.01, 1.0))
       ->capture_default_str();
   command->add_flag("--no-fill", flags->no_fill, "Leave holes transparent (no hole filling)");
   command->add_option("--fill-limit", flags->render.fill_limit,
