@@ -109,6 +109,7 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
           {"subdivide", r.subdivide},
           {"preselect", options.render.Resolve().PreselectCap()},
           {"supersample", r.supersample},
+          {"exposure", options.render.exposure},
           {"mesh_faces", options.mesh.faces},
           {"mesh_error", options.mesh.error_pixels}};
 }

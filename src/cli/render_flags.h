@@ -21,6 +21,7 @@ struct RenderFlags {
   bool no_mipmaps = false;
   std::string weights = "pixel";
   std::string preselect = "auto";
+  std::string exposure = "on";
 
   // The options these flags describe; throws InputError (naming the flag where one is at fault)
   // when they do not validate.
@@ -35,6 +36,10 @@ struct RenderFlags {
     options.fitness = fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
     options.blend = kBlends.at(blend);
     options.fill_holes = !no_fill;
+    if (exposure != "on" && exposure != "off") {
+      throw InputError("--exposure", "expected on or off, got '" + exposure + "'");
+    }
+    options.exposure = exposure == "on";
     options.source.mipmaps = !no_mipmaps;
     const auto weight_mode = kWeights.find(weights);
     if (weight_mode == kWeights.end()) {
@@ -115,6 +120,12 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
   command->add_option("--supersample", flags->render.supersample,
                       "Render s x s subsamples per output pixel and box-filter them (alpha-aware), "
                       "1..4")
+      ->capture_default_str();
+  command->add_option("--exposure", flags->exposure,
+                      "Exposure compensation: on = a gain per photo and channel, estimated from "
+                      "what overlapping photos see of the proxy (geometric mean 1), divided out "
+                      "of every sample; off = the photos as they are")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
 }
 

@@ -75,6 +75,10 @@ void RegisterSynth(CLI::App& app, Runner* runner) {
   command->add_option("--exposure-variation", s.exposure_variation,
                       "Per-photo exposure gains drawn uniformly in +-this many stops")
       ->capture_default_str();
+  command->add_option("--white-balance-variation", s.white_balance_variation,
+                      "Per-photo, per-channel gains drawn uniformly in +-this many stops on top "
+                      "of the exposure (truth in truth/photos.txt)")
+      ->capture_default_str();
   command->add_option("--arc", s.arc_deg,
                       "Degrees of azimuth the photos cover, centred on the front (360: all around)")
       ->capture_default_str();

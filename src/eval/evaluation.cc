@@ -201,6 +201,7 @@ PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& 
   Renderer& renderer = *prepared.renderer;
   const size_t n = sources.photos.size();
   std::vector<SourceView> views(n);
+  std::vector<SourceKey> keys;
   // PrepareSource aborts only on broken invariants; nothing throws out of the region.
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {
     const ProjectPhoto& p = sources.photos[i];
@@ -214,8 +215,10 @@ PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& 
       key = SourceKeyOf(renderer, p.content, sources.project->model.CameraOf(*p.image),
                         p.image->cam_from_world);
     }
+    if (key) keys.push_back(*key);
     renderer.AddPreparedSource(std::move(views[i]), key);
   }
+  renderer.CompensateExposure(keys);
   prepared.prepare_ms = MillisecondsSince(start);
   prepared.names = sources.names;
   return prepared;

@@ -441,7 +441,8 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                     weight = 1.0f;
                   }
                   if (!(weight > 0.0f)) continue;
-                  blend.Add(sample.texel, weight, candidates[sample.candidate].source);
+                  blend.Add(sample.texel, weight, candidates[sample.candidate].source,
+                            candidates[sample.candidate].correction);
                 }
                 write(i, blend);
               }

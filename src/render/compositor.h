@@ -31,6 +31,9 @@ struct Candidate {
   float bias_per_depth = 0.0f;  // depth_bias_pixels / depth-map focal length
   float focal = 1.0f;           // the prepared image's focal length, pixels (geometric mean)
   int first_level = 0;          // the finest colour level the frame samples (SampleFiltered)
+  // Exposure compensation (exposure.h): every sample's linear RGB is multiplied by this, the
+  // inverse of the photo's estimated gain per channel; 1 leaves the photo as it is.
+  glm::vec3 correction{1.0f};
 };
 
 // The candidate for a frame that samples colour levels >= `first_level` of `view` and tests
@@ -89,10 +92,12 @@ struct PixelBlend {
   int32_t top = -1;
   uint8_t count = 0;
 
-  // Adds a sample (RGB premultiplied by its feather `texel.w` > 0) with `weight` > 0.
-  void Add(const glm::vec4& texel, float weight, int32_t source) {
+  // Adds a sample (RGB premultiplied by its feather `texel.w` > 0) with `weight` > 0, its colour
+  // multiplied by `correction` (Candidate::correction). Every blend of photo colour goes through
+  // here, so exposure compensation reaches every mode.
+  void Add(const glm::vec4& texel, float weight, int32_t source, const glm::vec3& correction) {
     // The texel is premultiplied by its feather: divide it out for the colour.
-    sum += (weight / texel.w) * glm::vec3(texel);
+    sum += (weight / texel.w) * correction * glm::vec3(texel);
     total += weight;
     if (count < 255) ++count;
     if (weight > top_weight) {

@@ -114,6 +114,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     bool hit = false;
     std::exception_ptr error;
   };
+  std::vector<SourceKey> keys;
   for (size_t first = 0; first < images.size(); first += batch) {
     const size_t count = std::min(batch, images.size() - first);
     // Room in the budget for the photos of this batch while they are prepared.
@@ -154,6 +155,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     ReleaseFreedMemory();  // the batch's scratch leaves the process before the next one
     for (Item& item : items) {
       report.names.push_back(item.view.name);
+      if (item.key) keys.push_back(*item.key);
       if (item.hit) {
         ++report.cache_hits;
         renderer->AddCachedShell(std::move(item.view), *item.key);
@@ -166,6 +168,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
   }
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.exposure = renderer->CompensateExposure(keys);
   return report;
 }
 

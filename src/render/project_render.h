@@ -42,6 +42,7 @@ struct PrepareReport {
   size_t prepared = 0, cache_hits = 0;
   double megapixels = 0.0;  // of the photos prepared (not those found in the cache)
   double seconds = 0.0;     // loading, preparing and caching, wall
+  ExposureEstimate exposure;  // Renderer::CompensateExposure, run after the sources are added
 };
 
 // Adds every registered photograph of `project` except those named in `exclude` to `renderer`
@@ -49,6 +50,8 @@ struct PrepareReport {
 // camera, pose, proxy, options) is cached is only opened there; the others are decoded as 8-bit
 // sRGB, prepared (a batch at a time within the memory budget) and written to the cache. Throws
 // InputError for a missing or unreadable photo, or one whose size differs from its camera's.
+// Then compensates exposure (Renderer::CompensateExposure; with the cache, one file for the set
+// of sources, so a second run and every shard read the estimate instead of making it).
 PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
                                 Renderer* renderer);
 

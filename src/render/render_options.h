@@ -61,6 +61,9 @@ struct RenderOptions {
   // Subsamples per output pixel along each axis, in [1, 4]: the frame is rendered at s times the
   // output size and box-filtered down, alpha-aware (renderer.h).
   int supersample = 1;
+  // Exposure compensation (exposure.h): a gain per photo and channel, estimated where a
+  // project's sources are added (AddProjectSources) and divided out of every sample.
+  bool exposure = true;
 
   bool Validate(std::string* why) const;
   // The resolved candidate cap: 0 = keep all; auto = max(4 (k + 1), 16). Measured on `vdtm synth`

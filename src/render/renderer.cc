@@ -204,6 +204,40 @@ void Renderer::AddSources(const std::vector<SourceInput>& inputs) {
   for (SourceView& view : prepared) store_->Add(std::move(view), std::nullopt);
 }
 
+ExposureEstimate Renderer::CompensateExposure(const std::vector<SourceKey>& source_keys) {
+  const size_t n = sources().size();
+  if (!options_.exposure) {
+    exposure_gains_.assign(n, glm::vec3(1.0f));
+    ExposureEstimate none;
+    none.gains = exposure_gains_;
+    return none;
+  }
+  std::optional<std::filesystem::path> file;
+  std::vector<std::string> names;
+  for (const SourceView& v : sources()) names.push_back(v.name);
+  if (store_->has_cache() && source_keys.size() == n) {
+    const SourceKey key = ExposureKey(source_keys, options_);
+    file = ExposureCachePath(store_->options().cache_dir, key);
+    ExposureEstimate cached;
+    std::string why;
+    if (ReadExposureFile(*file, key, names, &cached.gains, &why)) {
+      cached.from_cache = true;
+      exposure_gains_ = cached.gains;
+      return cached;
+    }
+  }
+  ExposureEstimate estimate = EstimateExposure(*store_, options_);
+  if (file) WriteExposureFile(*file, ExposureKey(source_keys, options_), names, estimate.gains);
+  exposure_gains_ = estimate.gains;
+  return estimate;
+}
+
+void Renderer::SetExposureGains(std::vector<glm::vec3> gains) {
+  VDTM_CHECK(gains.size() == sources().size());
+  for (const glm::vec3& g : gains) VDTM_CHECK(g.r > 0.0f && g.g > 0.0f && g.b > 0.0f);
+  exposure_gains_ = std::move(gains);
+}
+
 RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                               const std::vector<bool>& enabled) const {
   RenderResult result;
@@ -313,6 +347,7 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   const SourceStore::Lease lease = store_->Acquire(requests);
   for (size_t j = 0; j < candidates.size(); ++j) {
     candidates[j] = MakeCandidate(views[candidates[j].source], candidates[j].source, options_, levels[j]);
+    if (static_cast<size_t>(candidates[j].source) < exposure_gains_.size()) candidates[j].correction = 1.0f / exposure_gains_[candidates[j].source];
   }
 
   std::vector<int32_t> face_rank;

@@ -39,6 +39,7 @@
 #include "geometry/camera.h"
 #include "geometry/mesh.h"
 #include "geometry/rigid3.h"
+#include "render/exposure.h"
 #include "render/rasterizer.h"
 #include "render/render_options.h"
 #include "render/source_cache.h"
@@ -96,7 +97,18 @@ class Renderer {
   // Adds a shell read from the cache file of `key`.
   void AddCachedShell(SourceView shell, const SourceKey& key);
 
-  // Renders the view of an ideal pinhole camera. `enabled` (one flag per source, or empty for
+  // Exposure compensation (exposure.h). Estimates every source's gain per channel, or reads it
+  // from the store's cache when `source_keys` (every source's key, in order) are given and the
+  // file of their ExposureKey exists; writes it there otherwise. Later frames divide each
+  // sample by its photo's gain. With options().exposure false, sets every gain to 1.
+  ExposureEstimate CompensateExposure(const std::vector<SourceKey>& source_keys = {});
+  // Sets the gains (one per source, each channel > 0) directly.
+  void SetExposureGains(std::vector<glm::vec3> gains);
+  // Per source; empty until CompensateExposure or SetExposureGains (all 1).
+  const std::vector<glm::vec3>& exposure_gains() const { return exposure_gains_; }
+
+  // Renders the view of an ideal pinhole camera. A photo's own camera gives back the photo
+  // times its correction (1 / its exposure gain): exactly the photo only where that gain is 1. `enabled` (one flag per source, or empty for
   // all) selects the sources, e.g. to leave a photo out.
   RenderResult Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                       const std::vector<bool>& enabled = {}) const;
@@ -122,6 +134,7 @@ class Renderer {
   std::unique_ptr<SourceStore> store_;
   std::unique_ptr<std::mutex> maps_mutex_ = std::make_unique<std::mutex>();
   std::deque<std::pair<Camera, UndistortionMap>> maps_;  // one per distinct camera
+  std::vector<glm::vec3> exposure_gains_;
 };
 
 }  // namespace vdtm

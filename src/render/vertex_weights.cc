@@ -283,7 +283,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     if (!(texel.w > 0.0f)) continue;
     const float weight = weights[e] * texel.w;
     if (!(weight > 0.0f)) continue;
-    blend.Add(texel, weight, c.source);
+    blend.Add(texel, weight, c.source, c.correction);
   }
   if (!(blend.total > 0.0f)) return false;
   *out = blend;

@@ -1,6 +1,7 @@
 #include "synth/synth.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -43,6 +44,9 @@ bool SynthOptions::Validate(std::string* why) const {
   if (!(exposure_variation >= 0.0 && exposure_variation <= 3.0)) {
     return fail("--exposure-variation must be in [0, 3] stops");
   }
+  if (!(white_balance_variation >= 0.0 && white_balance_variation <= 3.0)) {
+    return fail("--white-balance-variation must be in [0, 3] stops");
+  }
   if (samples < 1 || samples > 16) return fail("--samples must be in [1, 16]");
   if (num_heldout < 0 || num_heldout > 100) return fail("--heldout must be in [0, 100]");
   if (num_blue < 0 || num_blue > num_photos) return fail("--blue must be in [0, number of photos]");
@@ -54,7 +58,7 @@ namespace {
 
 // Seed streams, so that changing one option (say the number of held-out views) does not change
 // the random values of another.
-enum Stream : uint64_t { kPhotoPixels = 1, kHeldoutPixels, kPoints, kPoseNoise, kExposure };
+enum Stream : uint64_t { kPhotoPixels = 1, kHeldoutPixels, kPoints, kPoseNoise, kExposure, kWhiteBalance };
 
 std::string PhotoName(int index, int count) {
   char buffer[32];
@@ -97,12 +101,6 @@ void Perturb(const SynthOptions& options, double scene_size, Reconstruction* mod
     }
   }
   UpdateReprojectionErrors(model);
-}
-
-FloatImage Scaled(const FloatImage& image, float gain) {
-  FloatImage out = image;
-  for (float& v : out.data) v *= gain;
-  return out;
 }
 
 }  // namespace
@@ -156,11 +154,35 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   std::vector<bool> blue(poses.size(), false);
   for (int k = 0; k < options.num_blue && occluder[order[k]] > 0.0; ++k) blue[order[k]] = true;
 
+  // Gains in stops, each set centred (geometric mean 1).
+  const auto centred = [](std::vector<double> stops) {
+    double mean = 0.0;
+    for (double s : stops) mean += s / static_cast<double>(stops.size());
+    for (double& s : stops) s -= mean;
+    return stops;
+  };
   SynthRng exposure_rng(SynthHash(options.seed, kExposure));
-  std::vector<float> gains;
+  std::vector<double> exposure_stops;
   for (size_t i = 0; i < poses.size(); ++i) {
-    const double stops = exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation;
-    gains.push_back(static_cast<float>(std::exp2(stops)));
+    exposure_stops.push_back(exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation);
+  }
+  exposure_stops = centred(exposure_stops);
+  std::vector<float> gains;
+  for (double s : exposure_stops) gains.push_back(static_cast<float>(std::exp2(s)));
+  SynthRng balance_rng(SynthHash(options.seed, kWhiteBalance));
+  std::vector<double> balance_stops[3];
+  for (size_t i = 0; i < poses.size(); ++i) {
+    for (std::vector<double>& c : balance_stops) {
+      c.push_back(balance_rng.Uniform(-1.0, 1.0) * options.white_balance_variation);
+    }
+  }
+  // Per photo and channel: exposure times white balance.
+  std::vector<std::array<float, 3>> channel_gains(poses.size());
+  for (int c = 0; c < 3; ++c) {
+    balance_stops[c] = centred(balance_stops[c]);
+    for (size_t i = 0; i < poses.size(); ++i) {
+      channel_gains[i][c] = static_cast<float>(std::exp2(exposure_stops[i] + balance_stops[c][i]));
+    }
   }
 
   SynthReport report;
@@ -168,7 +190,8 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
     const Image& image = truth.images[i];
     SynthViewImages view = RenderSynthView(shader, rays, image.cam_from_world, options.samples,
                                            SynthHash(options.seed, kPhotoPixels, image.image_id));
-    FloatImage photo = Scaled(view.radiance, gains[i]);
+    FloatImage photo = view.radiance;
+    for (size_t p = 0; p < photo.data.size(); ++p) photo.data[p] *= channel_gains[i][p % 3];  // RGB
     FloatImage mask(photo.width, photo.height, 1, 1.0f);
     bool any_masked = false;
     for (int y = 0; y < photo.height; ++y) {
@@ -230,8 +253,10 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   WritePly(out_dir / "truth/scene.ply", scene.mesh, PlyEncoding::kBinaryLittleEndian);
 
   WriteFileAtomically(out_dir / "truth/photos.txt", [&](std::ostream& out) {
-    out << "# Per photo: NAME EXPOSURE_GAIN TREE, where TREE is 'mask' (masks/NAME.png is black\n"
-           "# on it), 'blue' (painted 0,0,255 in the photo) or 'absent' (not in view).\n";
+    out << "# Per photo: NAME EXPOSURE_GAIN TREE GAIN_R GAIN_G GAIN_B, where TREE is 'mask'\n"
+           "# (masks/NAME.png is black on it), 'blue' (painted 0,0,255 in the photo) or 'absent'\n"
+           "# (not in view), and GAIN_c is the linear gain of channel c: exposure times white\n"
+           "# balance. Each set of gains has geometric mean 1 over the photos.\n";
     for (size_t i = 0; i < poses.size(); ++i) {
       const std::string& name = truth.images[i].name;
       const bool in_view = blue[i] || std::find(report.masked_photos.begin(),
@@ -239,7 +264,11 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
                                                 name) != report.masked_photos.end();
       char gain[32];
       std::snprintf(gain, sizeof(gain), "%.6f", gains[i]);
-      out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent") << '\n';
+      char channels[64];
+      std::snprintf(channels, sizeof(channels), " %.6f %.6f %.6f", channel_gains[i][0],
+                    channel_gains[i][1], channel_gains[i][2]);
+      out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent")
+          << channels << '\n';
     }
   });
 

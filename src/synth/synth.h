@@ -8,7 +8,8 @@
 //   OUT/proxy.ply                 the coarse proxy: the two blocks and the ground, no relief
 //   OUT/truth/scene.ply           the detailed true geometry (tree included)
 //   OUT/truth/sparse/0/           the exact model (only when sparse/0 was perturbed)
-//   OUT/truth/photos.txt          per photo: exposure gain and how the tree is marked
+//   OUT/truth/photos.txt          per photo: exposure gain, how the tree is marked, and the gain
+//                                 of each channel (exposure times white balance)
 //   OUT/truth/heldout/            held-out novel views as a COLMAP workspace (images/, sparse/0/)
 //
 // Same options and seed give identical bytes.
@@ -31,7 +32,12 @@ struct SynthOptions {
   double pose_noise_deg = 0.0;     // std. dev. of the rotation error written to sparse/0, degrees
   double pose_noise_frac = 0.0;    // std. dev. of the centre error per axis, fraction of scene size
   double focal_error = 0.0;        // relative error of the written focal length (0.02 = +2%)
-  double exposure_variation = 0.0; // photo gains drawn uniformly in [-v, +v] stops
+  // Photo gains drawn uniformly in [-v, +v] stops, scaled to geometric mean 1 over the photos
+  // (the held-out views, gain 1, are at the capture's mean exposure: what compensation keeps).
+  double exposure_variation = 0.0;
+  // White balance: each channel's gain drawn uniformly in [-v, +v] stops on top of the exposure,
+  // scaled to geometric mean 1 per channel likewise.
+  double white_balance_variation = 0.0;
   uint64_t seed = 1;
   bool binary = false;             // sparse models as .bin instead of .txt
   int samples = 3;                 // supersampling: samples x samples stratified per pixel
