@@ -1,6 +1,7 @@
 // `vdtm prepare PROJECT [--cache DIR] [options]`: prepares every photo of a project into the
 // source cache (render/source_cache.h) once, so that renders, evals and every shard of a
 // fly-around on a shared filesystem only read it: the first step of a sharded or Slurm render.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -43,6 +44,18 @@ int RunPrepare(PrepareCommandOptions& options) {
               report.megapixels > 0.0 ? 1000.0 * report.seconds / report.megapixels : 0.0,
               renderer.store().options().cache_dir.string().c_str(), usage.files,
               FormatBytes(usage.bytes).c_str());
+  if (render_options.exposure) {
+    const ExposureEstimate& e = report.exposure;
+    float lo = 1.0f, hi = 1.0f;
+    for (const glm::vec3& g : e.gains) {
+      lo = std::min({lo, g.r, g.g, g.b});
+      hi = std::max({hi, g.r, g.g, g.b});
+    }
+    std::printf("exposure: %s, gains %.3f..%.3f (geometric mean 1), %zu photo pairs, %zu sample "
+                "pairs, %.3f s\n",
+                e.from_cache ? "read from the cache" : "estimated", lo, hi, e.pairs, e.samples,
+                e.seconds);
+  }
   PrintProxyDetail(project, detail);
   return 0;
 }
