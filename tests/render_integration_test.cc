@@ -82,7 +82,13 @@ TEST(RenderIntegration, EpipoleConsistencyOnTheSyntheticCapture) {
   double worst = 1e9;
   for (size_t i = 0; i < project.model.images.size(); ++i) {
     const Image& image = project.model.images[i];
-    const FloatImage photo = ReadImageLinear(project.ImagePath(image));
+    // With exposure compensation the render at a source camera is the photo divided by its
+    // estimated gain (render/exposure.h); exactly the photo where the gain is 1.
+    FloatImage photo = ReadImageLinear(project.ImagePath(image));
+    const glm::vec3 gain = renderer.exposure_gains()[i];
+    for (size_t p = 0; p < photo.data.size(); ++p) {
+      if (p % photo.channels < 3) photo.data[p] /= gain[static_cast<int>(p % photo.channels)];
+    }
     const FloatImage validity = LoadValidity(project, image, photo);
     const ViewRender view = RenderCameraView(renderer, project.model.CameraOf(image),
                                              image.cam_from_world, 0, 0);
