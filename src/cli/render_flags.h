@@ -22,6 +22,7 @@ struct RenderFlags {
   bool no_mipmaps = false;
   std::string weights = "pixel";
   std::string preselect = "auto";
+  std::string exposure = "on";
   // What lies behind the proxy (environment.h); the command sets its default before AddRenderFlags.
   std::string background = "transparent";
 
@@ -45,6 +46,10 @@ struct RenderFlags {
     options.fitness = fitness == "angle" ? FitnessMetric::kAngle : FitnessMetric::kThesis;
     options.blend = kBlends.at(blend);
     options.fill_holes = !no_fill;
+    if (exposure != "on" && exposure != "off") {
+      throw InputError("--exposure", "expected on or off, got '" + exposure + "'");
+    }
+    options.exposure = exposure == "on";
     options.source.mipmaps = !no_mipmaps;
     options.environment = ResolveBackground().kind == Background::Kind::kEnvironment;
     const auto weight_mode = kWeights.find(weights);
@@ -138,6 +143,12 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
   command->add_option("--supersample", flags->render.supersample,
                       "Render s x s subsamples per output pixel and box-filter them (alpha-aware), "
                       "1..4")
+      ->capture_default_str();
+  command->add_option("--exposure", flags->exposure,
+                      "Exposure compensation: on = a gain per photo and channel, estimated from "
+                      "what overlapping photos see of the proxy (geometric mean 1), divided out "
+                      "of every sample; off = the photos as they are")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
 }
 

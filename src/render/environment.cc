@@ -39,6 +39,7 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
       float penalty, share;
       glm::vec4 texel;
       int32_t source;
+      glm::vec3 correction;  // 1 / the photo's exposure gain
     };
     std::vector<Taken> taken;
     taken.reserve(n);
@@ -91,7 +92,7 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
         glm::vec4 texel = SampleFiltered(*c.view, c.first_level, e.u, e.v, footprint);
         if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
         if (!(texel.w > 0.0f)) continue;
-        taken.push_back({e.penalty, SlotShare(texel.w), texel, c.source});
+        taken.push_back({e.penalty, SlotShare(texel.w), texel, c.source, c.correction});
         mass += taken.back().share;
         if (mass >= slots) break;
       }
@@ -102,7 +103,7 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
       PixelBlend blend;
       for (const Taken& t : taken) {
         const float weight = t.texel.w * UlrWeight(t.penalty, thresh, options.epsilon);
-        if (weight > 0.0f) blend.Add(t.texel, weight, t.source);
+        if (weight > 0.0f) blend.Add(t.texel, weight, t.source, t.correction);
       }
       if (!(blend.total > 0.0f)) continue;
       const glm::vec3 colour = blend.sum / blend.total;
