@@ -153,9 +153,10 @@ TEST(EvalCommand, LeaveOneOutScoresEveryPhoto) {
 
 TEST(EvalCommand, SourcePhotosWithNothingLeftOutAreReproduced) {
   // The project's own model as the views: each camera sits on a source photo (epipole
-  // consistency), so the covered, unmasked pixels reproduce the photo.
+  // consistency), so the covered, unmasked pixels reproduce the photo. Without exposure
+  // compensation: with it, a photo comes back divided by its estimated gain (render_integration_test).
   test_util::TempDir out("eval_epipole");
-  const auto r = RunCommand(Eval("--views " + Quote(CaptureDir() / "sparse/0") + " -o " +
+  const auto r = RunCommand(Eval("--views " + Quote(CaptureDir() / "sparse/0") + " --exposure off -o " +
                                  Quote(out.path())));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<CsvRow> rows = ReadCsv(out.path() / "eval.csv");
