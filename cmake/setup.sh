@@ -10,7 +10,7 @@ packages=(
   libopenimageio-dev openimageio-tools
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev
   colmap ffmpeg parallel bc gnuplot-nox chromium
-  slurm-wlm munge
+  slurm-wlm munge iproute2
 )
 
 missing=()
