@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "render/fitness.h"
+#include "render/hole_fill.h"
 
 namespace vdtm {
 
@@ -114,6 +115,24 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
       rgba[3] = 1.0f;
     }
   });
+  // Directions no photo saw but next to ones they did (just above a roofline that the lower
+  // photos see higher in the sky, seams between photos' frames): the sky and far scenery are
+  // smooth, so small gaps fill from around them by the surface's hole filling, up to
+  // kEnvironmentFillLimit of the diagonal; wider ones stay empty.
+  std::vector<PixelState> env_state(state.size(), PixelState::kEmpty);
+  bool any_gap = false;
+  for (size_t i = 0; i < state.size(); ++i) {
+    if (state[i] != PixelState::kEmpty && state[i] != PixelState::kHole) continue;
+    const bool seen = out->data[4 * i + 3] > 0.0f;
+    env_state[i] = seen ? PixelState::kColoured : PixelState::kHole;
+    any_gap |= !seen;
+  }
+  if (!any_gap) return;
+  const std::vector<int32_t> one_face(state.size(), 0);
+  FillHoles(one_face, out, &env_state, FillDepthLimit(k.width, k.height, kEnvironmentFillLimit));
+  for (size_t i = 0; i < env_state.size(); ++i) {
+    if (env_state[i] == PixelState::kFilled) out->data[4 * i + 3] = 1.0f;
+  }
 }
 
 bool ParseBackground(const std::string& text, Background* out, std::string* why) {

@@ -12,7 +12,7 @@
 // towards X serves instead. Its fitness is the angle
 // between its ray to X and the view's, D = 1 - cos; the k+1 are counted by slot share and
 // weighted by ULR's falloff as on the surface (fitness.h), so the background is continuous
-// across photo edges too.
+// across photo edges too. Small gaps that no photo saw fill from their surroundings.
 #pragma once
 
 #include <vector>
@@ -25,6 +25,9 @@
 namespace vdtm {
 
 inline constexpr float kEnvironmentRadius = 8.0f;
+// Gaps in the environment no photo saw are filled from around them (hole_fill.h) when no deeper
+// than this fraction of the frame diagonal.
+inline constexpr double kEnvironmentFillLimit = 0.15;
 
 // Fills `out` (RGBA, the view's size: linear RGB premultiplied by alpha, alpha 1 where a photo
 // saw the direction, 0 where none did) at every pixel whose state is kEmpty or kHole (no
