@@ -13,33 +13,15 @@
 namespace vdtm {
 namespace {
 
-// A wall 8 x 4 in z = 0, photographed head-on by 7 cameras 6 in front of it, 1 apart along x:
-// each sees 6.4 of its 8 width, so their frame edges cross the wall. Every photo is one flat
-// colour, so a pixel's colour is its weights' mix: a jump in the weights is a jump in colour.
-// Photo 3 (the middle) is masked on its left half.
-struct Wall {
-  TriangleMesh mesh;
-  Camera camera;
-  std::vector<Rigid3d> poses;
-  std::vector<FloatImage> photos, validity;
-
-  Wall() {
-    mesh.vertices = {{-4, -2, 0}, {4, -2, 0}, {4, 2, 0}, {-4, 2, 0}};
-    mesh.faces = {{0, 1, 2}, {0, 2, 3}};
-    camera.camera_id = 1;
-    camera.model = CameraModelId::kPinhole;
-    camera.width = 160;
-    camera.height = 120;
-    camera.params = {150.0, 150.0, 80.0, 60.0};
+// The flat-colour wall (render_test_util.h) with 7 photos 1 apart: a jump in the weights is a
+// jump in colour. Photo 3 (the middle) is masked on its left half.
+struct Wall : testing::FlatWall {
+  std::vector<FloatImage> validity;
+  Wall()
+      : FlatWall(7, 1.0, [](int i) {
+          return glm::vec3(0.15f + 0.12f * i, 0.85f - 0.11f * i, 0.3f + 0.2f * (i % 3));
+        }) {
     for (int i = 0; i < 7; ++i) {
-      const double x = i - 3.0;
-      poses.push_back(LookAt({x, 0, -6}, {x, 0, 0}, {0, -1, 0}));
-      FloatImage photo(160, 120, 3);
-      const glm::vec3 colour(0.15f + 0.12f * i, 0.85f - 0.11f * i, 0.3f + 0.2f * (i % 3));
-      for (size_t p = 0; p < 160 * 120; ++p) {
-        for (int c = 0; c < 3; ++c) photo.data[3 * p + c] = colour[c];
-      }
-      photos.push_back(photo);
       FloatImage valid(160, 120, 1, 1.0f);
       if (i == 3) {
         for (int y = 0; y < 120; ++y) {
@@ -49,13 +31,7 @@ struct Wall {
       validity.push_back(valid);
     }
   }
-  Renderer MakeRenderer(const RenderOptions& options) const {
-    Renderer renderer(mesh, options);
-    for (size_t i = 0; i < poses.size(); ++i) {
-      renderer.AddSource("photo" + std::to_string(i), camera, poses[i], photos[i], &validity[i]);
-    }
-    return renderer;
-  }
+  Renderer MakeRenderer(const RenderOptions& options) const { return FlatWall::MakeRenderer(options, validity); }
 };
 
 PinholeIntrinsics VirtualCamera() {

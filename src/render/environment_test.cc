@@ -4,46 +4,20 @@
 
 #include <gtest/gtest.h>
 
+#include "render/render_test_util.h"
 #include "render/renderer.h"
 
 namespace vdtm {
 namespace {
 
-// A wall 8 x 4 in z = 0 and 5 photos 6 in front of it, each one flat colour: each sees 6.4 x 4.8
-// of the plane z = 0, so above and below the wall it sees the environment.
-struct Scene {
-  TriangleMesh mesh;
-  Camera camera;
-  std::vector<Rigid3d> poses;
-  std::vector<FloatImage> photos;
-  std::vector<glm::vec3> colours;
-  Scene() {
-    mesh.vertices = {{-4, -2, 0}, {4, -2, 0}, {4, 2, 0}, {-4, 2, 0}};
-    mesh.faces = {{0, 1, 2}, {0, 2, 3}};
-    camera.camera_id = 1;
-    camera.model = CameraModelId::kPinhole;
-    camera.width = 160;
-    camera.height = 120;
-    camera.params = {150.0, 150.0, 80.0, 60.0};
-    for (int i = 0; i < 5; ++i) {
-      const double x = 1.5 * (i - 2);
-      poses.push_back(LookAt({x, 0, -6}, {x, 0, 0}, {0, -1, 0}));
-      colours.push_back(glm::vec3(0.1f + 0.2f * i, 0.8f - 0.15f * i, 0.4f));
-      FloatImage photo(160, 120, 3);
-      for (size_t p = 0; p < 160 * 120; ++p) {
-        for (int c = 0; c < 3; ++c) photo.data[3 * p + c] = colours.back()[c];
-      }
-      photos.push_back(photo);
-    }
-  }
+// The flat-colour wall (render_test_util.h) with 5 photos 1.5 apart: above and below the wall
+// each sees the environment.
+struct Scene : testing::FlatWall {
+  Scene() : FlatWall(5, 1.5, [](int i) { return glm::vec3(0.1f + 0.2f * i, 0.8f - 0.15f * i, 0.4f); }) {}
   Renderer MakeRenderer() const {
     RenderOptions options;
     options.environment = true;
-    Renderer renderer(mesh, options);
-    for (size_t i = 0; i < poses.size(); ++i) {
-      renderer.AddSource("photo" + std::to_string(i), camera, poses[i], photos[i], nullptr);
-    }
-    return renderer;
+    return FlatWall::MakeRenderer(options);
   }
 };
 

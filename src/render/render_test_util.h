@@ -154,3 +154,49 @@ struct BoxScene {
 };
 
 }  // namespace vdtm::testing
+
+namespace vdtm::testing {
+
+// A wall 8 x 4 in z = 0 photographed head-on by `count` pinhole cameras (160 x 120, f = 150)
+// 6 in front of it, `spacing` apart along x and centred on it: each sees 6.4 x 4.8 of the plane,
+// so frame edges cross the wall and the photos see beyond its outline. Every photo is one flat
+// colour, colours[i], so a pixel's colour is its weights' mix.
+struct FlatWall {
+  TriangleMesh mesh;
+  Camera camera;
+  std::vector<Rigid3d> poses;
+  std::vector<FloatImage> photos;
+  std::vector<glm::vec3> colours;
+
+  template <typename ColourOf>
+  FlatWall(int count, double spacing, ColourOf colour_of) {
+    mesh.vertices = {{-4, -2, 0}, {4, -2, 0}, {4, 2, 0}, {-4, 2, 0}};
+    mesh.faces = {{0, 1, 2}, {0, 2, 3}};
+    camera.camera_id = 1;
+    camera.model = CameraModelId::kPinhole;
+    camera.width = 160;
+    camera.height = 120;
+    camera.params = {150.0, 150.0, 80.0, 60.0};
+    for (int i = 0; i < count; ++i) {
+      const double x = spacing * (i - 0.5 * (count - 1));
+      poses.push_back(LookAt({x, 0, -6}, {x, 0, 0}, {0, -1, 0}));
+      colours.push_back(colour_of(i));
+      FloatImage photo(160, 120, 3);
+      for (size_t p = 0; p < 160 * 120; ++p) {
+        for (int c = 0; c < 3; ++c) photo.data[3 * p + c] = colours.back()[c];
+      }
+      photos.push_back(std::move(photo));
+    }
+  }
+  // `validity` (one per photo, or empty: all usable).
+  Renderer MakeRenderer(const RenderOptions& options, const std::vector<FloatImage>& validity = {}) const {
+    Renderer renderer(mesh, options);
+    for (size_t i = 0; i < poses.size(); ++i) {
+      renderer.AddSource("photo" + std::to_string(i), camera, poses[i], photos[i],
+                         validity.empty() ? nullptr : &validity[i]);
+    }
+    return renderer;
+  }
+};
+
+}  // namespace vdtm::testing
