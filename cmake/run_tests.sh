@@ -18,7 +18,11 @@ if [ "${VDTM_TEST_QUICK:-0}" = "1" ]; then
 fi
 
 echo "== Sanitizer build (ASan + UBSan) and tests"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVDTM_SANITIZE=ON -DVDTM_BUILD_BENCHMARKS=OFF
+# -O1 (what the sanitizers' own docs advise): under instrumentation -O2 compiles Ceres' autodiff
+# code 2.3x slower (src/refine/refine.cc: 360 s vs 155 s on a loaded 2-core machine); -g1 keeps
+# the file:line of every frame in a report at a fraction of full debug info's link time.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DVDTM_SANITIZE=ON -DVDTM_BUILD_BENCHMARKS=OFF
 cmake --build build-asan -j"$jobs"
 # Tests labelled `slow` (real COLMAP runs, whole-capture renders) are covered by the Release run.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
