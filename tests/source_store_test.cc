@@ -2,6 +2,7 @@
 // (frames identical to the unbudgeted render, the store's peak under the budget), reuse across
 // runs, and the error when one frame cannot fit.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -84,13 +85,41 @@ WrittenSource WriteOne(const Project& project, const Image& image, Renderer& ren
   return out;
 }
 
+// One source of a 6-photo capture prepared and written to the cache folder.
+struct OneCachedSource {
+  TempDir dir;
+  Project project;
+  Renderer renderer;
+  const Image& image;
+  const Camera& camera;
+  WrittenSource written;
+  OneCachedSource(const char* name, size_t index)
+      : dir(name),
+        project(MakeCapture(dir.path() / "capture", 6)),
+        renderer(*project.mesh, RenderOptions{}),
+        image(project.model.images[index]),
+        camera(project.model.CameraOf(image)),
+        written(WriteOne(project, image, renderer, dir.path())) {}
+};
+
+// Damage in place: a bit flipped in colour level 0 (its first byte follows the level table).
+void FlipABitOfColourLevel0(const WrittenSource& written) {
+  std::fstream f(written.file, std::ios::in | std::ios::out | std::ios::binary);
+  const std::streamoff at = 40 + 24 * (written.view.color_levels() + written.view.depth_levels()) + 10;
+  f.seekg(at);
+  char c = 0;
+  f.read(&c, 1);
+  c ^= 0x10;
+  f.seekp(at);
+  f.write(&c, 1);
+}
+
 TEST(SourceCache, RoundTripKeepsEveryLevelAndMapsThemBack) {
-  const TempDir dir("cache_roundtrip");
-  const Project project = MakeCapture(dir.path() / "capture", 6);
-  Renderer renderer(*project.mesh, RenderOptions{});
-  const Image& image = project.model.images[0];
-  const Camera& camera = project.model.CameraOf(image);
-  const WrittenSource written = WriteOne(project, image, renderer, dir.path());
+  OneCachedSource one("cache_roundtrip", 0);
+  Renderer& renderer = one.renderer;
+  const Image& image = one.image;
+  const Camera& camera = one.camera;
+  const WrittenSource& written = one.written;
   const SourceView& view = written.view;
   const SourceKey& key = written.key;
   const fs::path& file = written.file;
@@ -132,28 +161,51 @@ TEST(SourceCache, RoundTripKeepsEveryLevelAndMapsThemBack) {
   EXPECT_EQ(why, "key mismatch");
 }
 
+TEST(SourceCache, AnEvictedSourceLoadedAgainIsHashedAgainOnlyWhenItsFileChanged) {
+  OneCachedSource one("cache_verified", 2);
+  const WrittenSource& written = one.written;
+  // A fresh view each time: what a source evicted under the budget is loaded into again.
+  const auto load = [&] {
+    SourceView back = one.renderer.ShellOf(one.image.name, one.camera, one.image.cam_from_world);
+    std::string why;
+    EXPECT_TRUE(ReadSourceShell(written.file, written.key, &back, &why)) << why;
+    ReadSourceLevels(written.file, 0, &back);
+    EXPECT_EQ(0, std::memcmp(back.color[0].data(), written.view.color[0].data(),
+                             4 * static_cast<size_t>(back.color[0].width) * back.color[0].height));
+  };
+  const size_t before = SourceLevelsHashed();
+  load();
+  const size_t first = SourceLevelsHashed() - before;
+  EXPECT_EQ(first, static_cast<size_t>(written.view.color_levels() + written.view.depth_levels() - 1))
+      << "every level but the shell's coarsest depth, hashed at the first load";
+  load();
+  load();
+  EXPECT_EQ(SourceLevelsHashed() - before, first) << "loaded again, hashed again";
+
+  // Written in place (a new modification time): verified again, and the damage is found.
+  FlipABitOfColourLevel0(written);
+  fs::last_write_time(written.file, fs::last_write_time(written.file) + std::chrono::seconds(2));
+  try {
+    load();
+    ADD_FAILURE() << "a level damaged after its first load was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), written.file.string() + ": checksum mismatch in colour level 0 (a "
+                                                              "damaged cache entry: delete it to prepare again)");
+  }
+}
+
 TEST(SourceCache, DamagedEntriesAreRefusedWithTheFileAndLevel) {
-  const TempDir dir("cache_damaged");
-  const Project project = MakeCapture(dir.path() / "capture", 6);
-  Renderer renderer(*project.mesh, RenderOptions{});
-  const Image& image = project.model.images[1];
-  const Camera& camera = project.model.CameraOf(image);
-  const WrittenSource written = WriteOne(project, image, renderer, dir.path());
-  const SourceView& view = written.view;
+  OneCachedSource one("cache_damaged", 1);
+  const TempDir& dir = one.dir;
+  const Project& project = one.project;
+  Renderer& renderer = one.renderer;
+  const Image& image = one.image;
+  const Camera& camera = one.camera;
+  const WrittenSource& written = one.written;
   const SourceKey& key = written.key;
   const fs::path& file = written.file;
 
-  // A bit flipped in colour level 0 (its first byte follows the level table).
-  {
-    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
-    const std::streamoff at = 40 + 24 * (view.color_levels() + view.depth_levels()) + 10;
-    f.seekg(at);
-    char c = 0;
-    f.read(&c, 1);
-    c ^= 0x10;
-    f.seekp(at);
-    f.write(&c, 1);
-  }
+  FlipABitOfColourLevel0(written);
   SourceView back = renderer.ShellOf(image.name, camera, image.cam_from_world);
   std::string why;
   ASSERT_TRUE(ReadSourceShell(file, key, &back, &why)) << why;

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,9 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <mutex>
+#include <set>
+#include <tuple>
 #include <vector>
 
 #include <xxhash.h>
@@ -18,6 +22,46 @@
 
 namespace vdtm {
 namespace {
+
+// The levels this process has verified, by file version (device, inode, modification time) and
+// level: under a budget smaller than a fly-around's sources, a photo is evicted and loaded
+// again many times, and hashing its levels at every load cost as much as reading them. A file
+// replaced (a new inode) or written in place (a new time) is verified again.
+using VerifiedLevel = std::tuple<dev_t, ino_t, int64_t, int64_t, int>;
+std::mutex verified_mutex;
+std::set<VerifiedLevel> verified_levels;
+size_t levels_hashed = 0;
+
+// Whether level `index` (colour levels, then depth) of the open file needs its checksum computed.
+// Counts it as hashed when it does; `Verified` records it once the checksum matched.
+class LevelVerifier {
+ public:
+  explicit LevelVerifier(int fd) {
+    struct stat st {};
+    known_ = ::fstat(fd, &st) == 0;
+    dev_ = st.st_dev;
+    ino_ = st.st_ino;
+    sec_ = st.st_mtim.tv_sec;
+    nsec_ = st.st_mtim.tv_nsec;
+  }
+  bool NeedsHash(int index) const {
+    std::lock_guard<std::mutex> lock(verified_mutex);
+    if (known_ && verified_levels.count({dev_, ino_, sec_, nsec_, index}) > 0) return false;
+    ++levels_hashed;
+    return true;
+  }
+  void Verified(int index) const {
+    if (!known_) return;
+    std::lock_guard<std::mutex> lock(verified_mutex);
+    verified_levels.insert({dev_, ino_, sec_, nsec_, index});
+  }
+
+ private:
+  bool known_ = false;
+  dev_t dev_{};
+  ino_t ino_{};
+  int64_t sec_ = 0, nsec_ = 0;
+};
 
 constexpr char kMagic[8] = {'V', 'D', 'T', 'M', 'S', 'R', 'C', '1'};
 constexpr uint32_t kVersion = 1;
@@ -290,6 +334,7 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
   if (!file.ReadAt(&header, sizeof(header), 0)) throw InputError(path.string(), "short read of header");
   const SourceKey key{header.key_high, header.key_low};
   if (!ReadTable(file, key, &header, &entries, &why)) throw InputError(path.string(), why);
+  const LevelVerifier verifier(file.fd());
   const int c = view->color_levels();
   if (static_cast<int>(header.color_levels) != c ||
       static_cast<int>(header.depth_levels) != view->depth_levels()) {
@@ -320,10 +365,13 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
       const LevelEntry& e = entries[l];
       TexelLevel& t = view->color[l];
       t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
-      if (Checksum(t.mapped, ColorBytes(e.width, e.height)) != e.checksum) {
-        t.mapped = nullptr;
-        throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
-                                            " (a damaged cache entry: delete it to prepare again)");
+      if (verifier.NeedsHash(l)) {
+        if (Checksum(t.mapped, ColorBytes(e.width, e.height)) != e.checksum) {
+          t.mapped = nullptr;
+          throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
+                                              " (a damaged cache entry: delete it to prepare again)");
+        }
+        verifier.Verified(l);
       }
     }
   }
@@ -338,9 +386,12 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
       const LevelEntry& e = entries[c + l];
       DepthLevel& z = view->depth[l];
       const char* at = bytes + (e.offset - begin);
-      if (Checksum(at, DepthBytes(e.width, e.height, id_bytes)) != e.checksum) {
-        throw InputError(path.string(), "checksum mismatch in depth level " + std::to_string(l) +
-                                            " (a damaged cache entry: delete it to prepare again)");
+      if (verifier.NeedsHash(c + l)) {
+        if (Checksum(at, DepthBytes(e.width, e.height, id_bytes)) != e.checksum) {
+          throw InputError(path.string(), "checksum mismatch in depth level " + std::to_string(l) +
+                                              " (a damaged cache entry: delete it to prepare again)");
+        }
+        verifier.Verified(c + l);
       }
       if (id_bytes == 2) {
         z.mapped16 = reinterpret_cast<const uint16_t*>(at);
@@ -350,6 +401,11 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
     }
   }
   view->first_resident = level;
+}
+
+size_t SourceLevelsHashed() {
+  std::lock_guard<std::mutex> lock(verified_mutex);
+  return levels_hashed;
 }
 
 }  // namespace vdtm

@@ -69,8 +69,12 @@ bool ReadSourceShell(const std::filesystem::path& path, const SourceKey& key, So
                      std::string* why);
 
 // Makes colour levels >= `level` and the depth levels they need resident, reading the missing
-// ones from `path` and verifying their checksums. Throws InputError naming the file and the
-// level on a short read or a checksum mismatch.
+// ones from `path` and verifying their checksums, once per version of the file (device, inode,
+// modification time) and level in this process: an evicted source loaded again is not hashed
+// again. Throws InputError naming the file and the level on a short read or a checksum mismatch.
 void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* view);
+
+// Levels ReadSourceLevels has hashed in this process (for tests and benchmarks).
+size_t SourceLevelsHashed();
 
 }  // namespace vdtm
