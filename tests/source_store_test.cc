@@ -1,11 +1,15 @@
 // Prepared sources at scale (issue 13): the cache round trip, damaged entries, the memory budget
 // (frames identical to the unbudgeted render, the store's peak under the budget), reuse across
 // runs, and the error when one frame cannot fit.
+#include <fcntl.h>
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -357,6 +361,53 @@ TEST(SourceStore, APoseChangeIsACacheMiss) {
   const PrepareReport report = AddProjectSources(project, {}, &second);
   EXPECT_EQ(report.cache_hits, 5u);
   EXPECT_EQ(report.prepared, 1u);
+}
+
+TEST(SourceStore, TheCacheLimitRemovesOtherProjectsLeastRecentlyUsedEntriesNeverThisOnes) {
+  const TempDir dir("store_limit");
+  const Project project = MakeCapture(dir.path() / "capture", 6);
+  const fs::path cache = dir.path() / "cache";
+  fs::create_directories(cache);
+  SourceStoreOptions store{0, cache};
+  {
+    Renderer first(*project.mesh, RenderOptions{}, store);
+    ASSERT_EQ(AddProjectSources(project, {}, &first).prepared, 6u);
+  }
+  const CacheUsage own = MeasureCache(cache);
+  ASSERT_EQ(own.files, 6u);
+  // Two entries of other projects, 1 MiB each, last used 2000 s and 1000 s ago.
+  constexpr size_t kMiB = size_t{1} << 20;
+  const auto other = [&](const std::string& name, int age_seconds) {
+    const fs::path file = cache / (name + ".vdtmsrc");
+    std::ofstream(file, std::ios::binary) << std::string(kMiB, 'x');
+    const struct timespec times[2] = {{::time(nullptr) - age_seconds, 0}, {0, UTIME_OMIT}};
+    EXPECT_EQ(::utimensat(AT_FDCWD, file.c_str(), times, 0), 0);
+    return file;
+  };
+  const fs::path older = other(std::string(32, 'a'), 2000), newer = other(std::string(32, 'b'), 1000);
+
+  // Room for this project and one of them: the one used longer ago goes.
+  store.cache_limit_bytes = own.bytes + kMiB + kMiB / 2;
+  {
+    Renderer second(*project.mesh, RenderOptions{}, store);
+    const PrepareReport report = AddProjectSources(project, {}, &second);
+    EXPECT_EQ(report.cache_hits, 6u);
+    EXPECT_EQ(report.pruned.files, 1u);
+    EXPECT_EQ(report.pruned.bytes, kMiB);
+  }
+  EXPECT_FALSE(fs::exists(older));
+  EXPECT_TRUE(fs::exists(newer));
+  // A limit this project alone exceeds: every other entry goes, none of this project's.
+  store.cache_limit_bytes = 1;
+  {
+    Renderer third(*project.mesh, RenderOptions{}, store);
+    const PrepareReport report = AddProjectSources(project, {}, &third);
+    EXPECT_EQ(report.cache_hits, 6u);
+    EXPECT_EQ(report.pruned.files, 1u);
+  }
+  EXPECT_FALSE(fs::exists(newer));
+  EXPECT_EQ(MeasureCache(cache).files, 6u);
+  EXPECT_EQ(MeasureCache(cache).bytes, own.bytes);
 }
 
 TEST(Srgb8, EveryCodeRoundTripsAndEncodingRoundsToTheNearestCode) {

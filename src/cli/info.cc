@@ -99,6 +99,7 @@ int RunInfo(InfoOptions& options) {
   const size_t budget = options.sources.Budget();
   const std::filesystem::path cache_dir = options.sources.CacheDir();
   const CacheUsage cache = MeasureCache(cache_dir);
+  const size_t cache_limit = options.sources.CacheLimit(cache_dir);
   size_t largest_source = 0;
   for (const Camera& camera : model.cameras) {
     const double per_pixel = SourceBytesPerPixel(project.mesh ? project.mesh->faces.size() : 0);
@@ -123,7 +124,8 @@ int RunInfo(InfoOptions& options) {
     out["memory"] = {{"budget_bytes", budget},
                      {"physical_bytes", PhysicalMemoryBytes()},
                      {"largest_source_bytes", largest_source}};
-    out["cache"] = {{"dir", cache_dir.string()}, {"files", cache.files}, {"bytes", cache.bytes}};
+    out["cache"] = {{"dir", cache_dir.string()}, {"files", cache.files}, {"bytes", cache.bytes},
+                    {"limit_bytes", cache_limit}};
     out["usable"] = problems.empty();
     if (!problems.empty()) out["error"] = problems.front();
     out["problems"] = problems;
@@ -242,8 +244,9 @@ int RunInfo(InfoOptions& options) {
                 FormatBytes(budget).c_str(),
                 options.sources.memory_budget.empty() ? "default, half the machine's" : "--memory-budget",
                 FormatBytes(PhysicalMemoryBytes()).c_str(), FormatBytes(largest_source).c_str());
-    std::printf("cache     %s: %zu prepared sources, %s\n", cache_dir.string().c_str(), cache.files,
-                FormatBytes(cache.bytes).c_str());
+    std::printf("cache     %s: %zu prepared sources, %s (limit %s)\n", cache_dir.string().c_str(),
+                cache.files, FormatBytes(cache.bytes).c_str(),
+                cache_limit == 0 ? "none" : FormatBytes(cache_limit).c_str());
     for (const std::string& warning : project.warnings) std::printf("warning   %s\n", warning.c_str());
     std::printf("photos\n");
     for (size_t i = 0; i < model.images.size(); ++i) {

@@ -22,6 +22,7 @@ namespace vdtm::cli {
 struct SourceFlags {
   std::string memory_budget;  // empty: DefaultMemoryBudget()
   std::string cache;          // empty: DefaultCacheDir(); "none": a private folder removed at exit
+  std::string cache_limit;    // empty: DefaultCacheLimit(); "none": no limit
   std::filesystem::path temporary;
 
   SourceFlags() = default;
@@ -73,7 +74,16 @@ struct SourceFlags {
     const std::filesystem::path dir = PreparedCacheDir(project);
     const size_t faces = project.mesh ? project.mesh->faces.size() : 0;
     const size_t vertices = project.mesh ? project.mesh->vertices.size() : 0;
-    return StoreOptionsFor(Budget(), FrameReserveBytes(faces, vertices, width, height, supersample), dir);
+    SourceStoreOptions store =
+        StoreOptionsFor(Budget(), FrameReserveBytes(faces, vertices, width, height, supersample), dir);
+    store.cache_limit_bytes = CacheLimit(dir);
+    return store;
+  }
+
+  // --cache-limit for the cache at `dir` (0: none; a private cache needs none).
+  size_t CacheLimit(const std::filesystem::path& dir) const {
+    if (cache == "none" || cache_limit == "none") return 0;
+    return cache_limit.empty() ? DefaultCacheLimit(dir) : ParseByteSize(cache_limit, "--cache-limit");
   }
 };
 
@@ -92,6 +102,10 @@ inline void AddSourceFlags(CLI::App* command, SourceFlags* flags) {
                       "Folder of prepared sources, shared by runs, eval and shards (default "
                       "$VDTM_CACHE_DIR, $XDG_CACHE_HOME/vdtm/sources or ~/.cache/vdtm/sources; "
                       "`none`: a private folder removed at exit)");
+  command->add_option("--cache-limit", flags->cache_limit,
+                      "Most the cache may hold, e.g. 50G: after a project's sources are added, "
+                      "other projects' least recently used entries are removed down to it (this "
+                      "project's never); default a quarter of its filesystem, `none`: no limit");
 }
 
 // One line on how the sources were obtained and held, for a command's summary.
@@ -106,7 +120,17 @@ inline std::string DescribeSources(const PrepareReport& report, const SourceStor
                 FormatBytes(store.options().budget_bytes).c_str(),
                 FormatBytes(stats.peak_resident_bytes).c_str(), stats.loads, stats.load_ms,
                 stats.evictions);
-  return text;
+  std::string line = text;
+  if (report.pruned.files > 0) {
+    char pruned[256];
+    std::snprintf(pruned, sizeof(pruned),
+                  "; %zu least recently used entries of other projects (%s) removed to keep "
+                  "--cache-limit %s",
+                  report.pruned.files, FormatBytes(report.pruned.bytes).c_str(),
+                  FormatBytes(store.options().cache_limit_bytes).c_str());
+    line += pruned;
+  }
+  return line;
 }
 
 }  // namespace vdtm::cli

@@ -65,7 +65,9 @@ TEST(Environment, ANovelViewBlendsTheNearestPhotosAndLeavesUnseenDirectionsEmpty
   EXPECT_LT(glm::length(c - (a + t * (b - a))), 0.05f);
   const RenderResult away = renderer.Render(k, LookAt({0, 0, -7}, {0, -20, -7}, {0, 0, 1}));
   for (size_t i = 0; i < away.state.size(); ++i) {
-    if (away.state[i] == PixelState::kEmpty) EXPECT_EQ(away.environment.data[4 * i + 3], 0.0f);
+    if (away.state[i] == PixelState::kEmpty) {
+      EXPECT_EQ(away.environment.data[4 * i + 3], 0.0f);
+    }
   }
 }
 

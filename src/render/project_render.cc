@@ -169,6 +169,8 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.exposure = renderer->CompensateExposure(keys);
+  const SourceStoreOptions& store = renderer->store().options();
+  if (cached) report.pruned = PruneCache(store.cache_dir, store.cache_limit_bytes, keys);
   return report;
 }
 

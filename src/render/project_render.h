@@ -9,6 +9,7 @@
 #include "geometry/rigid3.h"
 #include "importers/project.h"
 #include "render/renderer.h"
+#include "render/source_budget.h"
 
 namespace vdtm {
 
@@ -43,12 +44,14 @@ struct PrepareReport {
   double megapixels = 0.0;  // of the photos prepared (not those found in the cache)
   double seconds = 0.0;     // loading, preparing and caching, wall
   ExposureEstimate exposure;  // Renderer::CompensateExposure, run after the sources are added
+  CacheUsage pruned;          // other projects' entries removed to keep the cache's limit
 };
 
 // Adds every registered photograph of `project` except those named in `exclude` to `renderer`
 // in model order. With the renderer's cache, a photo whose key (its file's and mask's bytes,
 // camera, pose, proxy, options) is cached is only opened there; the others are decoded as 8-bit
-// sRGB, prepared (a batch at a time within the memory budget) and written to the cache. Throws
+// sRGB, prepared (a batch at a time within the memory budget) and written to the cache, which
+// is then pruned to the store's cache limit (PruneCache; this project's entries stay). Throws
 // InputError for a missing or unreadable photo, or one whose size differs from its camera's.
 // Then compensates exposure (Renderer::CompensateExposure; with the cache, one file for the set
 // of sources, so a second run and every shard read the estimate instead of making it).

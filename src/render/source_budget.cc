@@ -1,8 +1,13 @@
 #include "render/source_budget.h"
 
+#include <sys/stat.h>
+#include <sys/statvfs.h>
+
 #include <algorithm>
 #include <cstdlib>
+#include <set>
 #include <stdexcept>
+#include <tuple>
 
 #include "core/error.h"
 #include "core/memory_budget.h"
@@ -49,6 +54,44 @@ CacheUsage MeasureCache(const fs::path& cache_dir) {
     usage.bytes += static_cast<size_t>(entry.file_size(error));
   }
   return usage;
+}
+
+size_t DefaultCacheLimit(const fs::path& cache_dir) {
+  fs::path at = fs::absolute(cache_dir);
+  std::error_code error;
+  while (!fs::exists(at, error) && at.has_parent_path() && at.parent_path() != at) at = at.parent_path();
+  struct statvfs fs_info {};
+  if (::statvfs(at.c_str(), &fs_info) != 0) return 0;
+  return static_cast<size_t>(fs_info.f_blocks) * fs_info.f_frsize / 4;
+}
+
+CacheUsage PruneCache(const fs::path& cache_dir, size_t limit_bytes,
+                      const std::vector<SourceKey>& in_use) {
+  CacheUsage removed;
+  if (limit_bytes == 0) return removed;
+  std::set<std::string> keep;
+  for (const SourceKey& key : in_use) keep.insert(SourceCachePath(cache_dir, key).filename().string());
+  // (access time, size, path) of every prepared source; the total of all of them.
+  std::vector<std::tuple<int64_t, int64_t, size_t, fs::path>> entries;
+  size_t total = 0;
+  std::error_code error;
+  for (const fs::directory_entry& entry : fs::directory_iterator(cache_dir, error)) {
+    if (entry.path().extension() != ".vdtmsrc") continue;
+    struct stat st {};
+    if (::stat(entry.path().c_str(), &st) != 0) continue;
+    total += static_cast<size_t>(st.st_size);
+    if (keep.count(entry.path().filename().string()) > 0) continue;
+    entries.emplace_back(st.st_atim.tv_sec, st.st_atim.tv_nsec, static_cast<size_t>(st.st_size), entry.path());
+  }
+  std::sort(entries.begin(), entries.end());
+  for (const auto& [sec, nsec, bytes, path] : entries) {
+    if (total <= limit_bytes) break;
+    if (!fs::remove(path, error) || error) continue;
+    total -= bytes;
+    ++removed.files;
+    removed.bytes += bytes;
+  }
+  return removed;
 }
 
 }  // namespace vdtm

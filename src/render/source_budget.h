@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "render/source_cache.h"
 #include "render/source_store.h"
 
 namespace vdtm {
@@ -33,5 +34,17 @@ struct CacheUsage {
   size_t bytes = 0;
 };
 CacheUsage MeasureCache(const std::filesystem::path& cache_dir);
+
+// The default limit of the cache at `cache_dir` (SourceStoreOptions::cache_limit_bytes): a
+// quarter of the size of the filesystem it is on (of its nearest existing parent), so the
+// default folder never fills a disk; 0 (no limit) when that cannot be found.
+size_t DefaultCacheLimit(const std::filesystem::path& cache_dir);
+
+// Removes prepared sources (*.vdtmsrc) from `cache_dir`, least recently used first (the access
+// time ReadSourceShell sets), until the folder's prepared sources take at most `limit_bytes`;
+// never one whose key is in `in_use` (a capture larger than the limit keeps all of its own).
+// Files that cannot be removed are skipped. Returns what was removed.
+CacheUsage PruneCache(const std::filesystem::path& cache_dir, size_t limit_bytes,
+                      const std::vector<SourceKey>& in_use);
 
 }  // namespace vdtm

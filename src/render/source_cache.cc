@@ -320,6 +320,10 @@ bool ReadSourceShell(const std::filesystem::path& path, const SourceKey& key, So
     return false;
   }
   view->first_resident = c;
+  // Used now: the access time orders PruneCache's removals (set explicitly, whatever the mount's
+  // atime policy; the modification time, part of a level's verified identity, is left alone).
+  const struct timespec times[2] = {{0, UTIME_NOW}, {0, UTIME_OMIT}};
+  ::futimens(file.fd(), times);
   return true;
 }
 

@@ -65,6 +65,7 @@ void WriteSourceFile(const std::filesystem::path& path, const SourceKey& key, co
 // camera the caller has set; every other level is left not resident (first_resident = colour
 // levels). Returns false, with the reason, for a missing file, another version or key, a
 // truncated file or a shape that disagrees with the camera: the caller prepares it again.
+// Sets the file's access time (PruneCache removes the least recently used entries first).
 bool ReadSourceShell(const std::filesystem::path& path, const SourceKey& key, SourceView* view,
                      std::string* why);
 

@@ -30,6 +30,10 @@ struct SourceStoreOptions {
   size_t budget_bytes = 0;
   // Where prepared sources are written and read; empty = none (everything stays resident).
   std::filesystem::path cache_dir;
+  // Bytes of prepared sources the cache folder may hold after a project's sources are added
+  // (PruneCache, source_budget.h): the least recently used entries of other projects go first;
+  // those the run uses are never removed. 0 = no limit.
+  size_t cache_limit_bytes = 0;
 };
 
 class SourceStore {
