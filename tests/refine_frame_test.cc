@@ -138,19 +138,35 @@ Outcome RefineCopy(const Perturbation& perturbation, const std::string& flags, c
   return outcome;
 }
 
+// The refinement before issue 18 (datum from the input camera centres) on the same draws, after
+// alignment: median rotation error in degrees and centre error in % of the scene.
+struct AlignedFigures {
+  double rotation_deg;
+  double centre_percent;
+};
+constexpr AlignedFigures kBeforePoses{0.00107, 0.00115};
+constexpr AlignedFigures kBeforeOutliers{0.00112, 0.00215};
+constexpr AlignedFigures kBeforeFocal{0.00236, 0.00729};
+// How far those figures sit from the objective's optimum. The last photometric solve stops at
+// its iteration cap (15), and where it stops depends on where it started: run to convergence
+// (tolerances x 1e-3, 110-153 iterations), the poses draw ends at 0.0012 deg / 0.0025 % with
+// either datum, while capped it ends at 0.00107 / 0.00115 % from the old datum's start (the rig
+// 0.25 deg off the proxy) and at 0.00109 / 0.0025 % from the new one's.
+constexpr AlignedFigures kConvergenceSpread{0.0002, 0.0015};
+
 // The issue's tolerances: in the proxy's frame 0.05 deg and 0.05 % of the scene (median); after
-// alignment no worse than the refinement before the issue on these draws (its worst: 0.0024 deg
-// and 0.0073 % of the scene, the focal case; measured 0.0011 / 0.0025 % here); the noise itself
-// at least ten times the frame tolerance.
-void ExpectInTheProxysFrame(const Outcome& o) {
+// alignment no worse than the refinement before the issue, within the convergence spread; the
+// noise itself at least ten times the frame tolerance.
+void ExpectInTheProxysFrame(const Outcome& o, const AlignedFigures& before) {
   const double size = SceneSize();
   ASSERT_EQ(o.as_given.matched, 24u);
   EXPECT_GT(o.before.median_rotation_deg, 0.2);
   EXPECT_GT(o.before.median_centre_error, 0.005 * size);
   EXPECT_LE(o.as_given.median_rotation_deg, 0.05);
   EXPECT_LE(o.as_given.median_centre_error, 0.0005 * size);
-  EXPECT_LE(o.aligned.median_rotation_deg, 0.0025);
-  EXPECT_LE(o.aligned.median_centre_error, 0.00005 * size);
+  EXPECT_LE(o.aligned.median_rotation_deg, before.rotation_deg + kConvergenceSpread.rotation_deg);
+  EXPECT_LE(100.0 * o.aligned.median_centre_error / size,
+            before.centre_percent + kConvergenceSpread.centre_percent);
   // Points: the datum used them, they barely moved, and they agree with the written cameras.
   EXPECT_GT(o.report.value("datum_points", 0), 1000);
   EXPECT_LT(o.report.value("/points_moved/median"_json_pointer, 1.0), 0.0005 * size);
@@ -158,17 +174,17 @@ void ExpectInTheProxysFrame(const Outcome& o) {
 }
 
 TEST(RefineFrame, PosesReturnToTheProxysFrame) {
-  ExpectInTheProxysFrame(RefineCopy({}, "", "poses"));
+  ExpectInTheProxysFrame(RefineCopy({}, "", "poses"), kBeforePoses);
 }
 
 TEST(RefineFrame, TenPercentOutlierObservations) {
-  ExpectInTheProxysFrame(RefineCopy({0.1, 0.0}, "", "outliers"));
+  ExpectInTheProxysFrame(RefineCopy({0.1, 0.0}, "", "outliers"), kBeforeOutliers);
 }
 
 TEST(RefineFrame, TwoPercentFocalErrorUnderFreeAuto) {
   const Outcome o = RefineCopy({0.0, 0.02}, "--free auto", "focal");
   EXPECT_EQ(o.report["freedom"], "poses+focal");
-  ExpectInTheProxysFrame(o);
+  ExpectInTheProxysFrame(o, kBeforeFocal);
 }
 
 }  // namespace
