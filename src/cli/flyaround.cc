@@ -1,7 +1,6 @@
 // `vdtm flyaround PROJECT [-o OUT.mp4]`: render a camera path frame by frame, resumably, and
 // encode the frames into an H.264 video.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +16,7 @@
 #include "cli/source_flags.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "path/auto_path.h"
 #include "path/camera_path.h"
@@ -50,10 +50,6 @@ struct FlyaroundOptions {
   SourceFlags sources;
   MeshFlags mesh;
 };
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Project& project,
                                      std::string* identity) {
@@ -116,7 +112,7 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
 }
 
 int RunFlyaround(FlyaroundOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const RenderOptions render_options = options.render.Resolve();
   int width = 0, height = 0;
   ParseSize(options.size, "--size", &width, &height);
@@ -190,13 +186,13 @@ int RunFlyaround(FlyaroundOptions& options) {
   Progress progress("flyaround", static_cast<int>(frames.size()), options.quiet, options.progress_every);
   progress.Skip(static_cast<int>(frames.size() - todo.size()));
   if (!todo.empty()) {
-    const auto prepare_start = std::chrono::steady_clock::now();
+    const Stopwatch prepare_stopwatch;
     Renderer renderer(*project.mesh, render_options,
                       options.sources.Resolve(project, width, height, render_options.supersample));
     const PrepareReport prepared = AddProjectSources(project, {}, &renderer);
     source_count = prepared.names.size();
     if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
-    prepare_seconds = Seconds(prepare_start);
+    prepare_seconds = prepare_stopwatch.Seconds();
 
     // Before spending minutes on frames no photo can show, say which they are.
     const PathSupport support =
@@ -211,7 +207,7 @@ int RunFlyaround(FlyaroundOptions& options) {
 
     Background video_background = options.render.ResolveBackground();
     if (video_background.kind == Background::Kind::kTransparent) video_background.kind = Background::Kind::kBlack;
-    const auto render_start = std::chrono::steady_clock::now();
+    const Stopwatch render_stopwatch;
     int frames_over_budget = 0, most_dropped = 0;
     std::vector<int> frames_with_holes;
     for (int frame : todo) {
@@ -230,7 +226,7 @@ int RunFlyaround(FlyaroundOptions& options) {
       done[frame] = true;
       progress.Step();
     }
-    render_seconds = Seconds(render_start);
+    render_seconds = render_stopwatch.Seconds();
     if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
     if (!frames_with_holes.empty() && !options.quiet) {
       std::fprintf(stderr, "flyaround: %zu frames keep holes no photo saw that are too large to "
@@ -256,7 +252,7 @@ int RunFlyaround(FlyaroundOptions& options) {
   }
   const bool all_done = missing == 0;
   if (!options.no_encode && all_done) {
-    const auto encode_start = std::chrono::steady_clock::now();
+    const Stopwatch encode_stopwatch;
     const std::string pattern = FramePattern(options.frames_dir, options.frames);
     EncodeMp4(pattern, options.output, encode);
     if (options.gif) {
@@ -266,7 +262,7 @@ int RunFlyaround(FlyaroundOptions& options) {
     }
     if (!options.quiet) {
       std::fprintf(stderr, "flyaround: encoded %s (%d frames at %.6g fps) in %.1f s\n",
-                   options.output.string().c_str(), options.frames, options.fps, Seconds(encode_start));
+                   options.output.string().c_str(), options.frames, options.fps, encode_stopwatch.Seconds());
     }
   } else if (!options.no_encode && !options.quiet) {
     std::fprintf(stderr, "flyaround: %d frames outside this run's %s are still missing in %s; the "
@@ -279,7 +275,7 @@ int RunFlyaround(FlyaroundOptions& options) {
     std::printf("%zu frames rendered (%zu already there) at %dx%d from %zu photos: prepare %.2f s, "
                 "%.1f ms/frame, total %.1f s\n",
                 todo.size(), frames.size() - todo.size(), width, height, source_count, prepare_seconds,
-                todo.empty() ? 0.0 : 1000.0 * render_seconds / todo.size(), Seconds(start));
+                todo.empty() ? 0.0 : 1000.0 * render_seconds / todo.size(), stopwatch.Seconds());
     PrintProxyDetail(project, detail);
   }
   return 0;

@@ -1,6 +1,5 @@
 // `vdtm render PROJECT --view NAME [-o OUT] [options]`: one novel view by view-dependent
 // texture mapping (render/renderer.h).
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -13,6 +12,7 @@
 #include "cli/source_flags.h"
 #include "core/error.h"
 #include "core/memory_budget.h"
+#include "core/stopwatch.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "render/layers.h"
@@ -35,12 +35,8 @@ struct RenderCommandOptions {
   MeshFlags mesh;
 };
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 int RunRender(RenderCommandOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const RenderOptions render_options = options.flags.Resolve();
 
   Project project = LoadProject(options.project);
@@ -87,15 +83,15 @@ int RunRender(RenderCommandOptions& options) {
                     options.sources.Resolve(project, width, height, render_options.supersample));
   std::vector<std::string> exclude;
   if (options.leave_out) exclude.push_back(options.view);
-  const auto load_start = std::chrono::steady_clock::now();
+  const Stopwatch load_stopwatch;
   const PrepareReport prepared = AddProjectSources(project, exclude, &renderer);
   const std::vector<std::string>& names = prepared.names;
   if (names.empty()) throw InputError(views_where, "no source photographs left to render from");
-  const double load_seconds = Seconds(load_start);
+  const double load_seconds = load_stopwatch.Seconds();
 
-  const auto render_start = std::chrono::steady_clock::now();
+  const Stopwatch render_stopwatch;
   const ViewRender frame = RenderCameraView(renderer, camera, view->cam_from_world, width, height);
-  const double render_seconds = Seconds(render_start);
+  const double render_seconds = render_stopwatch.Seconds();
 
   // With a background the image is opaque (RGB); transparent keeps the alpha of the coverage.
   WriteImageLinear(options.output,
@@ -114,7 +110,7 @@ int RunRender(RenderCommandOptions& options) {
               options.output.string().c_str(), width, height, names.size(),
               100.0 * covered / frame.result.state.size(),
               covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
-              load_seconds, render_seconds, Seconds(start));
+              load_seconds, render_seconds, stopwatch.Seconds());
   std::printf("%s\n", DescribeSources(prepared, renderer.store()).c_str());
   PrintProxyDetail(project, detail);
   if (frame.result.dropped_for_budget > 0) {

@@ -1,7 +1,6 @@
 #include "eval/evaluation.h"
 
 #include <algorithm>
-#include <chrono>
 #include <optional>
 #include <cmath>
 #include <exception>
@@ -10,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
@@ -20,11 +20,6 @@ namespace fs = std::filesystem;
 // Pixels whose alpha is at least this count as covered (the rim of a resampled distorted view
 // is partly transparent and mixed with black: not a covered colour).
 constexpr float kCoveredAlpha = 0.999f;
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 void SizeView(const EvalSize& size, EvalView* view) {
   if (size.width > 0 && size.height > 0) {
@@ -196,7 +191,7 @@ std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
 PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& options,
                                  const ProjectSources& sources, SourceStoreOptions store) {
   PreparedRenderer prepared;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   prepared.renderer = std::make_unique<Renderer>(mesh, options, std::move(store));
   Renderer& renderer = *prepared.renderer;
   const size_t n = sources.photos.size();
@@ -219,7 +214,7 @@ PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& 
     renderer.AddPreparedSource(std::move(views[i]), key);
   }
   renderer.CompensateExposure(keys);
-  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.prepare_ms = stopwatch.Milliseconds();
   prepared.names = sources.names;
   return prepared;
 }
@@ -228,10 +223,10 @@ PreparedRenderer PrepareProjectRenderer(const Project& project, const RenderOpti
                                         SourceStoreOptions store, PrepareReport* report) {
   VDTM_CHECK(project.mesh.has_value());
   PreparedRenderer prepared;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   prepared.renderer = std::make_unique<Renderer>(*project.mesh, options, std::move(store));
   PrepareReport r = AddProjectSources(project, {}, prepared.renderer.get());
-  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.prepare_ms = stopwatch.Milliseconds();
   prepared.names = r.names;
   if (report != nullptr) *report = std::move(r);
   return prepared;
@@ -273,10 +268,10 @@ ViewRender RenderTimed(const PreparedRenderer& prepared, const EvalView& view, i
   ViewRender frame;
   std::vector<double> ms;
   for (int i = 0; i < warmup + repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch stopwatch;
     frame = RenderCameraView(*prepared.renderer, view.camera, view.cam_from_world, width, height,
                              enabled);
-    if (i >= warmup) ms.push_back(MillisecondsSince(start));
+    if (i >= warmup) ms.push_back(stopwatch.Milliseconds());
   }
   *median_ms = Median(ms);
   return frame;

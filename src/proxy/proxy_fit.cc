@@ -1,13 +1,13 @@
 #include "proxy/proxy_fit.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numbers>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "proxy/plane_detection.h"
 #include "proxy/proxy_join.h"
 #include "proxy/proxy_mesh.h"
@@ -122,14 +122,10 @@ bool ProxyOptions::Validate(std::string* why) const {
 ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why);
-  const auto start_time = std::chrono::steady_clock::now();
+  const Stopwatch total;
   ProxyFit fit;
-  auto stage_start = start_time;
-  auto end_stage = [&](const char* name) {
-    const auto now = std::chrono::steady_clock::now();
-    fit.stage_seconds.emplace_back(name, std::chrono::duration<double>(now - stage_start).count());
-    stage_start = now;
-  };
+  Stopwatch stage;
+  auto end_stage = [&](const char* name) { fit.stage_seconds.emplace_back(name, stage.Lap()); };
   fit.scale = MeasureProxyScale(input, options.seed);
   const ProxyScale& scale = fit.scale;
   end_stage("scale");
@@ -437,7 +433,7 @@ ProxyFit FitProxy(const ProxyInput& input, const ProxyOptions& options) {
   for (ProxyPrimitive& c : fit.candidates) to_world(c);
   for (ProxyPrimitive& c : fit.primitives) to_world(c);
   end_stage("join+mesh");
-  fit.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  fit.seconds = total.Seconds();
   return fit;
 }
 

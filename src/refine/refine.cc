@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -14,6 +13,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "refine/cost_functions.h"
 #include "refine/image_pyramid.h"
 #include "refine/mesh_alignment.h"
@@ -22,12 +22,6 @@
 
 namespace vdtm {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 // The unknowns, in the refinement frame (world - origin).
 struct State {
@@ -359,7 +353,7 @@ State Refiner::InitialState() const {
 }
 
 RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const {
-  const auto start = Clock::now();
+  const Stopwatch stopwatch;
   ceres::Problem problem;
   const size_t n = input_.images.size();
   // Per-term normalisation (see refine.h): each term's residuals share one scaled loss.
@@ -525,7 +519,7 @@ RefineStage Refiner::Solve(State* state, RefineFreedom freedom, int level) const
     norm = std::sqrt(norm);
     for (double& v : pose.rotation) v /= norm;
   }
-  stage.seconds = SecondsSince(start);
+  stage.seconds = stopwatch.Seconds();
   return stage;
 }
 
@@ -740,7 +734,7 @@ RefinePointChange PointChange(const Reconstruction& input, const Reconstruction&
 
 RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhoto>& photos,
                           Reconstruction* output, TriangleMesh* aligned_mesh) {
-  const auto start = Clock::now();
+  const Stopwatch stopwatch;
   threads_ = options_.num_threads > 0
                  ? options_.num_threads
                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -835,7 +829,7 @@ RefineReport Refiner::Run(const TriangleMesh* mesh, const std::vector<RefinePhot
     change.centre_shift_fraction = change.centre_shift / report.scene_size;
     report.cameras.push_back(change);
   }
-  report.seconds = SecondsSince(start);
+  report.seconds = stopwatch.Seconds();
   return report;
 }
 

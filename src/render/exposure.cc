@@ -1,7 +1,6 @@
 #include "render/exposure.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -14,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "render/compositor.h"
 
 namespace vdtm {
@@ -193,7 +193,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
                                   const ExposureOptions& exposure) {
   std::string why;
   VDTM_CHECK_MSG(exposure.Validate(&why), why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const int n = static_cast<int>(store.size());
   ExposureEstimate estimate;
   estimate.gains.assign(n, glm::vec3(1.0f));
@@ -306,8 +306,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
     }
   }
   for (int i = 0; i < n; ++i) estimate.gains[i] = glm::exp(log_gain[i]);
-  estimate.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  estimate.seconds = stopwatch.Seconds();
   return estimate;
 }
 

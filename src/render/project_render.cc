@@ -1,7 +1,6 @@
 #include "render/project_render.h"
 
 #include <algorithm>
-#include <chrono>
 #include <optional>
 #include <cmath>
 #include <exception>
@@ -12,6 +11,7 @@
 
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/camera_warp.h"
 
@@ -84,7 +84,7 @@ SourceKey SourceKeyOf(const Renderer& renderer, const SourceKey& content, const 
 
 PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
                                 Renderer* renderer) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const Reconstruction& model = project.model;
   std::vector<const Image*> images;
   for (const Image& image : model.images) {
@@ -166,8 +166,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
       }
     }
   }
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   report.exposure = renderer->CompensateExposure(keys);
   return report;
 }

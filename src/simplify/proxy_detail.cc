@@ -1,6 +1,5 @@
 #include "simplify/proxy_detail.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "importers/mesh/mesh_io.h"
 #include "render/source_cache.h"
 #include "simplify/mesh_simplify.h"
@@ -143,7 +143,7 @@ ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstru
                               const fs::path& cache_dir, TriangleMesh* mesh) {
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   ProxyDetailReport report;
   report.faces_before = report.faces_after = mesh->faces.size();
   report.vertices_after = mesh->vertices.size();
@@ -162,8 +162,7 @@ ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstru
     report.cache_file = ply;
     if (ReadCached(ply, json_path, mesh, &report)) {
       report.cache_hit = true;
-      report.seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      report.seconds = stopwatch.Seconds();
       return report;
     }
   }
@@ -202,7 +201,7 @@ ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstru
     WritePly(ply, *mesh);
     WriteFileAtomically(json_path, [&](std::ostream& out) { out << ReportJson(report).dump(2) << "\n"; });
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   return report;
 }
 

@@ -1,7 +1,6 @@
 #include "web/export_web.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/project_render.h"
 #include "render/renderer.h"
@@ -113,7 +113,7 @@ bool WebExportOptions::Validate(std::string* why) const {
 
 WebExportReport ExportWebSite(const Project& project, const fs::path& out_dir,
                               const WebExportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why);
   VDTM_CHECK(project.mesh.has_value());
@@ -207,7 +207,7 @@ WebExportReport ExportWebSite(const Project& project, const fs::path& out_dir,
   for (const auto& entry : fs::recursive_directory_iterator(out_dir)) {
     if (entry.is_regular_file()) report.bytes += entry.file_size();
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   return report;
 }
 
