@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/numbers.h"
 
 namespace vdtm {
 
@@ -96,7 +97,7 @@ std::vector<int32_t> PlanarRegions(const TriangleMesh& mesh, double max_angle_de
   };
   const BoundingBox box = ComputeBoundingBox(mesh);
   const double tolerance = max_distance_fraction * (box.empty ? 0.0 : box.Diagonal());
-  const double min_cos = std::cos(max_angle_deg * 3.14159265358979323846 / 180.0);
+  const double min_cos = std::cos(max_angle_deg * kPi / 180.0);
   int32_t next = 0;
   std::vector<uint32_t> queue;
   for (size_t seed = 0; seed < faces; ++seed) {

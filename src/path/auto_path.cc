@@ -5,12 +5,12 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "core/numbers.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = 180.0 / kPi;
 
 // Profile samples along the arc: enough that linear interpolation between them is smooth at any

@@ -4,13 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include "core/numbers.h"
 #include "render/view_geometry.h"
 #include "render/view_support.h"
 
 namespace vdtm {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Cameras at the given azimuths (degrees, in the world's x-y plane, z up) around the origin,
 // `radius` away and `height` up, looking level at the axis (so their up is the world's).

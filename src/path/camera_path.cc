@@ -9,12 +9,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/numbers.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Centripetal Catmull-Rom between p1 and p2 (alpha = 1/2): no cusps or self-intersections
 // within a segment, whatever the spacing of the keyframes.

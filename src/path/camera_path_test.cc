@@ -6,12 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/numbers.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // A ring of cameras around `centre` in a tilted world (up = unit `up`), all looking at it.
 Reconstruction Ring(const glm::dvec3& centre, const glm::dvec3& up, double radius, double height, int n) {

@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/numbers.h"
 #include "render/rasterizer.h"
 
 namespace vdtm {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Photos measured for the reference, evenly spread over the capture: the median of this many is
 // as good as the median of all.

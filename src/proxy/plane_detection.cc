@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/numbers.h"
 #include "proxy/point_grid.h"
 
 namespace vdtm {
@@ -34,7 +35,7 @@ bool NormalAgrees(const PlaneDetectionOptions& options, uint32_t i, const glm::d
   thread_local double cached_angle = -1.0, cached_cos = 0.0;
   if (options.max_normal_angle_deg != cached_angle) {
     cached_angle = options.max_normal_angle_deg;
-    cached_cos = std::cos(cached_angle * 3.14159265358979323846 / 180.0);
+    cached_cos = std::cos(cached_angle * kPi / 180.0);
   }
   return std::abs(glm::dot(n, normal)) >= cached_cos;
 }

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "core/numbers.h"
+
 namespace vdtm {
 
 Similarity3d Similarity3d::Inverse() const {
@@ -106,7 +108,7 @@ double RotationAngleDegrees(const glm::dquat& a, const glm::dquat& b) {
   const glm::dquat d = glm::normalize(b * glm::conjugate(a));
   const double w = std::min(1.0, std::abs(d.w));
   const double xyz = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-  return 2.0 * std::atan2(xyz, w) * 180.0 / 3.14159265358979323846;
+  return 2.0 * std::atan2(xyz, w) * 180.0 / kPi;
 }
 
 double Median(std::vector<double> values) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/numbers.h"
+
 namespace vdtm {
 
 ViewSupport MeasureViewSupport(const Renderer& renderer, const PinholeIntrinsics& intrinsics,
@@ -20,7 +22,7 @@ ViewSupport MeasureViewSupport(const Renderer& renderer, const PinholeIntrinsics
   small.cy *= sy;
   const RenderResult result = renderer.Render(small, cam_from_world);
   const ViewCamera view = ViewCamera::Make(small, cam_from_world, renderer.frame());
-  const float min_cos = static_cast<float>(std::cos(options.max_angle_deg * 3.14159265358979323846 / 180.0));
+  const float min_cos = static_cast<float>(std::cos(options.max_angle_deg * kPi / 180.0));
   const auto& sources = renderer.sources();
   size_t proxy = 0, seen = 0;
   for (size_t i = 0; i < result.state.size(); ++i) {

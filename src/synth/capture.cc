@@ -8,13 +8,12 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/numbers.h"
 #include "synth/random.h"
 
 namespace vdtm {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Ring layout, in units of the scene size (the building's horizontal diagonal).
 constexpr double kLowRadius = 1.0, kLowHeight = 1.7 / 18.6;  // eye level

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/numbers.h"
+
 namespace vdtm {
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014, "Fast splittable pseudorandom number
@@ -45,7 +47,7 @@ class SynthRng {
   double Normal() {
     const double u1 = 1.0 - Uniform();  // (0, 1]
     const double u2 = Uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
   }
 
  private:

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/numbers.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
@@ -83,7 +84,7 @@ double OccluderFraction(const SynthShader& shader, const SynthRayGrid& rays, con
 
 void Perturb(const SynthOptions& options, double scene_size, Reconstruction* model) {
   SynthRng rng(SynthHash(options.seed, kPoseNoise));
-  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  constexpr double kDegToRad = kPi / 180.0;
   for (Image& image : model->images) {
     glm::dvec3 axis(rng.Normal(), rng.Normal(), rng.Normal());
     const double angle = options.pose_noise_deg * kDegToRad * rng.Normal();
