@@ -14,6 +14,7 @@
 #include <random>
 #include <string>
 
+#include "core/statistics.h"
 #include "importers/colmap/colmap_io.h"
 #include "refine/similarity.h"
 #include "synth/scene.h"

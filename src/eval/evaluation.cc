@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
 
@@ -84,12 +85,6 @@ std::vector<EvalView> LoadViews(const Project& project, const std::vector<const 
 bool IsDir(const fs::path& path) {
   std::error_code error;
   return fs::is_directory(path, error);
-}
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 // sRGB colour of `t` in [0, 1] on a black-purple-orange-yellow ramp (after matplotlib's

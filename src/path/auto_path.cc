@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/numbers.h"
+#include "core/statistics.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
@@ -16,11 +17,6 @@ constexpr double kDeg = 180.0 / kPi;
 // Profile samples along the arc: enough that linear interpolation between them is smooth at any
 // frame count a video uses (the Gaussian below varies over >= span / 8).
 constexpr int kProfileSamples = 97;
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -106,7 +102,7 @@ AutoPath MakeAutoPath(const Reconstruction& model, const BoundingBox& scene_box)
   const double span = c.span_deg / kDeg;
   // Gaussian smoothing over azimuth: wide enough to bridge the photos' spacing (twice the median
   // step), so the camera glides instead of stepping from photo to photo.
-  const double sigma = std::max({span / 8.0, steps.empty() ? 0.0 : 2.0 * Median(steps), 1e-3});
+  const double sigma = std::max({span / 8.0, steps.empty() ? 0.0 : 2.0 * UpperMedian(steps), 1e-3});
   std::vector<ArcPath::Sample> samples;
   double min_radius = 1e300, max_radius = 0.0;
   for (int i = 0; i < kProfileSamples; ++i) {

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/numbers.h"
+#include "core/statistics.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
@@ -176,8 +177,7 @@ double MedianVerticalFov(const Reconstruction& model) {
     fovs.push_back(2.0 * std::atan(0.5 * k.height / k.fy) * 180.0 / kPi);
   }
   if (fovs.empty()) return 50.0;
-  std::nth_element(fovs.begin(), fovs.begin() + fovs.size() / 2, fovs.end());
-  return fovs[fovs.size() / 2];
+  return UpperMedian(std::move(fovs));
 }
 
 std::unique_ptr<OrbitPath> MakeOrbitPath(const Reconstruction& model, const BoundingBox& scene_box) {
@@ -191,11 +191,7 @@ std::unique_ptr<OrbitPath> MakeOrbitPath(const Reconstruction& model, const Boun
     heights.push_back(height);
     radii.push_back(glm::length(offset - height * up));
   }
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  double radius = median(radii);
+  double radius = UpperMedian(radii);
   if (!(radius > 0.0)) radius = scene_box.empty ? 1.0 : scene_box.Diagonal();
   // Start where the first photo (by name) stands, so frame 0 resembles a real photo.
   const Image* first = &model.images.front();
@@ -203,7 +199,7 @@ std::unique_ptr<OrbitPath> MakeOrbitPath(const Reconstruction& model, const Boun
     if (image.name < first->name) first = &image;
   }
   const double start = OrbitPath(look_at, up, radius, 0.0, 0.0, 50.0).AngleOf(first->CenterInWorld());
-  return std::make_unique<OrbitPath>(look_at, up, radius, median(heights), start,
+  return std::make_unique<OrbitPath>(look_at, up, radius, UpperMedian(heights), start,
                                      MedianVerticalFov(model));
 }
 

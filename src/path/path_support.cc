@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/numbers.h"
+#include "core/statistics.h"
 #include "render/rasterizer.h"
 
 namespace vdtm {
@@ -12,12 +13,6 @@ namespace {
 // Photos measured for the reference, evenly spread over the capture: the median of this many is
 // as good as the median of all.
 constexpr size_t kReferencePhotos = 64;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -47,7 +42,7 @@ PathSupport MeasurePathSupport(const Renderer& renderer, const Reconstruction& m
                                 GBufferContents::kDepthAndFace);
     photo_fractions.push_back(static_cast<double>(g.CoveredCount()) / (static_cast<double>(g.width) * g.height));
   }
-  result.reference_proxy_fraction = Median(photo_fractions);
+  result.reference_proxy_fraction = UpperMedian(photo_fractions);
   std::vector<double> seen;
   for (int frame : frames) {
     const PathPose pose = path.Frame(frame, frame_count);
@@ -60,7 +55,7 @@ PathSupport MeasurePathSupport(const Renderer& renderer, const Reconstruction& m
       result.unsupported.push_back(frame);
     }
   }
-  if (!seen.empty()) result.median_seen_fraction = Median(seen);
+  if (!seen.empty()) result.median_seen_fraction = UpperMedian(seen);
   std::sort(result.unsupported.begin(), result.unsupported.end());
   return result;
 }

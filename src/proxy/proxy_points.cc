@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "proxy/point_grid.h"
 #include "proxy/proxy_geometry.h"
 
@@ -37,11 +38,7 @@ ProxyInput ProxyInputFromReconstruction(const Reconstruction& model) {
   std::vector<double> errors;
   errors.reserve(model.points3D.size());
   for (const Point3D& point : model.points3D) errors.push_back(point.error);
-  double median_error = 0.0;
-  if (!errors.empty()) {
-    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-    median_error = errors[errors.size() / 2];
-  }
+  const double median_error = UpperMedian(std::move(errors));
   input.points.reserve(model.points3D.size());
   for (const Point3D& point : model.points3D) {
     ProxyPoint p;
@@ -189,13 +186,8 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
     FitPlaneLeastSquares(local, std::vector<double>(local.size(), 1.0), &rms);
     local_noise.push_back(rms);
   }
-  auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  scale.spacing = median(nn_distances);
-  scale.noise = median(local_noise);
+  scale.spacing = UpperMedian(nn_distances);
+  scale.noise = UpperMedian(local_noise);
 
   glm::dvec3 up_sum(0.0);
   for (const ProxyCamera& camera : input.cameras) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/statistics.h"
 #include "refine/cost_functions.h"
 
 namespace vdtm {

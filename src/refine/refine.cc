@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "core/stopwatch.h"
 #include "refine/cost_functions.h"
 #include "refine/image_pyramid.h"

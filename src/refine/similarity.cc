@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/numbers.h"
+#include "core/statistics.h"
 
 namespace vdtm {
 
@@ -109,18 +110,6 @@ double RotationAngleDegrees(const glm::dquat& a, const glm::dquat& b) {
   const double w = std::min(1.0, std::abs(d.w));
   const double xyz = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
   return 2.0 * std::atan2(xyz, w) * 180.0 / kPi;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  double m = values[mid];
-  if (values.size() % 2 == 0) {
-    m = 0.5 *
-        (m + *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid)));
-  }
-  return m;
 }
 
 PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction& truth,

@@ -63,6 +63,4 @@ enum class PoseFrame { kAligned, kAsGiven };
 PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction& truth,
                             PoseFrame frame = PoseFrame::kAligned);
 
-double Median(std::vector<double> values);
-
 }  // namespace vdtm

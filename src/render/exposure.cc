@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/statistics.h"
 #include "core/stopwatch.h"
 #include "render/compositor.h"
 
@@ -281,10 +282,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
         compared[i] += count;
         if (count < exposure.min_pair_samples) continue;
         glm::vec3 median;
-        for (int k = 0; k < 3; ++k) {
-          std::nth_element(r[k].begin(), r[k].begin() + count / 2, r[k].end());
-          median[k] = r[k][count / 2];
-        }
+        for (int k = 0; k < 3; ++k) median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
         found[i].push_back({j, median, count});
       }
     });
