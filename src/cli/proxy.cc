@@ -33,13 +33,6 @@ struct ProxyCommandOptions {
 
 nlohmann::json Vec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 
-std::string Label(const ModelScore& model, const std::vector<ProxyPrimitive>& candidates) {
-  if (model.members.empty()) return "background only";
-  std::string label;
-  for (int j : model.members) label += (label.empty() ? "" : " + ") + candidates[j].name;
-  return label;
-}
-
 nlohmann::json PrimitiveJson(const ProxyPrimitive& p) {
   nlohmann::json out = {{"name", p.name},
                         {"kind", PrimitiveKindName(p.kind)},
@@ -153,7 +146,7 @@ int RunProxy(const ProxyCommandOptions& options) {
                                {"background_share", m.background_share},
                                {"winner", static_cast<int>(k) == fit.winner}});
     }
-    out["winner"] = fit.winner >= 0 ? nlohmann::json(Label(fit.models[fit.winner], fit.candidates)) : nullptr;
+    out["winner"] = fit.winner >= 0 ? nlohmann::json(ModelLabel(fit.models[fit.winner], fit.candidates)) : nullptr;
     out["planes"] = 0;
     for (const ProxyPrimitive& p : fit.primitives) {
       out["primitives"].push_back(PrimitiveJson(p));
@@ -193,7 +186,7 @@ int RunProxy(const ProxyCommandOptions& options) {
       const ModelScore& m = fit.models[k];
       std::printf("%s %-7s %4d %12.1f %10.1f %12.1f %+9.1f  %s\n", static_cast<int>(k) == fit.winner ? "*" : " ",
                   m.family.c_str(), m.parameters, m.neg2_log_likelihood, m.penalty, m.bic, m.bic - best,
-                  Label(m, fit.candidates).c_str());
+                  ModelLabel(m, fit.candidates).c_str());
     }
     std::printf("winner      %s\n", fit.reason.c_str());
     for (const std::string& r : fit.refusals) std::printf("refused     %s\n", r.c_str());

@@ -9,6 +9,13 @@
 
 namespace vdtm {
 
+std::string ModelLabel(const ModelScore& model, const std::vector<ProxyPrimitive>& candidates) {
+  if (model.members.empty()) return "background only";
+  std::string label;
+  for (int j : model.members) label += (label.empty() ? "" : " + ") + candidates[j].name;
+  return label;
+}
+
 ModelSelector::ModelSelector(const std::vector<glm::dvec3>& positions, const std::vector<double>& weights,
                              double total_weight, const std::vector<ProxyPrimitive>& candidates,
                              double sigma, double volume)

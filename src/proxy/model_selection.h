@@ -30,6 +30,9 @@ struct ModelScore {
   double background_share = 0.0;  // π_0 after EM
 };
 
+// The model's members by name, "a + b", or "background only".
+std::string ModelLabel(const ModelScore& model, const std::vector<ProxyPrimitive>& candidates);
+
 class ModelSelector {
  public:
   // `positions`/`weights`: the points to score on (a subset is fine: the log-likelihood is scaled

@@ -88,13 +88,6 @@ void OrientTowardCameras(const LocalPoints& points, const std::vector<uint32_t>&
   if (vote < 0.0) *plane = {-plane->normal, -plane->offset};
 }
 
-std::string ModelLabel(const ModelScore& model, const std::vector<ProxyPrimitive>& candidates) {
-  if (model.members.empty()) return "background only";
-  std::string label;
-  for (int j : model.members) label += (label.empty() ? "" : " + ") + candidates[j].name;
-  return label;
-}
-
 std::string Format(const char* format, double a, double b = 0.0) {
   char text[256];
   std::snprintf(text, sizeof(text), format, a, b);
