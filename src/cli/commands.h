@@ -55,7 +55,9 @@ EvalViewSet LoadScoredViews(const ViewFlags& flags, const Project& project, size
 // The inputs of a scoring command (the project's parts, --views, --views-images), to check its
 // output folder against.
 OutputPolicy ScoringInputs(const ProjectOptions& project, const ViewFlags& flags);
-// LoadProject, and an InputError when the project has no proxy mesh (rendering needs one).
-Project LoadProjectWithMesh(const ProjectOptions& options);
+// LoadProject, and an InputError when the project has no proxy mesh (rendering needs one): the
+// message lists the files looked for, then `remedy`. The one check of every rendering command.
+Project LoadProjectWithMesh(const ProjectOptions& options,
+                            const std::string& remedy = ": rendering needs one");
 
 }  // namespace vdtm::cli

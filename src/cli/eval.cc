@@ -89,11 +89,11 @@ OutputPolicy ScoringInputs(const ProjectOptions& project, const ViewFlags& flags
   return policy;
 }
 
-Project LoadProjectWithMesh(const ProjectOptions& options) {
+Project LoadProjectWithMesh(const ProjectOptions& options, const std::string& remedy) {
   Project project = LoadProject(options);
   if (!project.mesh) {
     throw InputError(options.project_dir.string(),
-                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh): rendering needs one");
+                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh)" + remedy);
   }
   return project;
 }

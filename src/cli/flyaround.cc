@@ -140,11 +140,7 @@ int RunFlyaround(FlyaroundOptions& options) {
   }
   if (!selection.Validate(options.frames, &why)) throw InputError("--frames-range", why);
 
-  Project project = LoadProject(options.project);
-  if (!project.mesh) {
-    throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh); fit one with `vdtm proxy`");
-  }
+  Project project = LoadProjectWithMesh(options.project, "; fit one with `vdtm proxy`");
   if (options.output.empty()) {
     fs::path name = fs::absolute(options.project.project_dir).lexically_normal().filename();
     if (name.empty()) name = "vdtm";

@@ -39,11 +39,7 @@ int RunRender(RenderCommandOptions& options) {
   const Stopwatch stopwatch;
   const RenderOptions render_options = options.flags.Resolve();
 
-  Project project = LoadProject(options.project);
-  if (!project.mesh) {
-    throw InputError(options.project.project_dir.string(),
-                     "no proxy mesh (proxy.ply, proxy.obj, meshed-poisson.ply or meshed-delaunay.ply, or --mesh): rendering needs one");
-  }
+  Project project = LoadProjectWithMesh(options.project);
 
   // The viewpoint: from --views DIR (e.g. truth/heldout/sparse/0) or the project's model.
   Reconstruction views_model;
