@@ -12,6 +12,7 @@
 #include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
+#include "core/image_cv.h"
 #include "eval/evaluation.h"
 #include "eval/metrics.h"
 #include "importers/colmap/colmap_io.h"

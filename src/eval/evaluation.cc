@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/image_cv.h"
 #include "core/statistics.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
@@ -100,16 +101,6 @@ void Ramp(double t, float rgb[3]) {
 }
 
 }  // namespace
-
-FloatImage ResizeArea(const FloatImage& image, int width, int height) {
-  if (image.width == width && image.height == height) return image;
-  FloatImage out(width, height, image.channels);
-  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
-                    const_cast<float*>(image.data.data()));
-  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
-  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-  return out;
-}
 
 ProjectOptions HeldOutProject(const fs::path& model_dir, const fs::path& images_dir) {
   if (!IsDir(model_dir)) {

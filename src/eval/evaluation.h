@@ -34,10 +34,6 @@ struct EvalSize {
   double scale = 1.0;
 };
 
-// `image` resampled to width x height by area averaging (OpenCV INTER_AREA: the mean of the
-// pixels each output pixel covers, in whatever space `image` is in; linear light for photos).
-FloatImage ResizeArea(const FloatImage& image, int width, int height);
-
 // One view to render and its ground truth at the evaluation size.
 struct EvalView {
   std::string name;

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/image_cv.h"
 
 namespace vdtm {
 
@@ -62,13 +63,12 @@ DistortedOutputPlan PlanDistortedOutput(const Camera& camera) {
 FloatImage ResampleToCamera(const FloatImage& canvas_image, const DistortedOutputPlan& plan) {
   VDTM_CHECK(canvas_image.width == plan.canvas.width && canvas_image.height == plan.canvas.height);
   VDTM_CHECK(canvas_image.channels >= 1 && canvas_image.channels <= 4);
-  const cv::Mat src(canvas_image.height, canvas_image.width, CV_32FC(canvas_image.channels),
-                    const_cast<float*>(canvas_image.data.data()));
-  const cv::Mat map_x(plan.height, plan.width, CV_32F, const_cast<float*>(plan.map_x.data()));
-  const cv::Mat map_y(plan.height, plan.width, CV_32F, const_cast<float*>(plan.map_y.data()));
+  const cv::Mat map_x = MatView(plan.map_x, plan.width, plan.height);
+  const cv::Mat map_y = MatView(plan.map_y, plan.width, plan.height);
   FloatImage out(plan.width, plan.height, canvas_image.channels);
-  cv::Mat dst(plan.height, plan.width, CV_32FC(canvas_image.channels), out.data.data());
-  cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::Mat dst = MatView(out);
+  cv::remap(MatView(canvas_image), dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+            cv::Scalar::all(0));
   VDTM_CHECK(dst.data == reinterpret_cast<uchar*>(out.data.data()));
   return out;
 }

@@ -11,6 +11,7 @@
 
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/image_cv.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/camera_warp.h"
@@ -211,13 +212,7 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
   out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
   const auto to_output = [&](const FloatImage& canvas) {
     FloatImage image = ResampleToCamera(canvas, plan);
-    if (width != plan.width || height != plan.height) {
-      FloatImage resized(width, height, 4);
-      const cv::Mat src(plan.height, plan.width, CV_32FC4, image.data.data());
-      cv::Mat dst(height, width, CV_32FC4, resized.data.data());
-      cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-      image = std::move(resized);
-    }
+    if (width != plan.width || height != plan.height) image = ResizeArea(image, width, height);
     return image;
   };
   out.rgba = to_output(out.result.color);

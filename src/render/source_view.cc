@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/image_cv.h"
 
 namespace vdtm {
 namespace {
@@ -105,8 +106,8 @@ const uint16_t* LinearU16Table() {
 // the pinhole grid: colour in 8-bit sRGB, alpha 255 where every tap blended was usable.
 void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, TexelLevel* level0) {
   const int w = map.pinhole.width, h = map.pinhole.height;
-  const cv::Mat map_x(h, w, CV_32F, const_cast<float*>(map.map_x.data()));
-  const cv::Mat map_y(h, w, CV_32F, const_cast<float*>(map.map_y.data()));
+  const cv::Mat map_x = MatView(map.map_x, w, h);
+  const cv::Mat map_y = MatView(map.map_y, w, h);
   cv::Mat dst;
   cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   ParallelRows(h, [&](int y) {

@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_cv.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/project_render.h"
@@ -41,7 +42,7 @@ EncodedPhoto EncodePhoto(const SourceView& view, int max_side, int quality) {
   VDTM_CHECK(level.resident());
   EncodedPhoto out;
   out.intrinsics = view.camera.intrinsics.FitWithin(max_side);
-  const cv::Mat rgba(level.height, level.width, CV_8UC4, const_cast<Rgba8*>(level.data()));
+  const cv::Mat rgba = MatView(level.data(), level.width, level.height);
   cv::Mat fitted = rgba;
   if (out.intrinsics.width != level.width || out.intrinsics.height != level.height) {
     cv::resize(rgba, fitted, cv::Size(out.intrinsics.width, out.intrinsics.height), 0, 0,
