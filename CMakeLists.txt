@@ -41,6 +41,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
 find_package(meshoptimizer CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 add_library(xxhash::xxhash UNKNOWN IMPORTED)
@@ -51,7 +52,7 @@ include(cmake/vdtm_module.cmake)
 
 # Modules, in dependency order (core -> geometry -> scene -> importers -> ... -> cli).
 # Each folder is one static library vdtm_<name>; *_test.cc files beside the code become tests.
-vdtm_module(core      DIR src/core      DEPS glm::glm TBB::tbb Threads::Threads)
+vdtm_module(core      DIR src/core      DEPS glm::glm TBB::tbb Threads::Threads fmt::fmt)
 vdtm_module(geometry  DIR src/geometry  DEPS vdtm_core)
 vdtm_module(scene     DIR src/scene     DEPS vdtm_geometry)
 vdtm_module(colmap    DIR importers/colmap DEPS vdtm_scene)

@@ -8,7 +8,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev libceres-dev libeigen3-dev
   libopenimageio-dev openimageio-tools
-  libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev
+  libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev libfmt-dev
   colmap ffmpeg parallel bc gnuplot-nox chromium
   slurm-wlm munge iproute2
 )

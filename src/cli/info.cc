@@ -11,6 +11,7 @@
 #include "cli/mesh_flags.h"
 #include "cli/project_flags.h"
 #include "cli/source_flags.h"
+#include "core/format.h"
 #include "importers/mesh/point_cloud.h"
 #include "path/auto_path.h"
 #include "render/coverage.h"
@@ -35,10 +36,8 @@ nlohmann::json BoxJson(const BoundingBox& box) {
 
 std::string BoxText(const BoundingBox& box) {
   if (box.empty) return "(empty)";
-  char text[256];
-  std::snprintf(text, sizeof(text), "[%.6g %.6g %.6g] .. [%.6g %.6g %.6g] (diagonal %.6g)", box.min.x,
-                box.min.y, box.min.z, box.max.x, box.max.y, box.max.z, box.Diagonal());
-  return text;
+  return Format("[%.6g %.6g %.6g] .. [%.6g %.6g %.6g] (diagonal %.6g)", box.min.x, box.min.y,
+                box.min.z, box.max.x, box.max.y, box.max.z, box.Diagonal());
 }
 
 const char* StateName(ImageFileStatus::State state) {

@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/project_flags.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
 #include "proxy/proxy_fit.h"
@@ -56,14 +57,11 @@ nlohmann::json PrimitiveJson(const ProxyPrimitive& p) {
 }
 
 std::string PrimitiveSize(const ProxyPrimitive& p) {
-  char text[96];
   if (p.kind == PrimitiveKind::kBox) {
-    std::snprintf(text, sizeof(text), "%.4g x %.4g x %.4g", 2 * p.box.half_size.x, 2 * p.box.half_size.y,
+    return Format("%.4g x %.4g x %.4g", 2 * p.box.half_size.x, 2 * p.box.half_size.y,
                   2 * p.box.half_size.z);
-  } else {
-    std::snprintf(text, sizeof(text), "%.4g x %.4g", 2 * p.rect.half_size.x, 2 * p.rect.half_size.y);
   }
-  return text;
+  return Format("%.4g x %.4g", 2 * p.rect.half_size.x, 2 * p.rect.half_size.y);
 }
 
 int RunProxy(const ProxyCommandOptions& options) {

@@ -11,14 +11,13 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "core/format.h"
 
 namespace vdtm {
 namespace {
 
 std::string Gigabytes(uint64_t bytes) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.1f GB", static_cast<double>(bytes) / 1e9);
-  return text;
+  return Format("%.1f GB", static_cast<double>(bytes) / 1e9);
 }
 
 }  // namespace
@@ -79,16 +78,10 @@ size_t ParseByteSize(const std::string& text, const std::string& flag) {
 }
 
 std::string FormatBytes(uint64_t bytes) {
-  char text[32];
   const double b = static_cast<double>(bytes);
-  if (b >= 1e9) {
-    std::snprintf(text, sizeof(text), "%.2f GB", b / 1e9);
-  } else if (b >= 1e6) {
-    std::snprintf(text, sizeof(text), "%.1f MB", b / 1e6);
-  } else {
-    std::snprintf(text, sizeof(text), "%.1f kB", b / 1e3);
-  }
-  return text;
+  if (b >= 1e9) return Format("%.2f GB", b / 1e9);
+  if (b >= 1e6) return Format("%.1f MB", b / 1e6);
+  return Format("%.1f kB", b / 1e3);
 }
 
 void CheckFitsInMemory(uint64_t bytes, const std::string& flag, const std::string& request) {

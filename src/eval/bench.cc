@@ -7,16 +7,11 @@
 #include <map>
 #include <sstream>
 
+#include "core/format.h"
 #include "eval/report.h"
 
 namespace vdtm {
 namespace {
-
-std::string Format(const char* format, double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, value);
-  return buffer;
-}
 
 // A gnuplot string literal (single quotes: no escapes but '' for ').
 std::string GnuplotString(const std::string& text) {

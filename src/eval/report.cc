@@ -6,18 +6,13 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Format(const char* format, double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, value);
-  return buffer;
-}
 
 nlohmann::json ScoreJson(const ViewScore& score) {
   return {{"name", score.name},

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "core/stopwatch.h"
 #include "proxy/plane_detection.h"
 #include "proxy/proxy_join.h"
@@ -86,12 +87,6 @@ void OrientTowardCameras(const LocalPoints& points, const std::vector<uint32_t>&
   double vote = 0.0;
   for (uint32_t i : inliers) vote += points.weights[i] * glm::dot(plane->normal, points.toward[i]);
   if (vote < 0.0) *plane = {-plane->normal, -plane->offset};
-}
-
-std::string Format(const char* format, double a, double b = 0.0) {
-  char text[256];
-  std::snprintf(text, sizeof(text), format, a, b);
-  return text;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/stopwatch.h"
 #include "importers/mesh/mesh_io.h"
 #include "render/source_cache.h"
@@ -123,20 +124,14 @@ void ParseMeshFaces(const std::string& text, ProxyDetailOptions* options) {
 }
 
 std::string ProxyDetailReport::Describe() const {
-  char text[512];
-  if (!reduced) {
-    std::snprintf(text, sizeof(text), "%zu faces, as loaded", faces_before);
-    return text;
-  }
-  char bound[64] = "no bound: --mesh-faces N";
-  if (error_bound_pixels > 0.0) std::snprintf(bound, sizeof(bound), "<= %.3g px", error_bound_pixels);
-  std::snprintf(text, sizeof(text),
-                "%zu faces -> %zu unseen dropped -> %zu faces (error %.3g px of the photos, %s; "
+  if (!reduced) return Format("%zu faces, as loaded", faces_before);
+  const std::string bound = error_bound_pixels > 0.0 ? Format("<= %.3g px", error_bound_pixels)
+                                                     : "no bound: --mesh-faces N";
+  return Format("%zu faces -> %zu unseen dropped -> %zu faces (error %.3g px of the photos, %s; "
                 "%.3g world units), %s in %.2f s",
                 faces_before, unseen_dropped, faces_after, error_pixels, bound, error_world,
                 cache_hit ? "read from the cache" : cache_file.empty() ? "made" : "made and cached",
                 seconds);
-  return text;
 }
 
 ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstruction& model,

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/text.h"
 
 extern char** environ;
@@ -27,11 +28,7 @@ std::string Tail(const std::filesystem::path& log, size_t max_chars) {
   return s;
 }
 
-std::string Number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.6g", value);
-  return text;
-}
+std::string Number(double value) { return Format("%.6g", value); }
 
 void Encode(const std::vector<std::string>& args_before_output, const std::filesystem::path& output,
             const EncodeOptions& options) {
