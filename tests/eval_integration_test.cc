@@ -16,6 +16,7 @@
 #include "importers/colmap/colmap_io.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -32,12 +33,7 @@ const fs::path& CaptureDir() {
   static const fs::path dir = [] {
     const fs::path d = fs::path(VDTM_BINARY_DIR) / "eval_integration_capture";
     if (!fs::exists(d / "proxy.ply")) {
-      SynthOptions options;
-      options.num_photos = 12;
-      options.width = 160;
-      options.height = 120;
-      options.num_heldout = 3;
-      options.samples = 1;
+      SynthOptions options = testing::SmallCapture(12, 160, 120, 3);
       const fs::path mine = d.string() + ".tmp-" + std::to_string(::getpid());
       fs::remove_all(mine);
       GenerateSyntheticCapture(options, mine);

@@ -20,6 +20,7 @@
 #include "synth/random.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -58,12 +59,7 @@ struct Recovery {
 
 Recovery RecoverGains(double exposure_stops, double balance_stops, const std::string& tag) {
   const TempDir dir(tag);
-  SynthOptions o;
-  o.num_photos = 16;
-  o.width = 240;
-  o.height = 180;
-  o.samples = 1;
-  o.num_heldout = 1;
+  SynthOptions o = testing::SmallCapture(16, 240, 180, 1);
   o.exposure_variation = exposure_stops;
   o.white_balance_variation = balance_stops;
   GenerateSyntheticCapture(o, dir.path());
@@ -165,12 +161,7 @@ TEST(Exposure, FileRoundTripsAndRefusesAnotherKey) {
 // gain is 1; at a source camera the render is the photo divided by its gain.
 TEST(Exposure, CachedOffAndAtASourceCamera) {
   const TempDir dir("exposure_cache");
-  SynthOptions o;
-  o.num_photos = 8;
-  o.width = 120;
-  o.height = 90;
-  o.samples = 1;
-  o.num_heldout = 1;
+  SynthOptions o = testing::SmallCapture(8, 120, 90, 1);
   o.exposure_variation = 0.5;
   GenerateSyntheticCapture(o, dir.path() / "capture");
   ProjectOptions po;

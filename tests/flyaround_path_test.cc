@@ -13,6 +13,7 @@
 #include "render/project_render.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -53,12 +54,7 @@ Capture OpenCapture(const ProjectOptions& options) {
 }
 
 fs::path SynthCapture(const test_util::TempDir& dir, double arc_deg) {
-  SynthOptions options;
-  options.num_photos = 12;
-  options.width = 240;
-  options.height = 180;
-  options.samples = 1;
-  options.num_heldout = 2;
+  SynthOptions options = testing::SmallCapture(12, 240, 180, 2);
   options.num_blue = 0;
   options.arc_deg = arc_deg;
   const fs::path out = dir.path() / ("arc" + std::to_string(static_cast<int>(arc_deg)));

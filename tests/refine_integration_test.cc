@@ -13,6 +13,7 @@
 #include "refine/similarity.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -24,12 +25,7 @@ using test_util::TempDir;
 using test_util::Vdtm;
 
 SynthOptions SmallCapture(double noise_deg, double noise_frac) {
-  SynthOptions options;
-  options.num_photos = 12;
-  options.width = 320;
-  options.height = 240;
-  options.samples = 1;
-  options.num_heldout = 2;
+  SynthOptions options = testing::SmallCapture(12, 320, 240, 2);
   options.seed = 3;
   options.pose_noise_deg = noise_deg;
   options.pose_noise_frac = noise_frac;

@@ -14,6 +14,7 @@
 #include "importers/image_io.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -25,12 +26,7 @@ using test_util::TempDir;
 using test_util::Vdtm;
 
 SynthOptions NoisyCapture(double focal_error) {
-  SynthOptions options;
-  options.num_photos = 12;
-  options.width = 320;
-  options.height = 240;
-  options.samples = 1;
-  options.num_heldout = 3;
+  SynthOptions options = testing::SmallCapture(12, 320, 240, 3);
   options.seed = 3;
   options.pose_noise_deg = 0.5;
   options.pose_noise_frac = 0.01;

@@ -23,6 +23,7 @@
 #include "synth/scene.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -30,12 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 
 SynthOptions CaptureOptions() {
-  SynthOptions options;
-  options.num_photos = 24;
-  options.width = 320;
-  options.height = 240;
-  options.samples = 2;
-  options.num_heldout = 6;
+  SynthOptions options = testing::SmallCapture(24, 320, 240, 6, 2);
   return options;
 }
 

@@ -21,6 +21,7 @@
 #include "render/source_cache.h"
 #include "synth/synth.h"
 #include "test_util.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -31,12 +32,7 @@ using test_util::TempDir;
 // A synthetic capture of `photos` photos at 320 x 240 with 4 held-out views, written once per
 // process into `dir`.
 Project MakeCapture(const fs::path& dir, int photos) {
-  SynthOptions synth;
-  synth.num_photos = photos;
-  synth.width = 320;
-  synth.height = 240;
-  synth.samples = 1;
-  synth.num_heldout = 4;
+  SynthOptions synth = testing::SmallCapture(photos, 320, 240, 4);
   if (!fs::exists(dir / "proxy.ply")) GenerateSyntheticCapture(synth, dir);
   ProjectOptions options;
   options.project_dir = dir;

@@ -17,6 +17,7 @@
 #include "render/project_render.h"
 #include "render/source_view.h"
 #include "stability_test_util.h"
+#include "testing/cameras.h"
 
 namespace vdtm {
 namespace {
@@ -171,14 +172,10 @@ DistortedPhoto PhotographThrough(const Camera& camera, const Rigid3d& cam_from_w
   return out;
 }
 
+// The stability scenes' small frames (96 x 72) by default.
 Camera MakeCamera(CameraModelId model, std::vector<double> params, int w = 96, int h = 72) {
-  Camera camera;
-  camera.camera_id = 1;
-  camera.model = model;
-  camera.width = static_cast<uint64_t>(w);
-  camera.height = static_cast<uint64_t>(h);
-  camera.params = std::move(params);
-  return camera;
+  return testing::MakeCamera(model, std::move(params), static_cast<uint64_t>(w),
+                             static_cast<uint64_t>(h));
 }
 
 // Distorted photos of the box resampled by the renderer: rendered at their own poses through

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "geometry/camera_models.h"
+#include "testing/cameras.h"
 
 #if __has_include(<Eigen/Core>)
 #include <ceres/jet.h>
@@ -23,28 +24,9 @@ constexpr int kMaxParams = 12;
 constexpr int kNumDerivatives = kMaxParams + 3;  // parameters, then the point (x, y, z)
 using Jet = ceres::Jet<double, kNumDerivatives>;
 
-struct Case {
-  CameraModelId model;
-  std::vector<double> params;
-};
+using Case = Camera;  // .model and .params
 
-std::vector<Case> Cases() {
-  return {
-      {CameraModelId::kSimplePinhole, {500, 320, 240}},
-      {CameraModelId::kPinhole, {500, 450, 320, 240}},
-      {CameraModelId::kSimpleRadial, {500, 320, 240, -0.1}},
-      {CameraModelId::kRadial, {500, 320, 240, -0.1, 0.02}},
-      {CameraModelId::kOpenCV, {500, 450, 320, 240, -0.2, 0.05, 0.001, -0.002}},
-      {CameraModelId::kOpenCVFisheye, {300, 310, 320, 240, 0.05, -0.01, 0.002, -0.0005}},
-      {CameraModelId::kFullOpenCV,
-       {500, 450, 320, 240, -0.2, 0.05, 0.001, -0.002, 0.01, 0.02, -0.01, 0.005}},
-      {CameraModelId::kFOV, {400, 410, 320, 240, 0.9}},
-      {CameraModelId::kSimpleRadialFisheye, {300, 320, 240, 0.05}},
-      {CameraModelId::kRadialFisheye, {300, 320, 240, 0.05, -0.01}},
-      {CameraModelId::kThinPrismFisheye,
-       {300, 310, 320, 240, 0.05, -0.01, 0.001, -0.002, 0.002, -0.0005, 0.0007, -0.0003}},
-  };
-}
+std::vector<Case> Cases() { return testing::ModerateCameras(); }
 
 // d pixel / d (params, point) by central differences of the double instantiation.
 void FiniteDifferences(const Case& c, const double* point, double jacobian[2][kNumDerivatives]) {

@@ -13,32 +13,14 @@
 #include <vector>
 
 #include "refine/image_pyramid.h"
+#include "testing/cameras.h"
 
 namespace vdtm {
 namespace {
 
-struct ModelCase {
-  CameraModelId model;
-  std::vector<double> params;
-};
+using ModelCase = Camera;  // .model and .params
 
-std::vector<ModelCase> Models() {
-  return {
-      {CameraModelId::kSimplePinhole, {500, 320, 240}},
-      {CameraModelId::kPinhole, {500, 450, 320, 240}},
-      {CameraModelId::kSimpleRadial, {500, 320, 240, -0.1}},
-      {CameraModelId::kRadial, {500, 320, 240, -0.1, 0.02}},
-      {CameraModelId::kOpenCV, {500, 450, 320, 240, -0.2, 0.05, 0.001, -0.002}},
-      {CameraModelId::kOpenCVFisheye, {300, 310, 320, 240, 0.05, -0.01, 0.002, -0.0005}},
-      {CameraModelId::kFullOpenCV,
-       {500, 450, 320, 240, -0.2, 0.05, 0.001, -0.002, 0.01, 0.02, -0.01, 0.005}},
-      {CameraModelId::kFOV, {400, 410, 320, 240, 0.9}},
-      {CameraModelId::kSimpleRadialFisheye, {300, 320, 240, 0.05}},
-      {CameraModelId::kRadialFisheye, {300, 320, 240, 0.05, -0.01}},
-      {CameraModelId::kThinPrismFisheye,
-       {300, 310, 320, 240, 0.05, -0.01, 0.001, -0.002, 0.002, -0.0005, 0.0007, -0.0003}},
-  };
-}
+std::vector<ModelCase> Models() { return testing::ModerateCameras(); }
 
 // A rotation of about 20 degrees about a skew axis, (w, x, y, z), unit.
 std::vector<double> SkewRotation() {

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "refine/mesh_alignment.h"
+#include "testing/meshes.h"
 
 namespace vdtm {
 namespace {
@@ -127,27 +128,10 @@ TEST(ClosestPointOnTriangle, RegionsOfTheTriangle) {
   EXPECT_NEAR(q.y, 0.5, 1e-12);
 }
 
-// A box with faces split in two triangles each.
-TriangleMesh Box(const glm::dvec3& lo, const glm::dvec3& hi) {
-  TriangleMesh mesh;
-  for (int i = 0; i < 8; ++i) {
-    mesh.vertices.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
-  }
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    mesh.faces.push_back(
-        {static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[1]), static_cast<uint32_t>(q[2])});
-    mesh.faces.push_back(
-        {static_cast<uint32_t>(q[0]), static_cast<uint32_t>(q[2]), static_cast<uint32_t>(q[3])});
-  }
-  return mesh;
-}
-
 TEST(AlignMeshToPoints, RecoversASmallSimilarity) {
   // Points on a box of 4 x 3 x 2 (an asymmetric box: a unique fit); the proxy is the same box
   // moved by a small similarity; alignment must move it back.
-  const TriangleMesh truth_box = Box({0, 0, 0}, {4, 3, 2});
+  const TriangleMesh truth_box = testing::MakeBox({0, 0, 0}, {4, 3, 2});
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<glm::dvec3> points;

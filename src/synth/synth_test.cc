@@ -13,6 +13,7 @@
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
 #include "importers/mesh/mesh_io.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -35,12 +36,7 @@ class TempDir {
 };
 
 SynthOptions Tiny() {
-  SynthOptions o;
-  o.num_photos = 8;
-  o.width = 96;
-  o.height = 72;
-  o.samples = 1;
-  o.num_heldout = 2;
+  SynthOptions o = testing::SmallCapture(8, 96, 72, 2);
   o.num_blue = 1;
   return o;
 }
