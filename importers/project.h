@@ -1,3 +1,7 @@
+// importers/ is the I/O layer (docs/layers.md): every user-facing file format is parsed and
+// written here (COLMAP models, PLY/OBJ meshes, images and masks, the project folder), in both
+// directions, not only imported; the layers above work on the in-memory types.
+//
 // A vdtm PROJECT is a COLMAP workspace folder:
 //   images/            the photographs, named as in the model
 //   sparse/0/ | sparse/  the COLMAP model (.bin or .txt)
