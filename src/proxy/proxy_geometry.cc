@@ -4,53 +4,25 @@
 #include <cmath>
 #include <utility>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/error.h"
 
 namespace vdtm {
 
 SymmetricEigen3 EigenSymmetric3(const glm::dmat3& matrix) {
-  // a[r][c] in row-major terms; glm is column-major, but the matrix is symmetric.
-  double a[3][3];
+  // glm is column-major, Eigen indexes (row, column); the average makes the input exactly
+  // symmetric, which the solver assumes.
+  Eigen::Matrix3d a;
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) a[r][c] = 0.5 * (matrix[c][r] + matrix[r][c]);
-  double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  for (int sweep = 0; sweep < 50; ++sweep) {
-    const double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
-    const double diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
-    if (off <= 1e-30 * diag || off == 0.0) break;
-    for (int p = 0; p < 2; ++p) {
-      for (int q = p + 1; q < 3; ++q) {
-        if (a[p][q] == 0.0) continue;
-        // Rotation that zeroes a[p][q] (the numerically stable form of Rutishauser).
-        const double theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
-        const double c = 1.0 / std::sqrt(t * t + 1.0);
-        const double s = t * c;
-        for (int k = 0; k < 3; ++k) {
-          const double akp = a[k][p], akq = a[k][q];
-          a[k][p] = c * akp - s * akq;
-          a[k][q] = s * akp + c * akq;
-        }
-        for (int k = 0; k < 3; ++k) {
-          const double apk = a[p][k], aqk = a[q][k];
-          a[p][k] = c * apk - s * aqk;
-          a[q][k] = s * apk + c * aqk;
-        }
-        for (int k = 0; k < 3; ++k) {
-          const double vkp = v[k][p], vkq = v[k][q];
-          v[k][p] = c * vkp - s * vkq;
-          v[k][q] = s * vkp + c * vkq;
-        }
-      }
-    }
-  }
-  std::array<int, 3> order{0, 1, 2};
-  std::sort(order.begin(), order.end(), [&](int i, int j) { return a[i][i] < a[j][j]; });
+    for (int c = 0; c < 3; ++c) a(r, c) = 0.5 * (matrix[c][r] + matrix[r][c]);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(a);
   SymmetricEigen3 result;
   for (int i = 0; i < 3; ++i) {
-    const int k = order[i];
-    result.eigenvalues[i] = a[k][k];
-    result.eigenvectors[i] = glm::normalize(glm::dvec3(v[0][k], v[1][k], v[2][k]));
+    result.eigenvalues[i] = solver.eigenvalues()(i);
+    const Eigen::Vector3d v = solver.eigenvectors().col(i);
+    result.eigenvectors[i] = glm::normalize(glm::dvec3(v(0), v(1), v(2)));
   }
   return result;
 }

@@ -19,9 +19,10 @@ struct Plane {
   double SignedDistance(const glm::dvec3& point) const { return glm::dot(normal, point) - offset; }
 };
 
-// Eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations (Golub & Van Loan,
-// "Matrix Computations", §8.5): exact to rounding for every input, no special cases for repeated
-// eigenvalues. Eigenvalues ascending; eigenvectors[i] is the unit vector of eigenvalues[i].
+// Eigen-decomposition of a symmetric 3x3 matrix: Eigen's closed form
+// (SelfAdjointEigenSolver::computeDirect: the characteristic cubic solved trigonometrically,
+// eigenvectors from cross products, repeated eigenvalues handled). Eigenvalues ascending;
+// eigenvectors[i] is the unit vector of eigenvalues[i].
 struct SymmetricEigen3 {
   glm::dvec3 eigenvalues{0.0};
   std::array<glm::dvec3, 3> eigenvectors{};
