@@ -1,7 +1,6 @@
 #include "eval/evaluation.h"
 
 #include <algorithm>
-#include <chrono>
 #include <optional>
 #include <cmath>
 #include <exception>
@@ -10,6 +9,9 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/image_cv.h"
+#include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
@@ -20,11 +22,6 @@ namespace fs = std::filesystem;
 // Pixels whose alpha is at least this count as covered (the rim of a resampled distorted view
 // is partly transparent and mixed with black: not a covered colour).
 constexpr float kCoveredAlpha = 0.999f;
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 void SizeView(const EvalSize& size, EvalView* view) {
   if (size.width > 0 && size.height > 0) {
@@ -91,12 +88,6 @@ bool IsDir(const fs::path& path) {
   return fs::is_directory(path, error);
 }
 
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 // sRGB colour of `t` in [0, 1] on a black-purple-orange-yellow ramp (after matplotlib's
 // "inferno", coarsely).
 void Ramp(double t, float rgb[3]) {
@@ -110,16 +101,6 @@ void Ramp(double t, float rgb[3]) {
 }
 
 }  // namespace
-
-FloatImage ResizeArea(const FloatImage& image, int width, int height) {
-  if (image.width == width && image.height == height) return image;
-  FloatImage out(width, height, image.channels);
-  const cv::Mat src(image.height, image.width, CV_32FC(image.channels),
-                    const_cast<float*>(image.data.data()));
-  cv::Mat dst(height, width, CV_32FC(image.channels), out.data.data());
-  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-  return out;
-}
 
 ProjectOptions HeldOutProject(const fs::path& model_dir, const fs::path& images_dir) {
   if (!IsDir(model_dir)) {
@@ -196,7 +177,7 @@ std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
 PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& options,
                                  const ProjectSources& sources, SourceStoreOptions store) {
   PreparedRenderer prepared;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   prepared.renderer = std::make_unique<Renderer>(mesh, options, std::move(store));
   Renderer& renderer = *prepared.renderer;
   const size_t n = sources.photos.size();
@@ -219,7 +200,7 @@ PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& 
     renderer.AddPreparedSource(std::move(views[i]), key);
   }
   renderer.CompensateExposure(keys);
-  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.prepare_ms = stopwatch.Milliseconds();
   prepared.names = sources.names;
   return prepared;
 }
@@ -228,10 +209,10 @@ PreparedRenderer PrepareProjectRenderer(const Project& project, const RenderOpti
                                         SourceStoreOptions store, PrepareReport* report) {
   VDTM_CHECK(project.mesh.has_value());
   PreparedRenderer prepared;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   prepared.renderer = std::make_unique<Renderer>(*project.mesh, options, std::move(store));
   PrepareReport r = AddProjectSources(project, {}, prepared.renderer.get());
-  prepared.prepare_ms = MillisecondsSince(start);
+  prepared.prepare_ms = stopwatch.Milliseconds();
   prepared.names = r.names;
   if (report != nullptr) *report = std::move(r);
   return prepared;
@@ -273,10 +254,10 @@ ViewRender RenderTimed(const PreparedRenderer& prepared, const EvalView& view, i
   ViewRender frame;
   std::vector<double> ms;
   for (int i = 0; i < warmup + repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch stopwatch;
     frame = RenderCameraView(*prepared.renderer, view.camera, view.cam_from_world, width, height,
                              enabled);
-    if (i >= warmup) ms.push_back(MillisecondsSince(start));
+    if (i >= warmup) ms.push_back(stopwatch.Milliseconds());
   }
   *median_ms = Median(ms);
   return frame;

@@ -1,7 +1,6 @@
 #include "render/exposure.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -14,6 +13,8 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "render/compositor.h"
 
 namespace vdtm {
@@ -193,7 +194,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
                                   const ExposureOptions& exposure) {
   std::string why;
   VDTM_CHECK_MSG(exposure.Validate(&why), why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const int n = static_cast<int>(store.size());
   ExposureEstimate estimate;
   estimate.gains.assign(n, glm::vec3(1.0f));
@@ -281,10 +282,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
         compared[i] += count;
         if (count < exposure.min_pair_samples) continue;
         glm::vec3 median;
-        for (int k = 0; k < 3; ++k) {
-          std::nth_element(r[k].begin(), r[k].begin() + count / 2, r[k].end());
-          median[k] = r[k][count / 2];
-        }
+        for (int k = 0; k < 3; ++k) median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
         found[i].push_back({j, median, count});
       }
     });
@@ -306,8 +304,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
     }
   }
   for (int i = 0; i < n; ++i) estimate.gains[i] = glm::exp(log_gain[i]);
-  estimate.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  estimate.seconds = stopwatch.Seconds();
   return estimate;
 }
 

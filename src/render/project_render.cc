@@ -1,7 +1,6 @@
 #include "render/project_render.h"
 
 #include <algorithm>
-#include <chrono>
 #include <optional>
 #include <cmath>
 #include <exception>
@@ -12,6 +11,8 @@
 
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/image_cv.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/camera_warp.h"
 
@@ -84,7 +85,7 @@ SourceKey SourceKeyOf(const Renderer& renderer, const SourceKey& content, const 
 
 PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
                                 Renderer* renderer) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const Reconstruction& model = project.model;
   std::vector<const Image*> images;
   for (const Image& image : model.images) {
@@ -166,8 +167,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
       }
     }
   }
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   report.exposure = renderer->CompensateExposure(keys);
   const SourceStoreOptions& store = renderer->store().options();
   if (cached) report.pruned = PruneCache(store.cache_dir, store.cache_limit_bytes, keys);
@@ -214,13 +214,7 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
   out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
   const auto to_output = [&](const FloatImage& canvas) {
     FloatImage image = ResampleToCamera(canvas, plan);
-    if (width != plan.width || height != plan.height) {
-      FloatImage resized(width, height, 4);
-      const cv::Mat src(plan.height, plan.width, CV_32FC4, image.data.data());
-      cv::Mat dst(height, width, CV_32FC4, resized.data.data());
-      cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-      image = std::move(resized);
-    }
+    if (width != plan.width || height != plan.height) image = ResizeArea(image, width, height);
     return image;
   };
   out.rgba = to_output(out.result.color);

@@ -1,6 +1,5 @@
 #include "simplify/proxy_detail.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,6 +9,8 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
+#include "core/stopwatch.h"
 #include "importers/mesh/mesh_io.h"
 #include "render/source_cache.h"
 #include "simplify/mesh_simplify.h"
@@ -123,27 +124,21 @@ void ParseMeshFaces(const std::string& text, ProxyDetailOptions* options) {
 }
 
 std::string ProxyDetailReport::Describe() const {
-  char text[512];
-  if (!reduced) {
-    std::snprintf(text, sizeof(text), "%zu faces, as loaded", faces_before);
-    return text;
-  }
-  char bound[64] = "no bound: --mesh-faces N";
-  if (error_bound_pixels > 0.0) std::snprintf(bound, sizeof(bound), "<= %.3g px", error_bound_pixels);
-  std::snprintf(text, sizeof(text),
-                "%zu faces -> %zu unseen dropped -> %zu faces (error %.3g px of the photos, %s; "
+  if (!reduced) return Format("%zu faces, as loaded", faces_before);
+  const std::string bound = error_bound_pixels > 0.0 ? Format("<= %.3g px", error_bound_pixels)
+                                                     : "no bound: --mesh-faces N";
+  return Format("%zu faces -> %zu unseen dropped -> %zu faces (error %.3g px of the photos, %s; "
                 "%.3g world units), %s in %.2f s",
                 faces_before, unseen_dropped, faces_after, error_pixels, bound, error_world,
                 cache_hit ? "read from the cache" : cache_file.empty() ? "made" : "made and cached",
                 seconds);
-  return text;
 }
 
 ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstruction& model,
                               const fs::path& cache_dir, TriangleMesh* mesh) {
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   ProxyDetailReport report;
   report.faces_before = report.faces_after = mesh->faces.size();
   report.vertices_after = mesh->vertices.size();
@@ -162,8 +157,7 @@ ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstru
     report.cache_file = ply;
     if (ReadCached(ply, json_path, mesh, &report)) {
       report.cache_hit = true;
-      report.seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      report.seconds = stopwatch.Seconds();
       return report;
     }
   }
@@ -202,7 +196,7 @@ ProxyDetailReport ReduceProxy(const ProxyDetailOptions& options, const Reconstru
     WritePly(ply, *mesh);
     WriteFileAtomically(json_path, [&](std::ostream& out) { out << ReportJson(report).dump(2) << "\n"; });
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   return report;
 }
 

@@ -1,7 +1,6 @@
 #include "web/export_web.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +13,8 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_cv.h"
+#include "core/stopwatch.h"
 #include "importers/image_io.h"
 #include "render/project_render.h"
 #include "render/renderer.h"
@@ -41,7 +42,7 @@ EncodedPhoto EncodePhoto(const SourceView& view, int max_side, int quality) {
   VDTM_CHECK(level.resident());
   EncodedPhoto out;
   out.intrinsics = view.camera.intrinsics.FitWithin(max_side);
-  const cv::Mat rgba(level.height, level.width, CV_8UC4, const_cast<Rgba8*>(level.data()));
+  const cv::Mat rgba = MatView(level.data(), level.width, level.height);
   cv::Mat fitted = rgba;
   if (out.intrinsics.width != level.width || out.intrinsics.height != level.height) {
     cv::resize(rgba, fitted, cv::Size(out.intrinsics.width, out.intrinsics.height), 0, 0,
@@ -113,7 +114,7 @@ bool WebExportOptions::Validate(std::string* why) const {
 
 WebExportReport ExportWebSite(const Project& project, const fs::path& out_dir,
                               const WebExportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why);
   VDTM_CHECK(project.mesh.has_value());
@@ -207,7 +208,7 @@ WebExportReport ExportWebSite(const Project& project, const fs::path& out_dir,
   for (const auto& entry : fs::recursive_directory_iterator(out_dir)) {
     if (entry.is_regular_file()) report.bytes += entry.file_size();
   }
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = stopwatch.Seconds();
   return report;
 }
 
