@@ -2,13 +2,22 @@
 # Photos to fly-around: COLMAP on the CPU (features, matching, mapping), the largest model, a proxy
 # (fitted by `vdtm proxy` unless --mesh is given), and `vdtm flyaround`.
 #
-#   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M] [--sequential]
-#       [--multi-camera] [--camera-model MODEL] [--camera-params P] [--plain-sift]
-#       [-- FLYAROUND_OPTIONS...]
+#   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M]
+#       [--matcher auto|exhaustive|sequential|spatial|vocab] [--vocab-tree FILE] [--print-plan]
+#       [--plain-sift | --robust-sift] [--max-image-size PX] [--max-features N]
+#       [--multi-camera] [--camera-model MODEL] [--camera-params P] [-- FLYAROUND_OPTIONS...]
 #
-# Features use COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided
-# matching) unless --plain-sift; --camera-params passes known intrinsics ("f,cx,cy,k" for
-# SIMPLE_RADIAL) to COLMAP instead of guessing them from EXIF.
+# Matching follows a plan chosen from the photos and stated in the log (--print-plan prints it
+# and stops; pipelines/matching_plan.sh has the rules): every pair up to 40 photos; above that the
+# nearest by EXIF GPS when every photo carries one (spatial), else a window along the names when
+# they are numbered in order (sequential; with --vocab-tree also loop detection), else the most
+# similar by --vocab-tree FILE (a COLMAP vocabulary tree; none is bundled), else every pair with a
+# note. --matcher forces a matcher (--sequential is --matcher sequential). Up to 40 photos SIFT
+# uses COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided matching),
+# above it plain SIFT; --plain-sift / --robust-sift force either. Every photo is read at most
+# --max-image-size px (2000) on its long side for at most --max-features (4096) features.
+# --camera-params passes known intrinsics ("f,cx,cy,k" for SIMPLE_RADIAL) to COLMAP instead of
+# guessing them from EXIF.
 #
 # --mesh takes any PLY or OBJ as it is, COLMAP's dense meshes included (meshed-poisson.ply,
 # meshed-delaunay.ply: millions of faces, colours and normals; `vdtm flyaround` drops what no
@@ -23,28 +32,50 @@
 set -euo pipefail
 SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/matching_plan.sh"
 
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
 shift 2
-MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS="" ROBUST=1
+MESH="" MATCHER=auto VOCAB_TREE="" ROBUST=auto PRINT_PLAN=0 SINGLE_CAMERA=1
+CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS=""
+# Features per photo and its size bound the cost of a photo (extraction) and of a pair (matching
+# compares every feature with every feature): COLMAP's defaults are 8192 and 3200 px.
+PLAN_MAX_FEATURES=4096 PLAN_MAX_IMAGE_SIZE=2000
 FLY_ARGS=()
+# The value of option $1, or an error naming it when there is none.
+value_of() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value (see --help)"; echo "$2"; }
+positive_int() { [[ "$2" =~ ^[1-9][0-9]*$ ]] || die "$1: '$2' is not a positive whole number"; echo "$2"; }
 while [ $# -gt 0 ]; do
   case "$1" in
-    --mesh) MESH=$(realpath "$2") || die "$2: mesh not found"; shift 2 ;;
+    --mesh) MESH=$(realpath "$(value_of "$@")") || die "$2: mesh not found"; shift 2 ;;
+    --matcher) MATCHER=$(value_of "$@"); shift 2 ;;
     --sequential) MATCHER=sequential; shift ;;
+    --vocab-tree)
+      VOCAB_TREE=$(value_of "$@")
+      [ -f "$VOCAB_TREE" ] && [ -r "$VOCAB_TREE" ] || die "--vocab-tree: $VOCAB_TREE: no such readable file"
+      VOCAB_TREE=$(realpath "$VOCAB_TREE"); shift 2 ;;
+    --print-plan) PRINT_PLAN=1; shift ;;
     --multi-camera) SINGLE_CAMERA=0; shift ;;
-    --camera-model) CAMERA_MODEL=$2; shift 2 ;;
-    --camera-params) CAMERA_PARAMS=$2; shift 2 ;;
+    --camera-model) CAMERA_MODEL=$(value_of "$@"); shift 2 ;;
+    --camera-params) CAMERA_PARAMS=$(value_of "$@"); shift 2 ;;
     --plain-sift) ROBUST=0; shift ;;
+    --robust-sift) ROBUST=1; shift ;;
+    --max-image-size) PLAN_MAX_IMAGE_SIZE=$(positive_int "$1" "$(value_of "$@")"); shift 2 ;;
+    --max-features) PLAN_MAX_FEATURES=$(positive_int "$1" "$(value_of "$@")"); shift 2 ;;
     --) shift; FLY_ARGS=("$@"); break ;;
     -h|--help) usage ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
 [ -n "$(ls -A "$IMAGES")" ] || die "$IMAGES: no photographs"
+if [ "$PRINT_PLAN" = 1 ]; then
+  plan_capture "$IMAGES" "$MATCHER" "$VOCAB_TREE" "$ROBUST"
+  plan_describe | sed "s/^/$SCRIPT_NAME: /"
+  exit 0
+fi
 VDTM_BIN=$(vdtm_binary)
 
 # A mesh of COLMAP's dense workspace: that workspace is the project (its frame is the mesh's).
@@ -71,22 +102,46 @@ OUT=$(cd "$OUT" && pwd)
 STATE_DIR="$OUT/.state"
 export QT_QPA_PLATFORM=offscreen  # COLMAP without a display
 
+plan_capture "$IMAGES" "$MATCHER" "$VOCAB_TREE" "$ROBUST"
+plan_describe >"$OUT/logs/plan.log"
+sed "s/^/$SCRIPT_NAME: /" "$OUT/logs/plan.log"
+# A workspace keeps the plan it was made with: features and matches of another plan would be
+# reused silently.
+if [ -f "$STATE_DIR/plan" ] && ! cmp -s "$STATE_DIR/plan" "$OUT/logs/plan.log"; then
+  die "$OUT was made with another plan ($STATE_DIR/plan); use a new OUT_DIR, or delete $OUT/.state and $OUT/database.db to redo it"
+fi
+cp "$OUT/logs/plan.log" "$STATE_DIR/plan"
+
 feature_args=(--ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL"
-              --SiftExtraction.use_gpu 0)
+              --SiftExtraction.use_gpu 0 --SiftExtraction.max_image_size "$PLAN_MAX_IMAGE_SIZE"
+              --SiftExtraction.max_num_features "$PLAN_MAX_FEATURES")
 match_args=(--SiftMatching.use_gpu 0)
 mapper_args=()
 [ -n "$CAMERA_PARAMS" ] && feature_args+=(--ImageReader.camera_params "$CAMERA_PARAMS")
-if [ "$ROBUST" = 1 ]; then
+if [ "$PLAN_ROBUST" = 1 ]; then
   feature_args+=(--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1)
   match_args+=(--SiftMatching.guided_matching 1)
   # Fewer inliers per photo across wide baselines: COLMAP's defaults (30, ratio 0.25) split the
   # synthetic ring into two models in 3 of 3 mapper runs, these in none.
   mapper_args+=(--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15)
 fi
+case "$PLAN_MATCHER" in
+  sequential)
+    match_args+=(--SequentialMatching.overlap "$PLAN_SEQUENTIAL_OVERLAP" --SequentialMatching.quadratic_overlap 1)
+    if [ "$PLAN_LOOP" = 1 ]; then
+      match_args+=(--SequentialMatching.loop_detection 1 --SequentialMatching.loop_detection_period "$PLAN_LOOP_PERIOD"
+                   --SequentialMatching.vocab_tree_path "$VOCAB_TREE")
+    fi ;;
+  spatial)
+    match_args+=(--SpatialMatching.is_gps 1 --SpatialMatching.ignore_z 1
+                 --SpatialMatching.max_num_neighbors "$PLAN_SPATIAL_NEIGHBOURS" --SpatialMatching.max_distance 1e12) ;;
+  vocab_tree)
+    match_args+=(--VocabTreeMatching.vocab_tree_path "$VOCAB_TREE" --VocabTreeMatching.num_images "$PLAN_VOCAB_NEIGHBOURS") ;;
+esac
 run_step features "$OUT/logs/features.log" \
   colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" "${feature_args[@]}"
 run_step matching "$OUT/logs/matching.log" \
-  colmap "${MATCHER}_matcher" --database_path "$OUT/database.db" "${match_args[@]}"
+  colmap "${PLAN_MATCHER}_matcher" --database_path "$OUT/database.db" "${match_args[@]}"
 mkdir -p "$OUT/sparse"
 run_step mapper "$OUT/logs/mapper.log" \
   colmap mapper --database_path "$OUT/database.db" --image_path "$IMAGES" --output_path "$OUT/sparse" \

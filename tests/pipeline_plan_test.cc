@@ -1,0 +1,154 @@
+// The matching plan of pipelines/photos_to_flyaround.sh (pipelines/matching_plan.sh), through
+// `--print-plan`: which matcher a capture gets from its photo count, names and EXIF GPS, and the
+// errors for a bad --matcher or --vocab-tree. No COLMAP runs; seconds.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace vdtm {
+namespace {
+
+namespace fs = std::filesystem;
+using test_util::Quote;
+using test_util::RunCommand;
+
+std::string Script() {
+  return "bash " + Quote(fs::path(VDTM_SOURCE_DIR) / "pipelines" / "photos_to_flyaround.sh");
+}
+
+// `count` photos named `stem`NNN.jpg in `dir`. With `gps`, each is a tiny JPEG whose EXIF carries
+// a latitude and longitude (written by oiiotool, which cmake/setup.sh installs with OpenImageIO);
+// else empty files: the plan reads names and EXIF only.
+void WritePhotos(const fs::path& dir, const std::string& stem, int count, bool gps) {
+  fs::create_directories(dir);
+  const fs::path first = dir / (stem + "000.jpg");
+  if (gps) {
+    const auto made = RunCommand(
+        "oiiotool --create 16x12 3 --attrib:type=float[3] GPS:Latitude 55,42,10 --attrib GPS:LatitudeRef N "
+        "--attrib:type=float[3] GPS:Longitude 13,11,30 --attrib GPS:LongitudeRef E -o " + Quote(first));
+    ASSERT_EQ(made.exit_code, 0) << made.err;
+  } else {
+    std::ofstream(first).put('\0');
+  }
+  for (int i = 1; i < count; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "%s%03d.jpg", stem.c_str(), i);
+    fs::copy_file(first, dir / name);
+  }
+}
+
+test_util::CommandResult Plan(const fs::path& images, const std::string& flags) {
+  return RunCommand(Script() + " " + Quote(images) + " " + Quote(images.parent_path() / "work") +
+                    " --print-plan " + flags);
+}
+
+class PipelinePlan : public ::testing::Test {
+ protected:
+  PipelinePlan() : dir_("pipeline_plan") {}
+  test_util::TempDir dir_;
+};
+
+TEST_F(PipelinePlan, FewPhotosMatchEveryPairWithWideBaselineSift) {
+  const auto run = Plan(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "images", "");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("plan: matcher exhaustive (24 photos, at most 40: every pair (276 pairs))"),
+            std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: SIFT with affine shape, domain-size pooling and guided matching"),
+            std::string::npos) << run.out;
+  // --print-plan writes nothing.
+  EXPECT_FALSE(fs::exists(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "work"));
+}
+
+TEST_F(PipelinePlan, NumberedPhotosMatchSequentiallyLoopsOnlyWithATree) {
+  const fs::path images = dir_.path() / "images";
+  WritePhotos(images, "DSC_0", 41, false);
+  const auto run = Plan(images, "");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("plan: 41 photos; numbered in order: yes; 0 with EXIF GPS"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: matcher sequential (41 photos, more than 40, numbered in order "
+                         "(DSC_0000.jpg ... DSC_0040.jpg)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("no loop detection (it needs --vocab-tree FILE)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: plain SIFT; at most 4096 features per photo of at most 2000 px"),
+            std::string::npos) << run.out;
+
+  const fs::path tree = dir_.path() / "tree.bin";
+  std::ofstream(tree) << "tree";
+  const auto loops = Plan(images, "--vocab-tree " + Quote(tree) + " --max-features 2000 --robust-sift");
+  ASSERT_EQ(loops.exit_code, 0) << loops.err;
+  EXPECT_NE(loops.out.find("loop detection every 10 photos by the vocabulary tree"), std::string::npos) << loops.out;
+  EXPECT_NE(loops.out.find("plan: SIFT with affine shape, domain-size pooling and guided matching; at most "
+                           "2000 features"), std::string::npos) << loops.out;
+  // The override, and the old flag for it.
+  for (const std::string flags : {"--matcher exhaustive", "--sequential"}) {
+    const auto forced = Plan(images, flags);
+    ASSERT_EQ(forced.exit_code, 0) << forced.err;
+    EXPECT_NE(forced.out.find(flags == "--sequential" ? "plan: matcher sequential (--matcher sequential"
+                                                      : "plan: matcher exhaustive (--matcher exhaustive: every pair (820 pairs))"),
+              std::string::npos) << forced.out;
+  }
+}
+
+TEST_F(PipelinePlan, UnorderedPhotosNeedATreeElseEveryPairWithANote) {
+  const fs::path images = dir_.path() / "images";
+  WritePhotos(images, "a", 25, false);
+  WritePhotos(images, "b", 25, false);  // two cameras: a000 ... a024, b000 ...
+  const auto run = Plan(images, "");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("numbered in order: no"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: matcher exhaustive (50 photos, more than 40, but not numbered in order"),
+            std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: note: give --vocab-tree FILE"), std::string::npos) << run.out;
+
+  const fs::path tree = dir_.path() / "tree.bin";
+  std::ofstream(tree) << "tree";
+  const auto vocab = Plan(images, "--vocab-tree " + Quote(tree));
+  ASSERT_EQ(vocab.exit_code, 0) << vocab.err;
+  EXPECT_NE(vocab.out.find("plan: matcher vocab_tree (50 photos"), std::string::npos) << vocab.out;
+}
+
+TEST_F(PipelinePlan, PhotosWithGpsMatchTheirNearest) {
+  if (RunCommand("command -v oiiotool && command -v iinfo").exit_code != 0) {
+    GTEST_SKIP() << "openimageio-tools missing (cmake/setup.sh installs them)";
+  }
+  const fs::path images = dir_.path() / "images";
+  WritePhotos(images, "IMG_", 42, true);
+  const auto run = Plan(images, "");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("42 with EXIF GPS"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: matcher spatial (42 photos, more than 40, all with EXIF GPS: each against "
+                         "its 30 nearest)"), std::string::npos) << run.out;
+}
+
+TEST_F(PipelinePlan, BadRequestsNameTheFlag) {
+  const fs::path images = dir_.path() / "images";
+  WritePhotos(images, "p", 3, false);
+  struct Case {
+    std::string flags, error;
+  };
+  const Case cases[] = {
+      {"--matcher fast", "photos_to_flyaround: error: --matcher: 'fast' is not one of exhaustive, sequential, "
+                         "spatial, vocab, auto\n"},
+      {"--matcher vocab", "photos_to_flyaround: error: --matcher vocab needs --vocab-tree FILE (a COLMAP "
+                          "vocabulary tree; none is bundled)\n"},
+      {"--vocab-tree " + Quote(dir_.path() / "missing.bin"),
+       "photos_to_flyaround: error: --vocab-tree: " + (dir_.path() / "missing.bin").string() +
+           ": no such readable file\n"},
+      {"--matcher spatial", "photos_to_flyaround: error: --matcher spatial: none of the 3 photos in " +
+                                images.string() + " carries a GPS position in its EXIF\n"},
+      {"--max-features 0", "photos_to_flyaround: error: --max-features: '0' is not a positive whole number\n"},
+      {"--matcher", "photos_to_flyaround: error: --matcher needs a value (see --help)\n"},
+  };
+  for (const Case& c : cases) {
+    const auto run = Plan(images, c.flags);
+    EXPECT_EQ(run.exit_code, 1) << c.flags;
+    EXPECT_EQ(run.err, c.error) << c.flags;
+  }
+  EXPECT_FALSE(fs::exists(dir_.path() / "work"));
+}
+
+}  // namespace
+}  // namespace vdtm
