@@ -13,7 +13,8 @@ vdtm_binary() {
 die() { echo "$SCRIPT_NAME: error: $*" >&2; exit 1; }
 
 # run_step NAME LOG COMMAND...: runs COMMAND with output in LOG, times it, and stops the whole
-# script with the step's name and log on failure. A step whose marker exists is skipped.
+# script with the step's name and log on failure (with RUN_STEP_MAY_FAIL=1 it says so and returns,
+# leaving no marker). A step whose marker exists is skipped.
 run_step() {
   local name=$1 log=$2
   shift 2
@@ -29,6 +30,10 @@ run_step() {
   status=$?
   set -e
   end=$(date +%s.%N)
+  if [ $status -ne 0 ] && [ "${RUN_STEP_MAY_FAIL:-0}" = 1 ]; then
+    echo "$SCRIPT_NAME: $name: failed (exit $status), going on; log: $log"
+    return 0
+  fi
   if [ $status -ne 0 ]; then
     echo "$SCRIPT_NAME: step '$name' failed (exit $status); the workspace is left for inspection; log: $log" >&2
     tail -n 20 "$log" >&2

@@ -119,13 +119,11 @@ plan_capture() {
       PLAN_WHY="$PLAN_WHY; no loop detection (it needs --vocab-tree FILE)"
     fi
   fi
-  case "$robust" in
-    auto)
-      # The wide-baseline settings pay where photos are few and far apart, and cost most where
-      # they are many: see PLAN_EXHAUSTIVE_MAX_PHOTOS.
-      PLAN_ROBUST=$small ;;
-    *) PLAN_ROBUST=$robust ;;
-  esac
+  # The wide-baseline settings (affine shape, domain-size pooling, guided matching) cost the most
+  # per pair and pay only where plain SIFT leaves photos out: by default plain SIFT runs first and
+  # up to PLAN_EXHAUSTIVE_MAX_PHOTOS photos a second pass with them follows when it does.
+  PLAN_ROBUST=$robust PLAN_RETRY=0
+  if [ "$robust" = auto ]; then PLAN_RETRY=$small; fi
 }
 
 # The plan, one line each, as the log states it.
@@ -139,10 +137,14 @@ plan_describe() {
   fi
   echo "plan: $PLAN_PHOTOS photos; numbered in order: $ordered; $gps"
   echo "plan: matcher $PLAN_MATCHER ($PLAN_WHY)"
+  local caps="at most $PLAN_MAX_FEATURES features per photo of at most $PLAN_MAX_IMAGE_SIZE px"
+  local wide="affine shape, domain-size pooling and guided matching"
   if [ "$PLAN_ROBUST" = 1 ]; then
-    echo "plan: SIFT with affine shape, domain-size pooling and guided matching; at most $PLAN_MAX_FEATURES features per photo of at most $PLAN_MAX_IMAGE_SIZE px"
+    echo "plan: SIFT with $wide; $caps"
+  elif [ "$PLAN_RETRY" = 1 ]; then
+    echo "plain SIFT, then SIFT with $wide if plain leaves photos out; $caps" | sed 's/^/plan: /'
   else
-    echo "plan: plain SIFT; at most $PLAN_MAX_FEATURES features per photo of at most $PLAN_MAX_IMAGE_SIZE px"
+    echo "plan: plain SIFT; $caps"
   fi
   if [ -n "$PLAN_NOTE" ]; then echo "plan: note: $PLAN_NOTE"; fi
   return 0

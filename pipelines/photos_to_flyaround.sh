@@ -15,7 +15,8 @@
 # note. --matcher forces a matcher (--sequential is --matcher sequential). Up to 40 photos SIFT
 # uses COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided matching),
 # above it plain SIFT; --plain-sift / --robust-sift force either. Every photo is read at most
-# --max-image-size px (2000) on its long side for at most --max-features (4096) features.
+# --max-image-size px (1600) on its long side for at most --max-features (4096) features
+# (COLMAP's "medium" quality; its defaults are 3200 and 8192).
 # --camera-params passes known intrinsics ("f,cx,cy,k" for SIMPLE_RADIAL) to COLMAP instead of
 # guessing them from EXIF.
 #
@@ -34,7 +35,7 @@ SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/matching_plan.sh"
 
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
@@ -43,7 +44,7 @@ MESH="" MATCHER=auto VOCAB_TREE="" ROBUST=auto PRINT_PLAN=0 SINGLE_CAMERA=1
 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS=""
 # Features per photo and its size bound the cost of a photo (extraction) and of a pair (matching
 # compares every feature with every feature): COLMAP's defaults are 8192 and 3200 px.
-PLAN_MAX_FEATURES=4096 PLAN_MAX_IMAGE_SIZE=2000
+PLAN_MAX_FEATURES=4096 PLAN_MAX_IMAGE_SIZE=1600
 FLY_ARGS=()
 # The value of option $1, or an error naming it when there is none.
 value_of() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value (see --help)"; echo "$2"; }
@@ -112,50 +113,83 @@ if [ -f "$STATE_DIR/plan" ] && ! cmp -s "$STATE_DIR/plan" "$OUT/logs/plan.log"; 
 fi
 cp "$OUT/logs/plan.log" "$STATE_DIR/plan"
 
-feature_args=(--ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL"
-              --SiftExtraction.use_gpu 0 --SiftExtraction.max_image_size "$PLAN_MAX_IMAGE_SIZE"
-              --SiftExtraction.max_num_features "$PLAN_MAX_FEATURES")
-match_args=(--SiftMatching.use_gpu 0)
-mapper_args=()
-[ -n "$CAMERA_PARAMS" ] && feature_args+=(--ImageReader.camera_params "$CAMERA_PARAMS")
-if [ "$PLAN_ROBUST" = 1 ]; then
-  feature_args+=(--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1)
-  match_args+=(--SiftMatching.guided_matching 1)
-  # Fewer inliers per photo across wide baselines: COLMAP's defaults (30, ratio 0.25) split the
-  # synthetic ring into two models in 3 of 3 mapper runs, these in none.
-  mapper_args+=(--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15)
-fi
-case "$PLAN_MATCHER" in
-  sequential)
-    match_args+=(--SequentialMatching.overlap "$PLAN_SEQUENTIAL_OVERLAP" --SequentialMatching.quadratic_overlap 1)
-    if [ "$PLAN_LOOP" = 1 ]; then
-      match_args+=(--SequentialMatching.loop_detection 1 --SequentialMatching.loop_detection_period "$PLAN_LOOP_PERIOD"
-                   --SequentialMatching.vocab_tree_path "$VOCAB_TREE")
-    fi ;;
-  spatial)
-    match_args+=(--SpatialMatching.is_gps 1 --SpatialMatching.ignore_z 1
-                 --SpatialMatching.max_num_neighbors "$PLAN_SPATIAL_NEIGHBOURS" --SpatialMatching.max_distance 1e12) ;;
-  vocab_tree)
-    match_args+=(--VocabTreeMatching.vocab_tree_path "$VOCAB_TREE" --VocabTreeMatching.num_images "$PLAN_VOCAB_NEIGHBOURS") ;;
-esac
-run_step features "$OUT/logs/features.log" \
-  colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" "${feature_args[@]}"
-run_step matching "$OUT/logs/matching.log" \
-  colmap "${PLAN_MATCHER}_matcher" --database_path "$OUT/database.db" "${match_args[@]}"
-mkdir -p "$OUT/sparse"
-run_step mapper "$OUT/logs/mapper.log" \
-  colmap mapper --database_path "$OUT/database.db" --image_path "$IMAGES" --output_path "$OUT/sparse" \
-    ${mapper_args[@]+"${mapper_args[@]}"}
+# colmap_steps ROBUST [SUFFIX]: features, matching and mapping into $OUT/database.db and
+# $OUT/sparse, with the wide-baseline SIFT when ROBUST is 1; the steps are named with SUFFIX
+# (their markers and logs). A mapper that finds no model stops the script unless MAPPER_MAY_FAIL
+# is 1.
+colmap_steps() {
+  local robust=$1 suffix=${2:-}
+  local feature_args=(--ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL"
+                      --SiftExtraction.use_gpu 0 --SiftExtraction.max_image_size "$PLAN_MAX_IMAGE_SIZE"
+                      --SiftExtraction.max_num_features "$PLAN_MAX_FEATURES")
+  local match_args=(--SiftMatching.use_gpu 0) mapper_args=()
+  [ -n "$CAMERA_PARAMS" ] && feature_args+=(--ImageReader.camera_params "$CAMERA_PARAMS")
+  if [ "$robust" = 1 ]; then
+    feature_args+=(--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1)
+    match_args+=(--SiftMatching.guided_matching 1)
+    # Fewer inliers per photo across wide baselines: COLMAP's defaults (30, ratio 0.25) split the
+    # synthetic ring into two models in 3 of 3 mapper runs, these in none.
+    mapper_args+=(--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15)
+  fi
+  case "$PLAN_MATCHER" in
+    sequential)
+      match_args+=(--SequentialMatching.overlap "$PLAN_SEQUENTIAL_OVERLAP" --SequentialMatching.quadratic_overlap 1)
+      if [ "$PLAN_LOOP" = 1 ]; then
+        match_args+=(--SequentialMatching.loop_detection 1 --SequentialMatching.loop_detection_period "$PLAN_LOOP_PERIOD"
+                     --SequentialMatching.vocab_tree_path "$VOCAB_TREE")
+      fi ;;
+    spatial)
+      match_args+=(--SpatialMatching.is_gps 1 --SpatialMatching.ignore_z 1
+                   --SpatialMatching.max_num_neighbors "$PLAN_SPATIAL_NEIGHBOURS" --SpatialMatching.max_distance 1e12) ;;
+    vocab_tree)
+      match_args+=(--VocabTreeMatching.vocab_tree_path "$VOCAB_TREE" --VocabTreeMatching.num_images "$PLAN_VOCAB_NEIGHBOURS") ;;
+  esac
+  run_step "features$suffix" "$OUT/logs/features$suffix.log" \
+    colmap feature_extractor --database_path "$OUT/database.db" --image_path "$IMAGES" "${feature_args[@]}"
+  run_step "matching$suffix" "$OUT/logs/matching$suffix.log" \
+    colmap "${PLAN_MATCHER}_matcher" --database_path "$OUT/database.db" "${match_args[@]}"
+  mkdir -p "$OUT/sparse"
+  # The mapper exits 1 when it finds no initial pair: with a second pass to come, that is a
+  # model of no photos.
+  RUN_STEP_MAY_FAIL=$MAPPER_MAY_FAIL run_step "mapper$suffix" "$OUT/logs/mapper$suffix.log" \
+    colmap mapper --database_path "$OUT/database.db" --image_path "$IMAGES" --output_path "$OUT/sparse" \
+      ${mapper_args[@]+"${mapper_args[@]}"}
+}
 
-# The largest model: the one with the most registered images (images.bin starts with the count).
-best="" best_count=-1
-for model in "$OUT"/sparse/*/; do
-  [ -f "$model/images.bin" ] || continue
-  count=$(od -An -t u8 -N 8 "$model/images.bin" | tr -d ' ')
-  if [ "$count" -gt "$best_count" ]; then best=${model%/}; best_count=$count; fi
-done
+# The largest model in $OUT/sparse: the one with the most registered images (images.bin starts
+# with the count), into best and best_count (0 and "" when there is none).
+largest_model() {
+  best="" best_count=0
+  local model count
+  for model in "$OUT"/sparse/*/; do
+    [ -f "$model/images.bin" ] || continue
+    count=$(od -An -t u8 -N 8 "$model/images.bin" | tr -d ' ')
+    if [ "$count" -gt "$best_count" ]; then best=${model%/}; best_count=$count; fi
+  done
+}
+
+total=$PLAN_PHOTOS
+if [ "$PLAN_ROBUST" = auto ]; then
+  # Plain SIFT first; the wide-baseline settings only where it leaves photos out and the capture
+  # is small enough for them (they cost most per pair: README's pipeline table).
+  MAPPER_MAY_FAIL=$PLAN_RETRY colmap_steps 0
+  largest_model
+  if [ "$best_count" -lt "$total" ] && [ "$PLAN_RETRY" = 1 ]; then
+    echo "$SCRIPT_NAME: plain SIFT registers $best_count of $total photos; again with affine shape, domain-size pooling and guided matching (plain results in $OUT/plain_sift)"
+    if [ ! -d "$OUT/plain_sift" ]; then
+      mkdir "$OUT/plain_sift"
+      mv "$OUT/database.db" "$OUT/sparse" "$OUT/plain_sift/"
+    fi
+    MAPPER_MAY_FAIL=0 colmap_steps 1 _robust
+    largest_model
+  elif [ "$best_count" -lt "$total" ]; then
+    echo "$SCRIPT_NAME: note: plain SIFT registers $best_count of $total photos; --robust-sift may register more, at several times the matching time"
+  fi
+else
+  MAPPER_MAY_FAIL=0 colmap_steps "$PLAN_ROBUST"
+  largest_model
+fi
 [ -n "$best" ] || die "COLMAP registered no model; see $OUT/logs/mapper.log"
-total=$(find "$IMAGES" -maxdepth 1 -type f | wc -l)
 echo "$SCRIPT_NAME: model $best registers $best_count of $total photos"
 
 if [ -n "$MESH" ]; then

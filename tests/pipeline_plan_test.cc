@@ -1,9 +1,12 @@
 // The matching plan of pipelines/photos_to_flyaround.sh (pipelines/matching_plan.sh), through
 // `--print-plan`: which matcher a capture gets from its photo count, names and EXIF GPS, and the
-// errors for a bad --matcher or --vocab-tree. No COLMAP runs; seconds.
+// errors for a bad --matcher or --vocab-tree; and the second, wide-baseline SIFT pass, with a
+// stand-in for COLMAP. No structure from motion runs; seconds.
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -52,12 +55,13 @@ class PipelinePlan : public ::testing::Test {
   test_util::TempDir dir_;
 };
 
-TEST_F(PipelinePlan, FewPhotosMatchEveryPairWithWideBaselineSift) {
+TEST_F(PipelinePlan, FewPhotosMatchEveryPairWideBaselineSiftWhereNeeded) {
   const auto run = Plan(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "images", "");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("plan: matcher exhaustive (24 photos, at most 40: every pair (276 pairs))"),
             std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: SIFT with affine shape, domain-size pooling and guided matching"),
+  EXPECT_NE(run.out.find("plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
+                         "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"),
             std::string::npos) << run.out;
   // --print-plan writes nothing.
   EXPECT_FALSE(fs::exists(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "work"));
@@ -72,7 +76,7 @@ TEST_F(PipelinePlan, NumberedPhotosMatchSequentiallyLoopsOnlyWithATree) {
   EXPECT_NE(run.out.find("plan: matcher sequential (41 photos, more than 40, numbered in order "
                          "(DSC_0000.jpg ... DSC_0040.jpg)"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("no loop detection (it needs --vocab-tree FILE)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: plain SIFT; at most 4096 features per photo of at most 2000 px"),
+  EXPECT_NE(run.out.find("plan: plain SIFT; at most 4096 features per photo of at most 1600 px"),
             std::string::npos) << run.out;
 
   const fs::path tree = dir_.path() / "tree.bin";
@@ -148,6 +152,77 @@ TEST_F(PipelinePlan, BadRequestsNameTheFlag) {
     EXPECT_EQ(run.err, c.error) << c.flags;
   }
   EXPECT_FALSE(fs::exists(dir_.path() / "work"));
+}
+
+// A stand-in for COLMAP on PATH: it records every command line in $STUB_LOG; its mapper registers
+// 10 photos after plain SIFT and, after the wide-baseline SIFT, all of sample_project (its model,
+// converted to binary by the real COLMAP at $REAL_COLMAP).
+constexpr const char* kColmapStub = R"(#!/usr/bin/env bash
+echo "$*" >> "$STUB_LOG"
+arg() { local key=$1; shift; while [ $# -gt 1 ]; do [ "$1" = "$key" ] && { echo "$2"; return; }; shift; done; }
+case "$1" in
+  feature_extractor)
+    db=$(arg --database_path "$@")
+    if [[ " $* " == *" --SiftExtraction.estimate_affine_shape 1 "* ]]; then echo robust > "$db"; else echo plain > "$db"; fi ;;
+  mapper)
+    db=$(arg --database_path "$@"); out=$(arg --output_path "$@")
+    mkdir -p "$out/0"
+    if grep -q robust "$db"; then
+      "$REAL_COLMAP" model_converter --input_path "$SAMPLE_MODEL" --output_path "$out/0" --output_type BIN >/dev/null
+    else
+      printf '\x0a\0\0\0\0\0\0\0' > "$out/0/images.bin"
+    fi ;;
+esac
+)";
+
+TEST_F(PipelinePlan, PhotosLeftOutByPlainSiftGetTheWideBaselineSettings) {
+  if (!test_util::HaveColmap()) GTEST_SKIP() << "colmap is not installed (cmake/setup.sh installs it)";
+  const fs::path sample = fs::path(VDTM_SOURCE_DIR) / "sample_project";
+  const fs::path bin = dir_.path() / "bin";
+  fs::create_directories(bin);
+  std::ofstream(bin / "colmap") << kColmapStub;
+  fs::permissions(bin / "colmap", fs::perms::owner_all);
+  const fs::path log = dir_.path() / "colmap_calls.txt";
+  const fs::path out = dir_.path() / "work";
+  const std::string command =
+      "REAL_COLMAP=$(command -v colmap) STUB_LOG=" + Quote(log) + " SAMPLE_MODEL=" + Quote(sample / "sparse" / "0") +
+      " PATH=" + Quote(bin) + ":$PATH VDTM=" + test_util::Vdtm() + " " + Script() + " " + Quote(sample / "images") +
+      " " + Quote(out) + " -- --frames 2 --size 80x60 -q";
+  const auto run = RunCommand(command);
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("plain SIFT registers 10 of 24 photos; again with affine shape, domain-size pooling "
+                         "and guided matching"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("registers 24 of 24 photos"), std::string::npos) << run.out;
+  EXPECT_TRUE(fs::exists(out / "plain_sift" / "database.db"));
+  EXPECT_TRUE(fs::exists(out / "flyaround.mp4"));
+
+  // Plain first (COLMAP's mapper thresholds), then every option of the wide-baseline pass.
+  std::istringstream calls(test_util::ReadText(log));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(calls, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 6u) << test_util::ReadText(log);
+  EXPECT_EQ(lines[0].rfind("feature_extractor", 0), 0u);
+  EXPECT_EQ(lines[0].find("estimate_affine_shape"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[0].find("--SiftExtraction.max_image_size 1600 --SiftExtraction.max_num_features 4096"),
+            std::string::npos) << lines[0];
+  EXPECT_EQ(lines[1].rfind("exhaustive_matcher", 0), 0u);
+  EXPECT_EQ(lines[1].find("guided_matching"), std::string::npos) << lines[1];
+  EXPECT_EQ(lines[2].find("abs_pose_min_num_inliers"), std::string::npos) << lines[2];
+  EXPECT_NE(lines[3].find("--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1"),
+            std::string::npos) << lines[3];
+  EXPECT_NE(lines[4].find("--SiftMatching.guided_matching 1"), std::string::npos) << lines[4];
+  EXPECT_NE(lines[5].find("--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15"),
+            std::string::npos) << lines[5];
+
+  // A second run reuses it all.
+  const auto again = RunCommand(command);
+  ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
+  EXPECT_NE(again.out.find("registers 24 of 24 photos"), std::string::npos) << again.out;
+  EXPECT_EQ(test_util::ReadText(log).size(), [&] {
+    size_t n = 0;
+    for (const auto& line : lines) n += line.size() + 1;
+    return n;
+  }()) << "COLMAP ran again";
 }
 
 }  // namespace

@@ -17,10 +17,9 @@ using test_util::Quote;
 using test_util::RunCommand;
 using test_util::Vdtm;
 
-// COLMAP end to end takes minutes on two cores (measured under load 3.7: the synthetic capture's
-// 24 photos 2.6 min, lund_door's 12 photos of 2.5 MP with plain SIFT and sequential matching
-// 5.7 min), so these are `slow` (Release run only). VDTM_SKIP_PIPELINE_TESTS=1 skips them for a
-// quick local loop.
+// COLMAP end to end takes minutes on two cores (the README's pipeline table has the figures), so
+// these are `slow` (Release run only). VDTM_SKIP_PIPELINE_TESTS=1 skips them for a quick local
+// loop.
 bool PipelineTestsWanted() {
   const char* skip = std::getenv("VDTM_SKIP_PIPELINE_TESTS");
   return skip == nullptr || std::string(skip) != "1";
@@ -53,9 +52,13 @@ TEST(PhotosToFlyaround, RealCaptureLundDoor) {
   test_util::TempDir dir("pipeline_lund");
   const fs::path out = dir.path() / "work";
   const std::string command = Pipeline() + " " + Quote(images) + " " + Quote(out) +
-                              " --sequential --plain-sift -- --path photos --frames 12 --size 240x360 -q";
+                              " --matcher sequential --plain-sift -- --path photos --frames 12 --size 240x360 -q";
   const auto run = RunCommand(command);
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  // The forced matcher and SIFT, and COLMAP's medium-quality caps (the photos are 1296x1936).
+  EXPECT_NE(run.out.find("plan: matcher sequential (--matcher sequential"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: plain SIFT; at most 4096 features per photo of at most 1600 px"),
+            std::string::npos) << run.out;
   EXPECT_NE(run.out.find("registers 12 of 12 photos"), std::string::npos) << run.out;
   EXPECT_EQ(test_util::VideoFrameCount(out / "flyaround.mp4"), 12);
   // Along the photos' own path the proxy fills most of every frame.
@@ -76,9 +79,17 @@ TEST(PhotosToFlyaround, SyntheticCaptureImagesAlone) {
   const fs::path images = fs::path(VDTM_SOURCE_DIR) / "sample_project" / "images";
   test_util::TempDir dir("pipeline_synth");
   const fs::path out = dir.path() / "work";
+  // 24 photos 26-36 degrees apart: every pair, with the wide-baseline SIFT. By default it comes
+  // after plain SIFT, which finds no initial pair on these (README); forced here to spare CI the
+  // plain pass (PipelinePlan.PhotosLeftOutByPlainSiftGetTheWideBaselineSettings shows the two).
   const auto run = RunCommand(Pipeline() + " " + Quote(images) + " " + Quote(out) +
-                              " -- --frames 8 --size 160x120 -q");
+                              " --robust-sift -- --frames 8 --size 160x120 -q");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("plan: matcher exhaustive (24 photos, at most 40: every pair (276 pairs))"),
+            std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("plan: SIFT with affine shape, domain-size pooling and guided matching"),
+            std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("registers 24 of 24 photos"), std::string::npos) << run.out;
   EXPECT_EQ(test_util::VideoFrameCount(out / "flyaround.mp4"), 8);
 }
 
