@@ -4,20 +4,25 @@
 # `plan_describe` prints them; nothing here runs COLMAP.
 # shellcheck shell=bash
 
-# Every pair of photos up to this count (the measured figures are in the README's pipeline
-# section): exhaustive matching is the most robust and, this small, costs little more than a
-# sequential window (overlap 10 plus the quadratic hops: 24 photos are 276 pairs exhaustive
-# against ~230 sequential; 50 are 1225 against ~560).
-PLAN_EXHAUSTIVE_MAX_PHOTOS=${PLAN_EXHAUSTIVE_MAX_PHOTOS:-40}
+# Every pair of photos up to this count: exhaustive matching is the most robust (any order, any
+# overlap) and up to 40 photos costs at most about twice the sequential window below (pairs,
+# exhaustive against sequential: 24 photos 276 against 193, 40 photos 780 against 377, 50 photos
+# 1225 against 497, 120 photos 7140 against 1393); a pair costs the same either way (measured
+# 0.4-0.5 s on the 2-core machine at 0.3 MP; the README's pipeline table).
+PLAN_EXHAUSTIVE_MAX_PHOTOS=40
 # The sequential window: each photo against the next 10 in name order, and the quadratic hops
 # i+16, i+32, ... (COLMAP's defaults).
 PLAN_SEQUENTIAL_OVERLAP=10
-# Spatial matching: each photo against its nearest GPS neighbours (COLMAP's default 50), at any
-# distance (GPS scales differ by capture: a cap in metres would be tuned to one).
-PLAN_SPATIAL_NEIGHBOURS=30
-# Loop detection and vocab-tree matching: the photos retrieved per photo (COLMAP's defaults).
+# Spatial and vocab-tree matching: each photo against its 20 nearest by GPS / most similar by the
+# tree, at any distance (GPS scales differ by capture: a cap in metres would be tuned to one).
+# The sequential window gives a photo about 11-15 partners; 20 allows for GPS error and for
+# retrieval's misses (COLMAP's defaults, 50 and 100, are for thousands of photos: at 50 photos
+# they are every pair).
+PLAN_SPATIAL_NEIGHBOURS=20
+PLAN_VOCAB_NEIGHBOURS=20
+# Loop detection in sequential matching: every 10th photo against the 50 most similar by the
+# tree (COLMAP's defaults: about 5 more pairs per photo).
 PLAN_LOOP_PERIOD=10
-PLAN_VOCAB_NEIGHBOURS=30
 
 # The photographs COLMAP's image reader takes from DIR (it descends into sub-folders), as paths
 # relative to DIR in COLMAP's order (byte order), one per line.

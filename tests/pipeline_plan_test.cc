@@ -124,7 +124,7 @@ TEST_F(PipelinePlan, PhotosWithGpsMatchTheirNearest) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("42 with EXIF GPS"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("plan: matcher spatial (42 photos, more than 40, all with EXIF GPS: each against "
-                         "its 30 nearest)"), std::string::npos) << run.out;
+                         "its 20 nearest)"), std::string::npos) << run.out;
 }
 
 TEST_F(PipelinePlan, BadRequestsNameTheFlag) {
