@@ -24,10 +24,12 @@ PLAN_VOCAB_NEIGHBOURS=20
 # tree (COLMAP's defaults: about 5 more pairs per photo).
 PLAN_LOOP_PERIOD=10
 
-# The photographs COLMAP's image reader takes from DIR (it descends into sub-folders), as paths
-# relative to DIR in COLMAP's order (byte order), one per line.
+# The photographs COLMAP's image reader takes from DIR (it descends into sub-folders; files of
+# other kinds it skips), as paths relative to DIR in COLMAP's order (byte order), one per line.
 plan_photo_names() {
-  (cd "$1" && find . -type f ! -name '.*' | sed 's|^\./||' | LC_ALL=C sort)
+  (cd "$1" && find . -type f ! -name '.*' \( -iname '*.jpg' -o -iname '*.jpeg' -o -iname '*.png' \
+     -o -iname '*.tif' -o -iname '*.tiff' -o -iname '*.bmp' -o -iname '*.webp' -o -iname '*.ppm' \
+     -o -iname '*.pgm' -o -iname '*.exr' -o -iname '*.jp2' \) | sed 's|^\./||' | LC_ALL=C sort)
 }
 
 # 1 when the names, in COLMAP's order, are one stem with a number that grows from photo to photo
@@ -60,14 +62,15 @@ plan_gps_count() {
 
 # plan_capture IMAGES_DIR MATCHER VOCAB_TREE ROBUST: sets PLAN_PHOTOS, PLAN_ORDERED, PLAN_GPS,
 # PLAN_MATCHER (exhaustive|sequential|spatial|vocab_tree), PLAN_LOOP (1: sequential with loop
-# detection), PLAN_ROBUST (1: affine shape, domain-size pooling, guided matching), PLAN_WHY and
+# detection), PLAN_ROBUST (1: affine shape, domain-size pooling, guided matching; 0: plain SIFT;
+# auto: plain, then the wide-baseline pass if plain leaves photos out), PLAN_WHY and
 # PLAN_NOTE. MATCHER is auto or a forced matcher; ROBUST is auto, 0 or 1. Dies on a request the
 # capture cannot serve (spatial without GPS, vocab without a tree).
 plan_capture() {
   local dir=$1 matcher=$2 vocab=$3 robust=$4 names
   names=$(plan_photo_names "$dir")
   PLAN_PHOTOS=$(printf '%s\n' "$names" | grep -c . || true)
-  PLAN_ORDERED=$(printf '%s\n' "$names" | grep . | plan_names_ordered)
+  PLAN_ORDERED=$({ printf '%s\n' "$names" | grep . || true; } | plan_names_ordered)
   PLAN_FIRST=$(printf '%s\n' "$names" | head -n 1)
   PLAN_LAST=$(printf '%s\n' "$names" | tail -n 1)
   PLAN_GPS=0
@@ -76,7 +79,7 @@ plan_capture() {
   [ "$PLAN_PHOTOS" -le "$PLAN_EXHAUSTIVE_MAX_PHOTOS" ] && small=1
   # EXIF is read only where it can change the plan (one iinfo per photo).
   if [ "$matcher" = spatial ] || { [ "$matcher" = auto ] && [ $small = 0 ]; }; then
-    PLAN_GPS=$(printf '%s\n' "$names" | grep . | plan_gps_count "$dir")
+    PLAN_GPS=$({ printf '%s\n' "$names" | grep . || true; } | plan_gps_count "$dir")
   fi
   PLAN_LOOP=0 PLAN_NOTE=""
   case "$matcher" in
@@ -124,11 +127,11 @@ plan_capture() {
       PLAN_WHY="$PLAN_WHY; no loop detection (it needs --vocab-tree FILE)"
     fi
   fi
-  # The wide-baseline settings (affine shape, domain-size pooling, guided matching) cost the most
-  # per pair and pay only where plain SIFT leaves photos out: by default plain SIFT runs first and
-  # up to PLAN_EXHAUSTIVE_MAX_PHOTOS photos a second pass with them follows when it does.
-  PLAN_ROBUST=$robust PLAN_RETRY=0
-  if [ "$robust" = auto ]; then PLAN_RETRY=$small; fi
+  # The wide-baseline settings (affine shape, domain-size pooling, guided matching) pay only where
+  # plain SIFT leaves photos out, and cost the most per pair where photos are large (lund_door's
+  # 2.5 MP: matching over 6 times longer; README): by default plain SIFT runs first and a second
+  # pass with them follows when it leaves photos out (the same pairs: it grows as the plan does).
+  PLAN_ROBUST=$robust
 }
 
 # The plan, one line each, as the log states it.
@@ -146,7 +149,7 @@ plan_describe() {
   local wide="affine shape, domain-size pooling and guided matching"
   if [ "$PLAN_ROBUST" = 1 ]; then
     echo "plan: SIFT with $wide; $caps"
-  elif [ "$PLAN_RETRY" = 1 ]; then
+  elif [ "$PLAN_ROBUST" = auto ]; then
     echo "plain SIFT, then SIFT with $wide if plain leaves photos out; $caps" | sed 's/^/plan: /'
   else
     echo "plan: plain SIFT; $caps"

@@ -12,9 +12,9 @@
 # nearest by EXIF GPS when every photo carries one (spatial), else a window along the names when
 # they are numbered in order (sequential; with --vocab-tree also loop detection), else the most
 # similar by --vocab-tree FILE (a COLMAP vocabulary tree; none is bundled), else every pair with a
-# note. --matcher forces a matcher (--sequential is --matcher sequential). Up to 40 photos SIFT
-# uses COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided matching),
-# above it plain SIFT; --plain-sift / --robust-sift force either. Every photo is read at most
+# note. --matcher forces a matcher (--sequential is --matcher sequential). Plain SIFT runs first;
+# when it leaves photos out, a second pass uses COLMAP's settings for wide baselines (affine
+# shape, domain-size pooling, guided matching); --plain-sift / --robust-sift force either. Every photo is read at most
 # --max-image-size px (1600) on its long side for at most --max-features (4096) features
 # (COLMAP's "medium" quality; its defaults are 3200 and 8192).
 # --camera-params passes known intrinsics ("f,cx,cy,k" for SIMPLE_RADIAL) to COLMAP instead of
@@ -51,7 +51,7 @@ value_of() { [ $# -ge 2 ] && [ -n "$2" ] || die "$1 needs a value (see --help)";
 positive_int() { [[ "$2" =~ ^[1-9][0-9]*$ ]] || die "$1: '$2' is not a positive whole number"; echo "$2"; }
 while [ $# -gt 0 ]; do
   case "$1" in
-    --mesh) MESH=$(realpath "$(value_of "$@")") || die "$2: mesh not found"; shift 2 ;;
+    --mesh) MESH=$(value_of "$@"); MESH=$(realpath "$MESH") || die "$MESH: mesh not found"; shift 2 ;;
     --matcher) MATCHER=$(value_of "$@"); shift 2 ;;
     --sequential) MATCHER=sequential; shift ;;
     --vocab-tree)
@@ -71,9 +71,10 @@ while [ $# -gt 0 ]; do
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
-[ -n "$(ls -A "$IMAGES")" ] || die "$IMAGES: no photographs"
+# The plan (and any refusal of a flag) before anything is written.
+plan_capture "$IMAGES" "$MATCHER" "$VOCAB_TREE" "$ROBUST"
+[ "$PLAN_PHOTOS" -gt 0 ] || die "$IMAGES: no photographs"
 if [ "$PRINT_PLAN" = 1 ]; then
-  plan_capture "$IMAGES" "$MATCHER" "$VOCAB_TREE" "$ROBUST"
   plan_describe | sed "s/^/$SCRIPT_NAME: /"
   exit 0
 fi
@@ -103,7 +104,6 @@ OUT=$(cd "$OUT" && pwd)
 STATE_DIR="$OUT/.state"
 export QT_QPA_PLATFORM=offscreen  # COLMAP without a display
 
-plan_capture "$IMAGES" "$MATCHER" "$VOCAB_TREE" "$ROBUST"
 plan_describe >"$OUT/logs/plan.log"
 sed "s/^/$SCRIPT_NAME: /" "$OUT/logs/plan.log"
 # A workspace keeps the plan it was made with: features and matches of another plan would be
@@ -156,12 +156,12 @@ colmap_steps() {
       ${mapper_args[@]+"${mapper_args[@]}"}
 }
 
-# The largest model in $OUT/sparse: the one with the most registered images (images.bin starts
-# with the count), into best and best_count (0 and "" when there is none).
+# The largest model in DIR (default $OUT/sparse): the one with the most registered images
+# (images.bin starts with the count), into best and best_count ("" and 0 when there is none).
 largest_model() {
   best="" best_count=0
   local model count
-  for model in "$OUT"/sparse/*/; do
+  for model in "${1:-$OUT/sparse}"/*/; do
     [ -f "$model/images.bin" ] || continue
     count=$(od -An -t u8 -N 8 "$model/images.bin" | tr -d ' ')
     if [ "$count" -gt "$best_count" ]; then best=${model%/}; best_count=$count; fi
@@ -170,20 +170,25 @@ largest_model() {
 
 total=$PLAN_PHOTOS
 if [ "$PLAN_ROBUST" = auto ]; then
-  # Plain SIFT first; the wide-baseline settings only where it leaves photos out and the capture
-  # is small enough for them (they cost most per pair: README's pipeline table).
-  MAPPER_MAY_FAIL=$PLAN_RETRY colmap_steps 0
-  largest_model
-  if [ "$best_count" -lt "$total" ] && [ "$PLAN_RETRY" = 1 ]; then
+  # Plain SIFT first; the wide-baseline settings only where it leaves photos out (they cost the
+  # most per pair: README's pipeline table). The larger model of the two passes is kept.
+  MAPPER_MAY_FAIL=1 colmap_steps 0
+  largest_model "$OUT/plain_sift/sparse"
+  [ -n "$best" ] || largest_model
+  if [ "$best_count" -lt "$total" ]; then
     echo "$SCRIPT_NAME: plain SIFT registers $best_count of $total photos; again with affine shape, domain-size pooling and guided matching (plain results in $OUT/plain_sift)"
     if [ ! -d "$OUT/plain_sift" ]; then
       mkdir "$OUT/plain_sift"
       mv "$OUT/database.db" "$OUT/sparse" "$OUT/plain_sift/"
     fi
     MAPPER_MAY_FAIL=0 colmap_steps 1 _robust
+    largest_model "$OUT/plain_sift/sparse"
+    plain_best=$best plain_count=$best_count
     largest_model
-  elif [ "$best_count" -lt "$total" ]; then
-    echo "$SCRIPT_NAME: note: plain SIFT registers $best_count of $total photos; --robust-sift may register more, at several times the matching time"
+    if [ "$plain_count" -gt "$best_count" ]; then
+      echo "$SCRIPT_NAME: the plain pass registered more ($plain_count); keeping its model"
+      best=$plain_best best_count=$plain_count
+    fi
   fi
 else
   MAPPER_MAY_FAIL=0 colmap_steps "$PLAN_ROBUST"

@@ -76,7 +76,8 @@ TEST_F(PipelinePlan, NumberedPhotosMatchSequentiallyLoopsOnlyWithATree) {
   EXPECT_NE(run.out.find("plan: matcher sequential (41 photos, more than 40, numbered in order "
                          "(DSC_0000.jpg ... DSC_0040.jpg)"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("no loop detection (it needs --vocab-tree FILE)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: plain SIFT; at most 4096 features per photo of at most 1600 px"),
+  EXPECT_NE(run.out.find("plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
+                         "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"),
             std::string::npos) << run.out;
 
   const fs::path tree = dir_.path() / "tree.bin";
