@@ -49,6 +49,13 @@ test_util::CommandResult Plan(const fs::path& images, const std::string& flags) 
                     " --print-plan " + flags);
 }
 
+// Success when `run` exited 0 and printed `text`.
+::testing::AssertionResult Says(const test_util::CommandResult& run, const std::string& text) {
+  if (run.exit_code == 0 && run.out.find(text) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "exit " << run.exit_code << ", no \"" << text << "\" in:\n"
+                                       << run.out << run.err;
+}
+
 class PipelinePlan : public ::testing::Test {
  protected:
   PipelinePlan() : dir_("pipeline_plan") {}
@@ -57,12 +64,9 @@ class PipelinePlan : public ::testing::Test {
 
 TEST_F(PipelinePlan, FewPhotosMatchEveryPairWideBaselineSiftWhereNeeded) {
   const auto run = Plan(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "images", "");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.out.find("plan: matcher exhaustive (24 photos, at most 40: every pair (276 pairs))"),
-            std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
-                         "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"),
-            std::string::npos) << run.out;
+  EXPECT_TRUE(Says(run, "plan: matcher exhaustive (24 photos, at most 40: every pair (276 pairs))"));
+  EXPECT_TRUE(Says(run, "plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
+                        "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"));
   // --print-plan writes nothing.
   EXPECT_FALSE(fs::exists(fs::path(VDTM_SOURCE_DIR) / "sample_project" / "work"));
 }
@@ -71,29 +75,24 @@ TEST_F(PipelinePlan, NumberedPhotosMatchSequentiallyLoopsOnlyWithATree) {
   const fs::path images = dir_.path() / "images";
   WritePhotos(images, "DSC_0", 41, false);
   const auto run = Plan(images, "");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.out.find("plan: 41 photos; numbered in order: yes; 0 with EXIF GPS"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: matcher sequential (41 photos, more than 40, numbered in order "
-                         "(DSC_0000.jpg ... DSC_0040.jpg)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("no loop detection (it needs --vocab-tree FILE)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
-                         "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"),
-            std::string::npos) << run.out;
+  EXPECT_TRUE(Says(run, "plan: 41 photos; numbered in order: yes; 0 with EXIF GPS"));
+  EXPECT_TRUE(Says(run, "plan: matcher sequential (41 photos, more than 40, numbered in order "
+                        "(DSC_0000.jpg ... DSC_0040.jpg)"));
+  EXPECT_TRUE(Says(run, "no loop detection (it needs --vocab-tree FILE)"));
+  EXPECT_TRUE(Says(run, "plan: plain SIFT, then SIFT with affine shape, domain-size pooling and guided "
+                        "matching if plain leaves photos out; at most 4096 features per photo of at most 1600 px"));
 
   const fs::path tree = dir_.path() / "tree.bin";
   std::ofstream(tree) << "tree";
   const auto loops = Plan(images, "--vocab-tree " + Quote(tree) + " --max-features 2000 --robust-sift");
-  ASSERT_EQ(loops.exit_code, 0) << loops.err;
-  EXPECT_NE(loops.out.find("loop detection every 10 photos by the vocabulary tree"), std::string::npos) << loops.out;
-  EXPECT_NE(loops.out.find("plan: SIFT with affine shape, domain-size pooling and guided matching; at most "
-                           "2000 features"), std::string::npos) << loops.out;
+  EXPECT_TRUE(Says(loops, "loop detection every 10 photos by the vocabulary tree"));
+  EXPECT_TRUE(Says(loops, "plan: SIFT with affine shape, domain-size pooling and guided matching; at most "
+                          "2000 features"));
   // The override, and the old flag for it.
   for (const std::string flags : {"--matcher exhaustive", "--sequential"}) {
-    const auto forced = Plan(images, flags);
-    ASSERT_EQ(forced.exit_code, 0) << forced.err;
-    EXPECT_NE(forced.out.find(flags == "--sequential" ? "plan: matcher sequential (--matcher sequential"
-                                                      : "plan: matcher exhaustive (--matcher exhaustive: every pair (820 pairs))"),
-              std::string::npos) << forced.out;
+    EXPECT_TRUE(Says(Plan(images, flags), flags == "--sequential"
+                                              ? "plan: matcher sequential (--matcher sequential"
+                                              : "plan: matcher exhaustive (--matcher exhaustive: every pair (820 pairs))"));
   }
 }
 
@@ -102,17 +101,14 @@ TEST_F(PipelinePlan, UnorderedPhotosNeedATreeElseEveryPairWithANote) {
   WritePhotos(images, "a", 25, false);
   WritePhotos(images, "b", 25, false);  // two cameras: a000 ... a024, b000 ...
   const auto run = Plan(images, "");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.out.find("numbered in order: no"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: matcher exhaustive (50 photos, more than 40, but not numbered in order"),
-            std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: note: give --vocab-tree FILE"), std::string::npos) << run.out;
+  EXPECT_TRUE(Says(run, "numbered in order: no"));
+  EXPECT_TRUE(Says(run, "plan: matcher exhaustive (50 photos, more than 40, but not numbered in order"));
+  EXPECT_TRUE(Says(run, "plan: note: give --vocab-tree FILE"));
 
   const fs::path tree = dir_.path() / "tree.bin";
   std::ofstream(tree) << "tree";
   const auto vocab = Plan(images, "--vocab-tree " + Quote(tree));
-  ASSERT_EQ(vocab.exit_code, 0) << vocab.err;
-  EXPECT_NE(vocab.out.find("plan: matcher vocab_tree (50 photos"), std::string::npos) << vocab.out;
+  EXPECT_TRUE(Says(vocab, "plan: matcher vocab_tree (50 photos"));
 }
 
 TEST_F(PipelinePlan, PhotosWithGpsMatchTheirNearest) {
@@ -122,10 +118,9 @@ TEST_F(PipelinePlan, PhotosWithGpsMatchTheirNearest) {
   const fs::path images = dir_.path() / "images";
   WritePhotos(images, "IMG_", 42, true);
   const auto run = Plan(images, "");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.out.find("42 with EXIF GPS"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("plan: matcher spatial (42 photos, more than 40, all with EXIF GPS: each against "
-                         "its 20 nearest)"), std::string::npos) << run.out;
+  EXPECT_TRUE(Says(run, "42 with EXIF GPS"));
+  EXPECT_TRUE(Says(run, "plan: matcher spatial (42 photos, more than 40, all with EXIF GPS: each against "
+                        "its 20 nearest)"));
 }
 
 TEST_F(PipelinePlan, BadRequestsNameTheFlag) {
@@ -146,6 +141,7 @@ TEST_F(PipelinePlan, BadRequestsNameTheFlag) {
                                 images.string() + " carries a GPS position in its EXIF\n"},
       {"--max-features 0", "photos_to_flyaround: error: --max-features: '0' is not a positive whole number\n"},
       {"--matcher", "photos_to_flyaround: error: --matcher needs a value (see --help)\n"},
+      {"--mesh", "photos_to_flyaround: error: --mesh needs a value (see --help)\n"},
   };
   for (const Case& c : cases) {
     const auto run = Plan(images, c.flags);
@@ -188,12 +184,12 @@ TEST_F(PipelinePlan, PhotosLeftOutByPlainSiftGetTheWideBaselineSettings) {
   const std::string command =
       "REAL_COLMAP=$(command -v colmap) STUB_LOG=" + Quote(log) + " SAMPLE_MODEL=" + Quote(sample / "sparse" / "0") +
       " PATH=" + Quote(bin) + ":$PATH VDTM=" + test_util::Vdtm() + " " + Script() + " " + Quote(sample / "images") +
-      " " + Quote(out) + " -- --frames 2 --size 80x60 -q";
+      " " + Quote(out) + " --mesh " + Quote(sample / "proxy.ply") + " -- --frames 2 --size 80x60 -q";
   const auto run = RunCommand(command);
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
-  EXPECT_NE(run.out.find("plain SIFT registers 10 of 24 photos; again with affine shape, domain-size pooling "
-                         "and guided matching"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("registers 24 of 24 photos"), std::string::npos) << run.out;
+  EXPECT_TRUE(Says(run, "plain SIFT registers 10 of 24 photos; again with affine shape, domain-size pooling "
+                        "and guided matching"));
+  EXPECT_TRUE(Says(run, "registers 24 of 24 photos"));
   EXPECT_TRUE(fs::exists(out / "plain_sift" / "database.db"));
   EXPECT_TRUE(fs::exists(out / "flyaround.mp4"));
 
@@ -218,7 +214,7 @@ TEST_F(PipelinePlan, PhotosLeftOutByPlainSiftGetTheWideBaselineSettings) {
   // A second run reuses it all.
   const auto again = RunCommand(command);
   ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
-  EXPECT_NE(again.out.find("registers 24 of 24 photos"), std::string::npos) << again.out;
+  EXPECT_TRUE(Says(again, "registers 24 of 24 photos"));
   EXPECT_EQ(test_util::ReadText(log).size(), [&] {
     size_t n = 0;
     for (const auto& line : lines) n += line.size() + 1;
