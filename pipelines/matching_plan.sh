@@ -73,12 +73,13 @@ plan_capture() {
   PLAN_ORDERED=$({ printf '%s\n' "$names" | grep . || true; } | plan_names_ordered)
   PLAN_FIRST=$(printf '%s\n' "$names" | head -n 1)
   PLAN_LAST=$(printf '%s\n' "$names" | tail -n 1)
-  PLAN_GPS=0
+  PLAN_GPS=0 PLAN_GPS_READ=0
   local exhaustive_pairs=$((PLAN_PHOTOS * (PLAN_PHOTOS - 1) / 2))
   local small=0
   [ "$PLAN_PHOTOS" -le "$PLAN_EXHAUSTIVE_MAX_PHOTOS" ] && small=1
   # EXIF is read only where it can change the plan (one iinfo per photo).
   if [ "$matcher" = spatial ] || { [ "$matcher" = auto ] && [ $small = 0 ]; }; then
+    PLAN_GPS_READ=1
     PLAN_GPS=$({ printf '%s\n' "$names" | grep . || true; } | plan_gps_count "$dir")
   fi
   PLAN_LOOP=0 PLAN_NOTE=""
@@ -138,10 +139,10 @@ plan_capture() {
 plan_describe() {
   local ordered=no gps
   [ "$PLAN_ORDERED" = 1 ] && ordered=yes
-  if [ "$PLAN_GPS" -gt 0 ] || [ "$PLAN_PHOTOS" -gt "$PLAN_EXHAUSTIVE_MAX_PHOTOS" ]; then
+  if [ "$PLAN_GPS_READ" = 1 ]; then
     gps="$PLAN_GPS with EXIF GPS"
   else
-    gps="EXIF GPS not read (exhaustive anyway)"
+    gps="EXIF GPS not read (the plan does not depend on it)"
   fi
   echo "plan: $PLAN_PHOTOS photos; numbered in order: $ordered; $gps"
   echo "plan: matcher $PLAN_MATCHER ($PLAN_WHY)"
