@@ -63,6 +63,7 @@ vdtm_module(eval      DIR src/eval      DEPS vdtm_render nlohmann_json::nlohmann
 vdtm_module(proxy     DIR src/proxy     DEPS vdtm_importers)
 vdtm_module(simplify  DIR src/simplify  DEPS vdtm_render meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
 vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
+vdtm_module(relief    DIR src/relief    DEPS vdtm_simplify)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
 vdtm_module(video     DIR src/video     DEPS vdtm_importers nlohmann_json::nlohmann_json)
 vdtm_module(web       DIR src/web       DEPS vdtm_render nlohmann_json::nlohmann_json)
@@ -76,7 +77,7 @@ add_custom_command(
   DEPENDS ${web_site_files} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the web viewer" VERBATIM)
 target_sources(vdtm_web PRIVATE ${CMAKE_BINARY_DIR}/generated/web_assets.cc)
-vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_synth vdtm_eval vdtm_simplify vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)

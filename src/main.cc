@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   vdtm::cli::RegisterProxy(app, &runner);
   vdtm::cli::RegisterFlyaround(app, &runner);
   vdtm::cli::RegisterRefine(app, &runner);
+  vdtm::cli::RegisterRelief(app, &runner);
   vdtm::cli::RegisterEval(app, &runner);
   vdtm::cli::RegisterBench(app, &runner);
   vdtm::cli::RegisterPrepare(app, &runner);

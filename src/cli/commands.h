@@ -27,6 +27,7 @@ void RegisterRender(CLI::App& app, Runner* runner);
 void RegisterProxy(CLI::App& app, Runner* runner);
 void RegisterFlyaround(CLI::App& app, Runner* runner);
 void RegisterRefine(CLI::App& app, Runner* runner);
+void RegisterRelief(CLI::App& app, Runner* runner);
 void RegisterEval(CLI::App& app, Runner* runner);
 void RegisterBench(CLI::App& app, Runner* runner);
 void RegisterPrepare(CLI::App& app, Runner* runner);

@@ -1,0 +1,123 @@
+#include "relief/relief_fusion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_for.h>
+
+namespace vdtm {
+namespace {
+
+struct Vote {
+  double height;
+  double tolerance;
+};
+
+// The median of the largest set of votes that agree with one of them within its tolerance; NaN
+// when no such set satisfies `options`.
+double Consensus(std::vector<Vote>& votes, const FusionOptions& options) {
+  if (votes.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> best, agree;
+  for (const Vote& centre : votes) {
+    agree.clear();
+    for (const Vote& v : votes) {
+      if (std::abs(v.height - centre.height) <= std::max(v.tolerance, centre.tolerance)) agree.push_back(v.height);
+    }
+    if (agree.size() > best.size()) best = agree;
+  }
+  if (static_cast<int>(best.size()) < options.min_views || 2 * best.size() < votes.size()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  std::nth_element(best.begin(), best.begin() + best.size() / 2, best.end());
+  return best[best.size() / 2];
+}
+
+// Photo k's vote for vertex v, if it sees v and answered there; `footprint` lowered to its pixel.
+bool VoteOf(const StereoLevel& level, const ReliefDepthMap& map, const glm::vec3& v, const glm::vec3& n,
+            const FusionOptions& options, Vote* vote, double* footprint, bool* seen) {
+  const glm::vec3 q = level.camera.CamFromLocal(v);
+  const PinholeIntrinsics& k = level.camera.intrinsics;
+  if (!(q.z > 0.0f)) return false;
+  const float u = static_cast<float>(k.fx * q.x / q.z + k.cx), w = static_cast<float>(k.fy * q.y / q.z + k.cy);
+  float proxy_z = 0.0f;
+  if (!LookupNearest(level.proxy_depth, u, w, &proxy_z)) return false;
+  const double pixel = q.z / std::min(k.fx, k.fy);
+  // The vertex lies on the proxy: it is the surface there unless another face is in front.
+  if (!(std::abs(proxy_z - q.z) <= 3.0 * pixel + 1e-3 * q.z)) return false;
+  *seen = true;
+  const glm::vec3 to_vertex = v - level.camera.center;
+  const double along = glm::dot(to_vertex, n);
+  if (std::abs(along) < options.min_cos * glm::length(to_vertex)) return false;
+  *footprint = std::min(*footprint, pixel);
+  float s = 0.0f;
+  if (!LookupNearest(map.offset, u, w, &s) || std::isnan(s)) return false;
+  vote->height = std::expm1(static_cast<double>(s)) * along;
+  vote->tolerance = options.agreement_steps * map.step * std::abs(along);
+  return true;
+}
+
+std::vector<std::vector<uint32_t>> Neighbours(const TriangleMesh& mesh) {
+  std::vector<std::vector<uint32_t>> ring(mesh.vertices.size());
+  for (const auto& f : mesh.faces) {
+    for (int e = 0; e < 3; ++e) {
+      ring[f[e]].push_back(f[(e + 1) % 3]);
+      ring[f[e]].push_back(f[(e + 2) % 3]);
+    }
+  }
+  tbb::parallel_for(size_t{0}, ring.size(), [&](size_t v) {
+    std::sort(ring[v].begin(), ring[v].end());
+    ring[v].erase(std::unique(ring[v].begin(), ring[v].end()), ring[v].end());
+  });
+  return ring;
+}
+
+// Each free vertex takes the median of its own height and its neighbours'.
+void MedianPass(const ReliefGrid& grid, const std::vector<std::vector<uint32_t>>& ring,
+                std::vector<double>* height) {
+  const std::vector<double> in = *height;
+  tbb::parallel_for(size_t{0}, in.size(), [&](size_t v) {
+    if (grid.fixed[v] || ring[v].empty()) return;
+    std::vector<double> values{in[v]};
+    for (uint32_t u : ring[v]) values.push_back(in[u]);
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    (*height)[v] = values[values.size() / 2];
+  });
+}
+
+}  // namespace
+
+FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices,
+                         const std::vector<StereoView>& views, const std::vector<ReliefDepthMap>& maps,
+                         const FusionOptions& options) {
+  const size_t count = local_vertices.size();
+  FusedHeights fused;
+  fused.height.assign(count, 0.0);
+  fused.footprint.assign(count, std::numeric_limits<double>::infinity());
+  std::vector<uint8_t> seen(count, 0), answered(count, 0);
+  tbb::parallel_for(size_t{0}, count, [&](size_t i) {
+    const glm::vec3 n(grid.normal[i]);
+    std::vector<Vote> votes;
+    bool any_seen = false;
+    for (size_t k = 0; k < views.size(); ++k) {
+      Vote vote{};
+      if (VoteOf(views[k].levels[0], maps[k], local_vertices[i], n, options, &vote, &fused.footprint[i], &any_seen)) {
+        votes.push_back(vote);
+      }
+    }
+    seen[i] = any_seen ? 1 : 0;
+    answered[i] = votes.empty() ? 0 : 1;
+    if (grid.fixed[i]) return;
+    const double h = Consensus(votes, options);
+    if (std::isfinite(h)) fused.height[i] = h;
+  });
+  const std::vector<std::vector<uint32_t>> ring = Neighbours(grid.mesh);
+  for (int pass = 0; pass < options.median_passes; ++pass) MedianPass(grid, ring, &fused.height);
+  for (size_t i = 0; i < count; ++i) {
+    fused.seen += seen[i];
+    fused.answered += answered[i];
+  }
+  return fused;
+}
+
+}  // namespace vdtm

@@ -1,0 +1,47 @@
+// Fusing the key photos' depth maps (depth_search.h) into a height per vertex of the resampled
+// proxy (relief_subdivide.h), along the proxy's normal: "model only what the scene requires".
+//
+// Vertex v (normal n) is seen by photo k when it projects into the frame in front of the camera
+// and agrees with k's proxy depth map (so a photo does not vote for surface it cannot see).
+// Photo k's answer s = ln(z / z_proxy) at v's pixel puts the surface at c_k + e^s (v - c_k); for
+// a relief parallel to the proxy that is the height h_k = (e^s - 1) n . (v - c_k). Grazing views
+// (|cos| below `min_cos`) do not vote. The height kept is the median of the largest set of
+// answers that agree within `agreement_steps` depth steps of each photo, when that set has at
+// least `min_views` photos and is at least half of the photos that answered; otherwise the
+// vertex stays on the proxy (h = 0). Fixed vertices stay. Two passes of a median over each
+// vertex's neighbours then remove what one vertex alone claims (spikes, pits).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "relief/depth_search.h"
+#include "relief/relief_subdivide.h"
+#include "relief/stereo_view.h"
+
+namespace vdtm {
+
+struct FusionOptions {
+  int min_views = 2;
+  double agreement_steps = 1.5;
+  double min_cos = 0.3;
+  int median_passes = 2;
+};
+
+struct FusedHeights {
+  std::vector<double> height;       // per vertex, world units along ReliefGrid::normal
+  std::vector<double> footprint;    // per vertex: world size of a finest-level pixel, the
+                                    // smallest over the photos that see it (+inf: none does)
+  size_t seen = 0;                  // vertices some photo sees
+  size_t answered = 0;              // of those, vertices some photo answered for
+};
+
+// `local_vertices` are the grid's vertices in the views' local frame; `maps[k]` is the answer of
+// `views[k]` at its finest level.
+FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices,
+                         const std::vector<StereoView>& views, const std::vector<ReliefDepthMap>& maps,
+                         const FusionOptions& options);
+
+}  // namespace vdtm

@@ -1,0 +1,126 @@
+#include "relief/stereo_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include "render/project_render.h"
+#include "render/source_view.h"
+
+namespace vdtm {
+namespace {
+
+// The photo's ideal pinhole image as grey and validity at full size.
+void PinholeGrey(const Project& project, const Image& image, cv::Mat* grey, cv::Mat* valid) {
+  const ProjectPhoto photo = LoadProjectPhoto(project, image);
+  const Camera& camera = project.model.CameraOf(image);
+  const cv::Mat rgb(photo.photo.height, photo.photo.width, CV_8UC(photo.photo.channels),
+                    const_cast<uint8_t*>(photo.photo.data.data()));
+  cv::Mat grey8;
+  cv::cvtColor(rgb, grey8, photo.photo.channels == 4 ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGB2GRAY);
+  cv::Mat valid8(grey8.size(), CV_8U, cv::Scalar(1));
+  if (!photo.validity.empty()) {
+    valid8 = cv::Mat(grey8.size(), CV_8U, const_cast<uint8_t*>(photo.validity.data())).clone();
+  }
+  if (!IsPinholeModel(camera)) {
+    const UndistortionMap map = UndistortionMap::Make(camera);
+    const cv::Mat mx(map.pinhole.height, map.pinhole.width, CV_32F, const_cast<float*>(map.map_x.data()));
+    const cv::Mat my(map.pinhole.height, map.pinhole.width, CV_32F, const_cast<float*>(map.map_y.data()));
+    cv::Mat g, v;
+    cv::remap(grey8, g, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    cv::remap(valid8, v, mx, my, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+    grey8 = g;
+    valid8 = v;
+  }
+  grey8.convertTo(*grey, CV_32F, 1.0 / 255.0);
+  *valid = valid8;
+}
+
+PinholeIntrinsics LevelIntrinsics(const PinholeIntrinsics& k, int level, const cv::Size& size) {
+  const double s = std::ldexp(1.0, -level);
+  PinholeIntrinsics out = k;
+  out.fx *= s;
+  out.fy *= s;
+  out.cx *= s;
+  out.cy *= s;
+  out.width = size.width;
+  out.height = size.height;
+  return out;
+}
+
+// Halves validity: a texel is valid only when every full-size pixel under it is.
+cv::Mat HalveValid(const cv::Mat& valid, const cv::Size& size) {
+  cv::Mat eroded, out;
+  cv::erode(valid, eroded, cv::Mat::ones(2, 2, CV_8U), cv::Point(0, 0), 1, cv::BORDER_REPLICATE);
+  cv::resize(eroded, out, size, 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+StereoView LoadOne(const Project& project, const Image& image, const LocalMesh& mesh,
+                   const LocalFrame& frame, int max_size, int levels) {
+  cv::Mat grey, valid;
+  PinholeGrey(project, image, &grey, &valid);
+  const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
+  const int finest = FinestStereoLevel(grey.cols, grey.rows, max_size);
+  StereoView view;
+  view.image = &image;
+  for (int l = 0; l < finest + levels; ++l) {
+    if (l > 0) {
+      cv::Mat g;
+      cv::pyrDown(grey, g);
+      valid = HalveValid(valid, g.size());
+      grey = g;
+    }
+    if (l < finest) continue;
+    StereoLevel level;
+    level.camera = ViewCamera::Make(LevelIntrinsics(k, l, grey.size()), image.cam_from_world, frame);
+    level.grey = grey.clone();
+    level.valid = valid.clone();
+    const GBuffer depth = Rasterize(mesh, level.camera, GBufferContents::kDepthAndFace);
+    level.proxy_depth = cv::Mat(depth.height, depth.width, CV_32F);
+    std::copy(depth.depth.begin(), depth.depth.end(), level.proxy_depth.ptr<float>());
+    view.levels.push_back(std::move(level));
+  }
+  return view;
+}
+
+}  // namespace
+
+int FinestStereoLevel(int width, int height, int max_size) {
+  int level = 0;
+  while (std::max(width, height) > max_size && std::max(width, height) > 1) {
+    width = (width + 1) / 2;
+    height = (height + 1) / 2;
+    ++level;
+  }
+  return level;
+}
+
+std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh& mesh,
+                                        const LocalFrame& frame, int max_size, int levels) {
+  std::vector<StereoView> views(project.model.images.size());
+  tbb::parallel_for(size_t{0}, views.size(), [&](size_t i) {
+    views[i] = LoadOne(project, project.model.images[i], mesh, frame, max_size, levels);
+  });
+  return views;
+}
+
+size_t StereoViewBytes(const Project& project, int max_size, int levels) {
+  // Each coarser level is a quarter of the one before.
+  const double pyramid = (1.0 - std::pow(0.25, levels)) / 0.75;
+  size_t bytes = 0;
+  for (const Image& image : project.model.images) {
+    const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
+    int w = k.width, h = k.height;
+    const int finest = FinestStereoLevel(w, h, max_size);
+    for (int l = 0; l < finest; ++l) w = (w + 1) / 2, h = (h + 1) / 2;
+    // grey (4) + validity (1) + proxy depth (4) per texel.
+    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid);
+  }
+  return bytes;
+}
+
+}  // namespace vdtm
