@@ -62,6 +62,9 @@ void RegisterRelief(CLI::App& app, Runner* runner) {
       ->capture_default_str();
   command->add_option("--window", r.search.window, "NCC window, pixels (odd)")->capture_default_str();
   command->add_option("--min-ncc", r.search.min_ncc, "Correlation an answer needs")->capture_default_str();
+  command->add_option("--texture-floor", r.search.texture_floor,
+                      "Grey standard deviation (0..1) a window needs to be matched at all")
+      ->capture_default_str();
   command->add_option("--prior", r.search.prior,
                       "Cost of the band's edge relative to the proxy, NCC units (keeps the proxy where the "
                       "photos are ambiguous)")

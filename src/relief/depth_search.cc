@@ -166,29 +166,33 @@ std::vector<float> DataCosts(const StereoLevel& key, const KeyRays& rays,
 }
 
 // Picks each pixel's hypothesis from the aggregated costs, to a fraction of a step (parabola
-// through the best and its neighbours); NaN where not confident.
-cv::Mat PickOffsets(const std::vector<float>& data, const std::vector<float>& total,
-                    const KeyRays& rays, const LevelRange& range, double band,
-                    const DepthSearchOptions& options) {
+// through the best and its neighbours): into `winner` wherever searched (0 elsewhere; what the
+// next finer level searches around), into `confident` only where the answer is confident (NaN
+// elsewhere).
+void PickOffsets(const std::vector<float>& data, const std::vector<float>& total, const KeyRays& rays,
+                 const LevelRange& range, double band, const DepthSearchOptions& options, cv::Mat* winner,
+                 cv::Mat* confident) {
   const int n = range.count;
   const int w = rays.searched.cols, h = rays.searched.rows;
-  cv::Mat offset(h, w, CV_32F, cv::Scalar(kNan));
+  *winner = cv::Mat::zeros(h, w, CV_32F);
+  *confident = cv::Mat(h, w, CV_32F, cv::Scalar(kNan));
   const float floor_var = static_cast<float>(options.texture_floor * options.texture_floor);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const size_t p = static_cast<size_t>(y) * w + x;
-      if (!rays.searched.at<uint8_t>(y, x) || rays.var.at<float>(y, x) < floor_var) continue;
+      if (!rays.searched.at<uint8_t>(y, x)) continue;
       const float* t = &total[p * n];
       const int best = static_cast<int>(std::min_element(t, t + n) - t);
-      if (best == 0 || best == n - 1) continue;
-      if (data[p * n + best] > 1.0 - options.min_ncc) continue;
-      const float denom = t[best - 1] - 2.0f * t[best] + t[best + 1];
+      const bool inside = best > 0 && best < n - 1;
+      const float denom = inside ? t[best - 1] - 2.0f * t[best] + t[best + 1] : 0.0f;
       const float frac = denom > 0.0f ? 0.5f * (t[best - 1] - t[best + 1]) / denom : 0.0f;
       const double s = range.centre.at<float>(y, x) + range.Offset(best) + frac * range.Step();
-      if (std::abs(s) <= band) offset.at<float>(y, x) = static_cast<float>(s);
+      winner->at<float>(y, x) = static_cast<float>(std::clamp(s, -band, band));
+      if (!inside || rays.var.at<float>(y, x) < floor_var || std::abs(s) > band) continue;
+      if (data[p * n + best] > 1.0 - options.min_ncc) continue;
+      confident->at<float>(y, x) = static_cast<float>(s);
     }
   }
-  return offset;
 }
 
 }  // namespace
@@ -208,7 +212,7 @@ bool DepthSearchOptions::Validate(std::string* why) const {
 ReliefDepthMap SearchReliefDepth(const StereoView& key, const std::vector<const StereoView*>& neighbours,
                                  double band, const DepthSearchOptions& options) {
   ReliefDepthMap result;
-  cv::Mat previous;
+  cv::Mat previous, confident;
   LevelRange range;
   for (int l = static_cast<int>(key.levels.size()) - 1; l >= 0; --l) {
     const StereoLevel& level = key.levels[static_cast<size_t>(l)];
@@ -220,9 +224,8 @@ ReliefDepthMap SearchReliefDepth(const StereoView& key, const std::vector<const 
       range.half = band;
       range.count = options.coarse_hypotheses;
     } else {
-      cv::Mat filled = previous.clone();
-      cv::patchNaNs(filled, 0.0);
-      cv::medianBlur(filled, filled, 3);
+      cv::Mat filled;
+      cv::medianBlur(previous, filled, 3);
       cv::resize(filled, range.centre, level.grey.size(), 0, 0, cv::INTER_LINEAR);
       range.half = 2.0 * range.Step();
       range.count = options.fine_hypotheses;
@@ -239,12 +242,12 @@ ReliefDepthMap SearchReliefDepth(const StereoView& key, const std::vector<const 
     const std::vector<float> total = AggregateSemiGlobal(
         with_prior, rays.searched, range.count, static_cast<float>(options.smooth_small),
         static_cast<float>(options.smooth_large));
-    previous = PickOffsets(data, total, rays, range, band, options);
+    PickOffsets(data, total, rays, range, band, options, &previous, &confident);
     result.step = range.Step();
     result.searched = static_cast<size_t>(cv::countNonZero(rays.searched));
   }
-  result.offset = previous;
-  result.confident = static_cast<size_t>(cv::countNonZero(previous == previous));
+  result.offset = confident;
+  result.confident = static_cast<size_t>(cv::countNonZero(confident == confident));
   return result;
 }
 

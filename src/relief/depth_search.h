@@ -37,8 +37,8 @@ struct DepthSearchOptions {
   int best_of = 2;             // neighbours averaged per pixel, the best ones
   int coarse_hypotheses = 33;  // depth steps across the whole band at the coarsest level
   int fine_hypotheses = 9;     // steps at each finer level, within two coarse steps
-  double min_ncc = 0.5;
-  double texture_floor = 0.015;  // grey standard deviation of a textured window, [0, 1] units
+  double min_ncc = 0.3;
+  double texture_floor = 0.005;  // grey standard deviation of a textured window, [0, 1] units
   double prior = 0.1;            // cost of the band's edge relative to the proxy (NCC units)
   double smooth_small = 0.03;    // SGM P1, NCC units
   double smooth_large = 0.25;    // SGM P2, NCC units

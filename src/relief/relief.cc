@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <thread>
 
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -174,7 +173,9 @@ ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& opti
   report.grid_faces = grid.mesh.faces.size();
   std::vector<glm::vec3> local_vertices(grid.mesh.vertices.size());
   for (size_t v = 0; v < local_vertices.size(); ++v) local_vertices[v] = frame.ToLocal(grid.mesh.vertices[v]);
-  const FusedHeights fused = FuseHeights(grid, local_vertices, views, maps, options.fusion);
+  FusionOptions fusion = options.fusion;
+  fusion.fill_passes = static_cast<int>(std::ceil(options.fill_pixels / options.edge_pixels));
+  const FusedHeights fused = FuseHeights(grid, local_vertices, views, maps, fusion);
   Displace(&grid, fused, 1.0 / report.stereo_scale, &report);
   double closest = INFINITY;
   for (double f : footprint) closest = std::min(closest, f);

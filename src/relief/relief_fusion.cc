@@ -85,6 +85,22 @@ void MedianPass(const ReliefGrid& grid, const std::vector<std::vector<uint32_t>>
   });
 }
 
+// Each vertex without an answer whose neighbours mostly have one takes their mean: a hole in the
+// photos' evidence (a glossy pane inside a window's recess, a patch without texture) closes
+// from its rim, one ring per pass; what is left after the passes stays on the proxy.
+void FillPass(const ReliefGrid& grid, const std::vector<std::vector<uint32_t>>& ring, std::vector<double>* height) {
+  const std::vector<double> in = *height;
+  tbb::parallel_for(size_t{0}, in.size(), [&](size_t v) {
+    if (!std::isnan(in[v]) || grid.fixed[v] || ring[v].empty()) return;
+    double sum = 0.0;
+    size_t known = 0;
+    for (uint32_t u : ring[v]) {
+      if (!std::isnan(in[u])) sum += in[u], ++known;
+    }
+    if (2 * known >= ring[v].size() && known > 0) (*height)[v] = sum / static_cast<double>(known);
+  });
+}
+
 }  // namespace
 
 FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices,
@@ -107,11 +123,13 @@ FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& l
     }
     seen[i] = any_seen ? 1 : 0;
     answered[i] = votes.empty() ? 0 : 1;
-    if (grid.fixed[i]) return;
-    const double h = Consensus(votes, options);
-    if (std::isfinite(h)) fused.height[i] = h;
+    if (!grid.fixed[i]) fused.height[i] = Consensus(votes, options);
   });
   const std::vector<std::vector<uint32_t>> ring = Neighbours(grid.mesh);
+  for (int pass = 0; pass < options.fill_passes; ++pass) FillPass(grid, ring, &fused.height);
+  for (double& h : fused.height) {
+    if (std::isnan(h)) h = 0.0;
+  }
   for (int pass = 0; pass < options.median_passes; ++pass) MedianPass(grid, ring, &fused.height);
   for (size_t i = 0; i < count; ++i) {
     fused.seen += seen[i];

@@ -8,7 +8,9 @@
 // (|cos| below `min_cos`) do not vote. The height kept is the median of the largest set of
 // answers that agree within `agreement_steps` depth steps of each photo, when that set has at
 // least `min_views` photos and is at least half of the photos that answered; otherwise the
-// vertex stays on the proxy (h = 0). Fixed vertices stay. Two passes of a median over each
+// vertex has no answer. A vertex without an answer whose neighbours mostly have one takes their
+// mean, ring by ring for `fill_passes` (a glossy pane inside a recess, a patch without texture);
+// the rest stays on the proxy (h = 0). Fixed vertices stay. Two passes of a median over each
 // vertex's neighbours then remove what one vertex alone claims (spikes, pits).
 #pragma once
 
@@ -25,9 +27,12 @@ namespace vdtm {
 
 struct FusionOptions {
   int min_views = 2;
-  double agreement_steps = 1.5;
+  double agreement_steps = 3.0;
   double min_cos = 0.3;
   int median_passes = 2;
+  // Holes in the evidence close from their rim, one ring of vertices per pass (FillPass); the
+  // driver sets it from a hole size in pixels (ReliefOptions::fill_pixels).
+  int fill_passes = 0;
 };
 
 struct FusedHeights {
