@@ -189,7 +189,15 @@ void PickOffsets(const std::vector<float>& data, const std::vector<float>& total
       const double s = range.centre.at<float>(y, x) + range.Offset(best) + frac * range.Step();
       winner->at<float>(y, x) = static_cast<float>(std::clamp(s, -band, band));
       if (!inside || rays.var.at<float>(y, x) < floor_var || std::abs(s) > band) continue;
-      if (data[p * n + best] > 1.0 - options.min_ncc) continue;
+      const float* d = &data[p * n];
+      if (d[best] > 1.0 - options.min_ncc) continue;
+      // Distinct: every hypothesis more than two steps away costs clearly more (noise, or a
+      // surface that looks different from each photo, has many near-equal minima).
+      float rival = std::numeric_limits<float>::max();
+      for (int i = 0; i < n; ++i) {
+        if (std::abs(i - best) > 2) rival = std::min(rival, d[i]);
+      }
+      if (rival - d[best] < options.min_margin) continue;
       confident->at<float>(y, x) = static_cast<float>(s);
     }
   }

@@ -18,8 +18,9 @@
 // Coarse to fine: the coarsest level searches the whole band in `coarse_hypotheses` steps; each
 // finer level searches `fine_hypotheses` steps within two coarse steps of the coarser answer.
 // A pixel's answer is kept only when it is confident: the key window is textured (grey standard
-// deviation at least `texture_floor`), the best correlation reaches `min_ncc`, and the answer is
-// not at the end of the range searched (truth outside it: a mirror's virtual image lies far behind
+// deviation at least `texture_floor`), the best correlation reaches `min_ncc` and beats every
+// hypothesis more than two steps away by `min_margin`, and the answer is not at the end of the
+// range searched (truth outside it: a mirror's virtual image lies far behind
 // the glass).
 #pragma once
 
@@ -37,7 +38,8 @@ struct DepthSearchOptions {
   int best_of = 2;             // neighbours averaged per pixel, the best ones
   int coarse_hypotheses = 33;  // depth steps across the whole band at the coarsest level
   int fine_hypotheses = 9;     // steps at each finer level, within two coarse steps
-  double min_ncc = 0.3;
+  double min_ncc = 0.5;
+  double min_margin = 0.1;  // NCC by which the best beats every hypothesis 3+ steps away
   double texture_floor = 0.005;  // grey standard deviation of a textured window, [0, 1] units
   double prior = 0.1;            // cost of the band's edge relative to the proxy (NCC units)
   double smooth_small = 0.03;    // SGM P1, NCC units

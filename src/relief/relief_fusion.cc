@@ -19,18 +19,21 @@ struct Vote {
 double Consensus(std::vector<Vote>& votes, const FusionOptions& options) {
   if (votes.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::vector<double> best, agree;
+  double best_tolerance = 0.0;
   for (const Vote& centre : votes) {
     agree.clear();
     for (const Vote& v : votes) {
       if (std::abs(v.height - centre.height) <= std::max(v.tolerance, centre.tolerance)) agree.push_back(v.height);
     }
-    if (agree.size() > best.size()) best = agree;
+    if (agree.size() > best.size()) best = agree, best_tolerance = centre.tolerance;
   }
   if (static_cast<int>(best.size()) < options.min_views || 2 * best.size() < votes.size()) {
     return std::numeric_limits<double>::quiet_NaN();
   }
   std::nth_element(best.begin(), best.begin() + best.size() / 2, best.end());
-  return best[best.size() / 2];
+  const double height = best[best.size() / 2];
+  // The proxy itself within half the agreement: the photos confirm it, it stays.
+  return std::abs(height) <= 0.5 * best_tolerance ? 0.0 : height;
 }
 
 // Photo k's vote for vertex v, if it sees v and answered there; `footprint` lowered to its pixel.

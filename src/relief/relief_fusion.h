@@ -7,7 +7,8 @@
 // a relief parallel to the proxy that is the height h_k = (e^s - 1) n . (v - c_k). Grazing views
 // (|cos| below `min_cos`) do not vote. The height kept is the median of the largest set of
 // answers that agree within `agreement_steps` depth steps of each photo, when that set has at
-// least `min_views` photos and is at least half of the photos that answered; otherwise the
+// least `min_views` photos and is at least half of the photos that answered (0 when that is
+// within half the agreement of the proxy: the photos confirm it); otherwise the
 // vertex has no answer. A vertex without an answer whose neighbours mostly have one takes their
 // mean, ring by ring for `fill_passes` (a glossy pane inside a recess, a patch without texture);
 // the rest stays on the proxy (h = 0). Fixed vertices stay. Two passes of a median over each

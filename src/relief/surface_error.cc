@@ -37,7 +37,8 @@ cv::Mat ValidityAt(const Project& project, const Image& image, const cv::Size& s
 }  // namespace
 
 SurfaceErrorTable CompareWithTruth(const Project& project, const TriangleMesh& truth,
-                                   const std::vector<const TriangleMesh*>& meshes, int max_size) {
+                                   const std::vector<const TriangleMesh*>& meshes, int max_size,
+                                   const std::vector<uint8_t>& truth_faces) {
   const LocalFrame frame = LocalFrameFor(truth);
   const LocalMesh truth_local = LocalMesh::Make(truth, frame);
   std::vector<LocalMesh> locals;
@@ -57,6 +58,7 @@ SurfaceErrorTable CompareWithTruth(const Project& project, const TriangleMesh& t
       for (int x = 0; x < k.width; ++x) {
         const size_t i = t.Index(x, y);
         if (!t.Covered(i) || valid.at<uint8_t>(y, x) == 0) continue;
+        if (!truth_faces.empty() && !truth_faces[static_cast<size_t>(t.face_id[i])]) continue;
         if (std::any_of(g.begin(), g.end(), [i](const GBuffer& b) { return !b.Covered(i); })) continue;
         const double rx = (x + 0.5 - k.cx) / k.fx, ry = (y + 0.5 - k.cy) / k.fy;
         const double ray = std::sqrt(1.0 + rx * rx + ry * ry);

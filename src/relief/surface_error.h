@@ -28,7 +28,10 @@ struct SurfaceErrorTable {
   std::string Describe(const std::vector<std::string>& names) const;  // a markdown table
 };
 
+// `truth_faces` (empty: all) restricts the comparison to pixels whose nearest true face is flagged
+// (one material of the synthetic scene: its glossy panes).
 SurfaceErrorTable CompareWithTruth(const Project& project, const TriangleMesh& truth,
-                                   const std::vector<const TriangleMesh*>& meshes, int max_size = 640);
+                                   const std::vector<const TriangleMesh*>& meshes, int max_size = 640,
+                                   const std::vector<uint8_t>& truth_faces = {});
 
 }  // namespace vdtm
