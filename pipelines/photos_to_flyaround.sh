@@ -4,7 +4,7 @@
 #
 #   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M] [--sequential]
 #       [--multi-camera] [--camera-model MODEL] [--camera-params P] [--plain-sift]
-#       [-- FLYAROUND_OPTIONS...]
+#       [--relief | --no-relief] [-- FLYAROUND_OPTIONS...]
 #
 # Features use COLMAP's settings for wide baselines (affine shape, domain-size pooling, guided
 # matching) unless --plain-sift; --camera-params passes known intrinsics ("f,cx,cy,k" for
@@ -17,6 +17,12 @@
 # sparse/), that workspace is rendered as it is, undistorted photos and model included, and no
 # COLMAP step runs here; any other mesh must be in the frame of the model made here.
 #
+# The fitted proxy is refined by model-based stereo (`vdtm relief`: the recesses, reliefs and
+# mouldings the photos agree on) into relief.ply, which is rendered: on by default, as it paid off
+# in every measurement (held-out covered PSNR +1.6 dB on the synthetic capture, leave-one-out
+# +2.7 dB on lund_door; docs/relief.md); --no-relief renders the planes. A --mesh is rendered as
+# it is unless --relief asks for the refinement.
+#
 # OUT_DIR becomes a COLMAP workspace (database.db, sparse/N, proxy.ply, logs/) that vdtm reads with
 # --images IMAGES_DIR. Every exit code is checked; a failure names its step and leaves the
 # workspace. Re-running reuses the steps that finished (delete OUT_DIR/.state to redo them).
@@ -24,12 +30,12 @@ set -euo pipefail
 SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
 shift 2
-MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS="" ROBUST=1
+RELIEF=auto MESH="" MATCHER=exhaustive SINGLE_CAMERA=1 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS="" ROBUST=1
 FLY_ARGS=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -39,6 +45,8 @@ while [ $# -gt 0 ]; do
     --camera-model) CAMERA_MODEL=$2; shift 2 ;;
     --camera-params) CAMERA_PARAMS=$2; shift 2 ;;
     --plain-sift) ROBUST=0; shift ;;
+    --relief) RELIEF=1; shift ;;
+    --no-relief) RELIEF=0; shift ;;
     --) shift; FLY_ARGS=("$@"); break ;;
     -h|--help) usage ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -109,6 +117,12 @@ else
   PROXY="$OUT/proxy.ply"
   run_step proxy "$OUT/logs/proxy.log" \
     "$VDTM_BIN" proxy "$OUT" --images "$IMAGES" --sparse "$best" -o "$PROXY"
+fi
+if [ "$RELIEF" = 1 ] || { [ "$RELIEF" = auto ] && [ -z "$MESH" ]; }; then
+  run_step relief "$OUT/logs/relief.log" \
+    "$VDTM_BIN" relief "$OUT" --images "$IMAGES" --sparse "$best" --mesh "$PROXY" -o "$OUT/relief.ply"
+  grep -E '^(moved|by|time) ' "$OUT/logs/relief.log" || true
+  PROXY="$OUT/relief.ply"
 fi
 
 VIDEO="$OUT/flyaround.mp4"

@@ -1,5 +1,5 @@
 // pipelines/photos_to_flyaround.sh end to end: photographs alone in, a video out. Runs the real
-// COLMAP (CPU), `vdtm proxy` and `vdtm flyaround`; slow (minutes), so labelled `slow`.
+// COLMAP (CPU), `vdtm proxy`, `vdtm relief` and `vdtm flyaround`; slow (minutes), so labelled `slow`.
 #include <cstdlib>
 #include <filesystem>
 
@@ -58,6 +58,9 @@ TEST(PhotosToFlyaround, RealCaptureLundDoor) {
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("registers 12 of 12 photos"), std::string::npos) << run.out;
   EXPECT_EQ(test_util::VideoFrameCount(out / "flyaround.mp4"), 12);
+  // The fitted proxy refined by model-based stereo is what was rendered (on by default).
+  EXPECT_TRUE(fs::exists(out / "relief.ply"));
+  EXPECT_NE(run.out.find("moved "), std::string::npos) << run.out;
   // Along the photos' own path the proxy fills most of every frame.
   for (int i = 0; i < 12; i += 5) {
     const std::string name = test_util::FrameName(i);
@@ -68,6 +71,7 @@ TEST(PhotosToFlyaround, RealCaptureLundDoor) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.out.find("features: done earlier, skipped"), std::string::npos) << again.out;
   EXPECT_NE(again.out.find("mapper: done earlier, skipped"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("relief: done earlier, skipped"), std::string::npos) << again.out;
 }
 
 TEST(PhotosToFlyaround, SyntheticCaptureImagesAlone) {
