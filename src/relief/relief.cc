@@ -37,6 +37,9 @@ size_t SearchBytes(size_t pixels, const ReliefOptions& o) {
 // Grid and fusion bytes per resampled face: the mesh (faces, vertices, normals, heights, rings)
 // and meshoptimizer's working set.
 constexpr size_t kBytesPerGridFace = 160;
+// The process itself (code of vdtm and its libraries, thread stacks, the allocator's slack):
+// 25-30 MB resident measured, rounded up.
+constexpr size_t kProcessBytes = size_t{48} << 20;
 
 size_t LargestFinestLevel(const std::vector<StereoView>& views) {
   size_t largest = 0;
@@ -63,13 +66,14 @@ std::vector<ReliefDepthMap> SearchAll(const std::vector<StereoView>& views, doub
 }
 
 // The resampling targets: `edge_pixels` finest-level pixels where each face is seen closest,
-// lengthened until the grid fits in `max_faces`.
+// lengthened until the grid fits in `max_faces` (or is the proxy itself).
 std::vector<double> GridTargets(const TriangleMesh& proxy, const std::vector<double>& footprint,
-                                const ReliefOptions& options) {
+                                const ReliefOptions& options, size_t max_faces) {
   std::vector<double> target(footprint.size());
   for (double scale = 1.0;; scale *= 1.25) {
     for (size_t f = 0; f < footprint.size(); ++f) target[f] = options.edge_pixels * scale * footprint[f];
-    if (ReliefGridFaces(proxy, target, options.max_segments) <= options.max_faces) return target;
+    const size_t faces = ReliefGridFaces(proxy, target, options.max_segments);
+    if (faces <= max_faces || faces <= proxy.faces.size()) return target;
   }
 }
 
@@ -127,9 +131,9 @@ ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& opti
   const TriangleMesh& proxy = *project.mesh;
   const LocalFrame frame = LocalFrameFor(proxy);
   const LocalMesh local = LocalMesh::Make(proxy, frame);
-  const size_t view_bytes = StereoViewBytes(project, options.stereo_size, options.levels);
+  const size_t view_bytes = StereoViewBytes(project, options.stereo_size, options.levels) + kProcessBytes;
   if (options.memory_budget > 0 && view_bytes > options.memory_budget) {
-    throw InputError("--memory-budget", "the photos' stereo pyramids need " + FormatBytes(view_bytes) +
+    throw InputError("--memory-budget", "the photos' stereo pyramids (and the process) need " + FormatBytes(view_bytes) +
                                             ", more than the budget of " + FormatBytes(options.memory_budget));
   }
   const std::vector<StereoView> views = LoadStereoViews(project, local, frame, options.stereo_size, options.levels);
@@ -143,9 +147,14 @@ ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& opti
   report.band_observations = band.observations;
 
   const std::vector<double> footprint = FaceFootprints(proxy, views, frame);
-  const std::vector<double> targets = GridTargets(proxy, footprint, options);
-  const size_t grid_bytes = ReliefGridFaces(proxy, targets, options.max_segments) * kBytesPerGridFace;
   const size_t per_search = SearchBytes(LargestFinestLevel(views), options);
+  // Within a budget the resampled mesh takes what the photos and one search leave.
+  size_t max_faces = options.max_faces;
+  if (options.memory_budget > view_bytes + per_search) {
+    max_faces = std::min(max_faces, (options.memory_budget - view_bytes - per_search) / kBytesPerGridFace);
+  }
+  const std::vector<double> targets = GridTargets(proxy, footprint, options, max_faces);
+  const size_t grid_bytes = ReliefGridFaces(proxy, targets, options.max_segments) * kBytesPerGridFace;
   const size_t fixed = view_bytes + grid_bytes;
   if (options.memory_budget > 0 && fixed + per_search > options.memory_budget) {
     throw InputError("--memory-budget", "model-based stereo needs at least " + FormatBytes(fixed + per_search) +

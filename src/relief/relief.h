@@ -39,7 +39,8 @@ struct ReliefOptions {
   int max_segments = 512;      // per proxy edge
   double fill_pixels = 32.0;   // holes in the evidence close from their rim up to this far
                                // (finest-level pixels; relief_fusion.h)
-  size_t max_faces = 4000000;  // of the resampled proxy (edges lengthen to stay within it)
+  size_t max_faces = 4000000;  // of the resampled proxy (edges lengthen to stay within it, and
+                               // within what memory_budget leaves beside photos and a search)
   double simplify_pixels = 0.25;  // error bound of the final simplification, photo pixels
   size_t memory_budget = 0;       // bytes; 0 = no limit
   DepthSearchOptions search;

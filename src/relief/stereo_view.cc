@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
@@ -14,9 +15,10 @@ namespace vdtm {
 namespace {
 
 // The photo's ideal pinhole image as grey and validity at full size.
-void PinholeGrey(const Project& project, const Image& image, cv::Mat* grey, cv::Mat* valid) {
-  const ProjectPhoto photo = LoadProjectPhoto(project, image);
-  const Camera& camera = project.model.CameraOf(image);
+// Releases the photo's pixels.
+void PinholeGrey(const Project& project, ProjectPhoto* loaded, cv::Mat* grey, cv::Mat* valid) {
+  const ProjectPhoto photo = std::move(*loaded);
+  const Camera& camera = project.model.CameraOf(*photo.image);
   const cv::Mat rgb(photo.photo.height, photo.photo.width, CV_8UC(photo.photo.channels),
                     const_cast<uint8_t*>(photo.photo.data.data()));
   cv::Mat grey8;
@@ -59,10 +61,11 @@ cv::Mat HalveValid(const cv::Mat& valid, const cv::Size& size) {
   return out;
 }
 
-StereoView LoadOne(const Project& project, const Image& image, const LocalMesh& mesh,
+StereoView LoadOne(const Project& project, ProjectPhoto* photo, const LocalMesh& mesh,
                    const LocalFrame& frame, int max_size, int levels) {
+  const Image& image = *photo->image;
   cv::Mat grey, valid;
-  PinholeGrey(project, image, &grey, &valid);
+  PinholeGrey(project, photo, &grey, &valid);
   const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
   const int finest = FinestStereoLevel(grey.cols, grey.rows, max_size);
   StereoView view;
@@ -101,9 +104,10 @@ int FinestStereoLevel(int width, int height, int max_size) {
 
 std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh& mesh,
                                         const LocalFrame& frame, int max_size, int levels) {
-  std::vector<StereoView> views(project.model.images.size());
+  std::vector<ProjectPhoto> photos = LoadProjectPhotos(project, {});
+  std::vector<StereoView> views(photos.size());
   tbb::parallel_for(size_t{0}, views.size(), [&](size_t i) {
-    views[i] = LoadOne(project, project.model.images[i], mesh, frame, max_size, levels);
+    views[i] = LoadOne(project, &photos[i], mesh, frame, max_size, levels);
   });
   return views;
 }
@@ -117,8 +121,9 @@ size_t StereoViewBytes(const Project& project, int max_size, int levels) {
     int w = k.width, h = k.height;
     const int finest = FinestStereoLevel(w, h, max_size);
     for (int l = 0; l < finest; ++l) w = (w + 1) / 2, h = (h + 1) / 2;
-    // grey (4) + validity (1) + proxy depth (4) per texel.
-    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid);
+    // grey (4) + validity (1) + proxy depth (4) per texel, and while loading the photo as
+    // decoded (3 + 1 bytes per photo pixel).
+    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid) + size_t{4} * k.width * k.height;
   }
   return bytes;
 }

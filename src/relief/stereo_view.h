@@ -36,13 +36,14 @@ struct StereoView {
 // The pyramid level (of halvings of the photo) whose larger side is at most `max_size`.
 int FinestStereoLevel(int width, int height, int max_size);
 
-// Loads every registered photo of `project` (in parallel) and keeps `levels` levels from the one
-// of FinestStereoLevel. Throws InputError for a missing or unreadable photo or mask, or one whose
+// Loads every registered photo of `project` (in parallel, all decoded at once, then each
+// dropped once its pyramid is made) and keeps `levels` levels from the one of FinestStereoLevel. Throws InputError for a missing or unreadable photo or mask, or one whose
 // size differs from its camera's.
 std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh& mesh,
                                         const LocalFrame& frame, int max_size, int levels);
 
-// Bytes LoadStereoViews keeps for `project`'s photos (from the cameras' sizes alone).
+// Bytes LoadStereoViews needs for `project`'s photos at most (from the cameras' sizes alone):
+// the pyramids it keeps and the decoded photos while loading.
 size_t StereoViewBytes(const Project& project, int max_size, int levels);
 
 // Nearest-texel lookup of a CV_32F map at continuous pixel coordinates (centre at +0.5); false
