@@ -5,7 +5,8 @@
 #   pipelines/photos_to_flyaround.sh IMAGES_DIR OUT_DIR [--mesh M]
 #       [--matcher auto|exhaustive|sequential|spatial|vocab] [--vocab-tree FILE] [--print-plan]
 #       [--plain-sift | --robust-sift] [--max-image-size PX] [--max-features N]
-#       [--multi-camera] [--camera-model MODEL] [--camera-params P] [-- FLYAROUND_OPTIONS...]
+#       [--multi-camera] [--camera-model MODEL] [--camera-params P] [--relief | --no-relief]
+#       [-- FLYAROUND_OPTIONS...]
 #
 # Matching follows a plan chosen from the photos and stated in the log (--print-plan prints it
 # and stops; pipelines/matching_plan.sh has the rules): every pair up to 40 photos; above that the
@@ -27,6 +28,12 @@
 # sparse/), that workspace is rendered as it is, undistorted photos and model included, and no
 # COLMAP step runs here; any other mesh must be in the frame of the model made here.
 #
+# The fitted proxy is refined by model-based stereo (`vdtm relief`: the recesses, reliefs and
+# mouldings the photos agree on) into relief.ply, which is rendered: on by default, as it paid off
+# in every measurement (held-out covered PSNR +1.6 dB on the synthetic capture, leave-one-out
+# +2.7 dB on lund_door; docs/relief.md); --no-relief renders the planes. A --mesh is rendered as
+# it is unless --relief asks for the refinement.
+#
 # OUT_DIR becomes a COLMAP workspace (database.db, sparse/N, proxy.ply, logs/) that vdtm reads with
 # --images IMAGES_DIR. Every exit code is checked; a failure names its step and leaves the
 # workspace. Re-running reuses the steps that finished (delete OUT_DIR/.state to redo them).
@@ -35,12 +42,12 @@ SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/matching_plan.sh"
 
-usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,39p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
 shift 2
-MESH="" MATCHER=auto VOCAB_TREE="" ROBUST=auto PRINT_PLAN=0 SINGLE_CAMERA=1
+RELIEF=auto MESH="" MATCHER=auto VOCAB_TREE="" ROBUST=auto PRINT_PLAN=0 SINGLE_CAMERA=1
 CAMERA_MODEL=SIMPLE_RADIAL CAMERA_PARAMS=""
 # Features per photo and its size bound the cost of a photo (extraction) and of a pair (matching
 # compares every feature with every feature): COLMAP's defaults are 8192 and 3200 px.
@@ -66,6 +73,8 @@ while [ $# -gt 0 ]; do
     --robust-sift) ROBUST=1; shift ;;
     --max-image-size) PLAN_MAX_IMAGE_SIZE=$(positive_int "$1" "$(value_of "$@")"); shift 2 ;;
     --max-features) PLAN_MAX_FEATURES=$(positive_int "$1" "$(value_of "$@")"); shift 2 ;;
+    --relief) RELIEF=1; shift ;;
+    --no-relief) RELIEF=0; shift ;;
     --) shift; FLY_ARGS=("$@"); break ;;
     -h|--help) usage ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -203,6 +212,12 @@ else
   PROXY="$OUT/proxy.ply"
   run_step proxy "$OUT/logs/proxy.log" \
     "$VDTM_BIN" proxy "$OUT" --images "$IMAGES" --sparse "$best" -o "$PROXY"
+fi
+if [ "$RELIEF" = 1 ] || { [ "$RELIEF" = auto ] && [ -z "$MESH" ]; }; then
+  run_step relief "$OUT/logs/relief.log" \
+    "$VDTM_BIN" relief "$OUT" --images "$IMAGES" --sparse "$best" --mesh "$PROXY" -o "$OUT/relief.ply"
+  grep -E '^(moved|by|time) ' "$OUT/logs/relief.log" || true
+  PROXY="$OUT/relief.ply"
 fi
 
 VIDEO="$OUT/flyaround.mp4"
