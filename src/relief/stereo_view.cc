@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <utility>
 
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "render/project_render.h"
 #include "render/source_view.h"
@@ -104,28 +106,44 @@ int FinestStereoLevel(int width, int height, int max_size) {
 
 std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh& mesh,
                                         const LocalFrame& frame, int max_size, int levels) {
-  std::vector<ProjectPhoto> photos = LoadProjectPhotos(project, {});
-  std::vector<StereoView> views(photos.size());
-  tbb::parallel_for(size_t{0}, views.size(), [&](size_t i) {
-    views[i] = LoadOne(project, &photos[i], mesh, frame, max_size, levels);
+  // One photo at a time per thread, decoded, reduced to its pyramid and let go: what stays
+  // resident is the pyramids, not every decoded photo. Exceptions are caught inside the parallel
+  // region and rethrown after it, first one first.
+  const std::vector<Image>& images = project.model.images;
+  std::vector<StereoView> views(images.size());
+  std::vector<std::exception_ptr> errors(images.size());
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+    try {
+      ProjectPhoto photo = LoadProjectPhoto(project, images[i]);
+      views[i] = LoadOne(project, &photo, mesh, frame, max_size, levels);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
   });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
   return views;
 }
 
 size_t StereoViewBytes(const Project& project, int max_size, int levels) {
   // Each coarser level is a quarter of the one before.
   const double pyramid = (1.0 - std::pow(0.25, levels)) / 0.75;
-  size_t bytes = 0;
+  size_t bytes = 0, largest_photo = 0;
   for (const Image& image : project.model.images) {
     const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
     int w = k.width, h = k.height;
     const int finest = FinestStereoLevel(w, h, max_size);
     for (int l = 0; l < finest; ++l) w = (w + 1) / 2, h = (h + 1) / 2;
-    // grey (4) + validity (1) + proxy depth (4) per texel, and while loading the photo as
-    // decoded (3 + 1 bytes per photo pixel).
-    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid) + size_t{4} * k.width * k.height;
+    // Kept: grey (4) + validity (1) + proxy depth (4) per texel of the pyramid.
+    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid);
+    largest_photo = std::max(largest_photo, static_cast<size_t>(k.width) * k.height);
   }
-  return bytes;
+  // While loading, per photo in flight (one per thread): decoded (3 + 1 bytes per pixel), its
+  // full-size grey and validity and the resampling's scratch, 12 bytes per pixel together.
+  const size_t in_flight = std::min(project.model.images.size(),
+                                    static_cast<size_t>(tbb::this_task_arena::max_concurrency()));
+  return bytes + in_flight * largest_photo * 12;
 }
 
 }  // namespace vdtm
