@@ -135,8 +135,9 @@ size_t StereoViewBytes(const Project& project, int max_size, int levels) {
     int w = k.width, h = k.height;
     const int finest = FinestStereoLevel(w, h, max_size);
     for (int l = 0; l < finest; ++l) w = (w + 1) / 2, h = (h + 1) / 2;
-    // Kept: grey (4) + validity (1) + proxy depth (4) per texel of the pyramid.
-    bytes += static_cast<size_t>(static_cast<double>(w) * h * 9 * pyramid);
+    // Kept: grey (4) + validity (1) + proxy depth (4) per texel of the pyramid, and the depth
+    // map its search leaves for fusion (4 per texel of the finest level).
+    bytes += static_cast<size_t>(static_cast<double>(w) * h * (9 * pyramid + 4));
     largest_photo = std::max(largest_photo, static_cast<size_t>(k.width) * k.height);
   }
   // While loading, per photo in flight (one per thread): decoded (3 + 1 bytes per pixel), its

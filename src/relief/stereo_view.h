@@ -43,7 +43,8 @@ std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh&
                                         const LocalFrame& frame, int max_size, int levels);
 
 // Bytes LoadStereoViews needs for `project`'s photos at most (from the cameras' sizes alone):
-// the pyramids it keeps, and one decoded photo per thread while loading.
+// the pyramids it keeps, one decoded photo per thread while loading, and the depth maps the
+// searches leave at the finest level.
 size_t StereoViewBytes(const Project& project, int max_size, int levels);
 
 // Nearest-texel lookup of a CV_32F map at continuous pixel coordinates (centre at +0.5); false
