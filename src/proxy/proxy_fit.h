@@ -38,6 +38,18 @@ struct ProxyOptions {
   bool allow_ground = true;
   double ground_margin = 0.15;     // ground beyond cameras and primitives, fraction of the size
   double snap_gap = 0.2;           // walls join when they stop short by this fraction of their size
+  // Angles that classify planes against up, degrees. Level: the ground, roofs, and the planes whose
+  // rectangles follow the dominant wall direction (normal within this of up). With a ground, a plane
+  // within `snap_tolerance_deg` of vertical or level is made exactly so (Façade's blocks, Debevec
+  // 1996 §5.1). Vertical: the walls that define the dominant direction and the box (normal within
+  // this of horizontal). A wall joins the box when its direction is within `box_wall_tolerance_deg`
+  // of the box's axes (modulo 90°); it places a box face when its normal is within
+  // `box_face_tolerance_deg` of that face's axis.
+  double level_tolerance_deg = 25.0;
+  double snap_tolerance_deg = 5.0;
+  double vertical_tolerance_deg = 15.0;
+  double box_wall_tolerance_deg = 12.0;
+  double box_face_tolerance_deg = 15.0;
   double cell_size = 1.0 / 32.0;   // mesh triangle legs, fraction of the size
   int max_points_for_selection = 20000;  // points scored by model selection (a seeded subset)
   uint64_t seed = 1;

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/lcg.h"
 #include "core/statistics.h"
 #include "proxy/point_grid.h"
 #include "proxy/proxy_geometry.h"
@@ -171,11 +172,11 @@ ProxyScale MeasureProxyScale(const ProxyInput& input, uint64_t seed) {
   const PointGrid grid(positions, scale.size * std::sqrt(8.0 / static_cast<double>(positions.size())));
   const size_t samples = std::min<size_t>(positions.size(), 2000);
   std::vector<double> nn_distances, local_noise;
-  uint64_t state = seed * 0x9E3779B97F4A7C15ull + 1;
+  Lcg64 random(seed * 0x9E3779B97F4A7C15ull + 1);
   std::vector<uint32_t> neighbours;
   for (size_t s = 0; s < samples; ++s) {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    const size_t i = samples == positions.size() ? s : (state >> 17) % positions.size();
+    const uint64_t draw = random.Next();
+    const size_t i = samples == positions.size() ? s : (draw >> 17) % positions.size();
     grid.KNearest(positions[i], 13, &neighbours);
     if (neighbours.size() < 4) continue;
     // neighbours[0] is the point itself.
