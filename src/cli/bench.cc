@@ -18,10 +18,10 @@
 #include "cli/source_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/run_program.h"
 #include "eval/bench.h"
 #include "eval/evaluation.h"
 #include "synth/synth.h"
-#include "video/encoder.h"
 
 namespace vdtm::cli {
 namespace {

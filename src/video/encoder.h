@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/run_program.h"
+
 namespace vdtm {
 
 struct EncodeOptions {
@@ -14,11 +16,6 @@ struct EncodeOptions {
   std::string ffmpeg = "ffmpeg";
   bool Validate(std::string* why) const;
 };
-
-// Runs a program (no shell) with `args`; stdout+stderr go to `log_path`. Returns the exit
-// status, or -1 when it could not be started.
-int RunProgram(const std::string& program, const std::vector<std::string>& args,
-               const std::filesystem::path& log_path);
 
 // `pattern` is an ffmpeg image-sequence pattern (frame_%05d.png) starting at frame 0.
 // Throws InputError naming `output` (with the tail of ffmpeg's log) on failure.
