@@ -67,7 +67,7 @@ vdtm_module(simplify  DIR src/simplify  DEPS vdtm_render meshoptimizer::meshopti
 vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
 vdtm_module(relief    DIR src/relief    DEPS vdtm_simplify)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
-vdtm_module(video     DIR src/video     DEPS vdtm_importers nlohmann_json::nlohmann_json)
+vdtm_module(video     DIR src/video     DEPS vdtm_path nlohmann_json::nlohmann_json)
 vdtm_module(web       DIR src/web       DEPS vdtm_render nlohmann_json::nlohmann_json)
 # The viewer's HTML/JS/GLSL, embedded into vdtm_web (web/web_assets.h).
 file(GLOB web_site_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/web/site/*)

@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include "geometry/mesh.h"
+#include "importers/project.h"
+#include "path/auto_path.h"
 #include "render/render_options.h"
+#include "video/flyaround.h"
 #include "test_util.h"
 
 namespace vdtm {
@@ -46,6 +50,40 @@ TEST_F(Flyaround, VideoHasTheRequestedFrames) {
   for (const auto& entry : fs::directory_iterator(Out("full_frames"))) {
     EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << entry.path();
   }
+}
+
+// The library renders a fly-around without the command: the same frames, byte for byte, as
+// `vdtm flyaround` writes with the same settings, and a second call finds them complete.
+TEST_F(Flyaround, LibraryRendersTheCommandsFrames) {
+  ASSERT_EQ(RunCommand(Fly(Out("command.mp4"), "-q --no-encode")).exit_code, 0);
+  ProjectOptions project_options;
+  project_options.project_dir = Project();
+  const vdtm::Project project = LoadProject(project_options);
+  ASSERT_TRUE(project.mesh.has_value());
+  FlyaroundOptions options;
+  options.frames = 6;
+  options.width = 96;
+  options.height = 64;
+  options.frames_dir = Out("library_frames");
+  options.render.environment = true;  // the command's default --background environment
+  options.background.kind = Background::Kind::kEnvironment;
+  std::string description;
+  const std::unique_ptr<CameraPath> path = MakeNamedPath(
+      "auto", project.model, ComputeBoundingBox(*project.mesh), &options.path_identity, &description);
+  const FlyaroundFrames frames = RenderFlyaroundFrames(project, *path, options, nullptr);
+  EXPECT_EQ(frames.selected, 6u);
+  EXPECT_EQ(frames.rendered, 6u);
+  EXPECT_EQ(frames.missing, 0);
+  EXPECT_EQ(frames.prepared.names.size(), project.model.images.size());
+  for (int i = 0; i < 6; ++i) {
+    const std::string library = ReadText(Out("library_frames") / FrameName(i));
+    ASSERT_FALSE(library.empty()) << FrameName(i);
+    EXPECT_EQ(library, ReadText(Out("command_frames") / FrameName(i))) << FrameName(i);
+  }
+  const FlyaroundFrames again = RenderFlyaroundFrames(project, *path, options, nullptr);
+  EXPECT_EQ(again.selected, 6u);
+  EXPECT_EQ(again.rendered, 0u);
+  EXPECT_EQ(again.missing, 0);
 }
 
 TEST_F(Flyaround, ResumesAnInterruptedRender) {

@@ -3,9 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -17,21 +15,16 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/stopwatch.h"
-#include "importers/image_io.h"
 #include "path/auto_path.h"
-#include "path/camera_path.h"
-#include "path/path_support.h"
-#include "render/project_render.h"
-#include "video/encoder.h"
-#include "video/frame_manifest.h"
-#include "video/frame_plan.h"
+#include "render/view_support.h"
+#include "video/flyaround.h"
 
 namespace vdtm::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct FlyaroundOptions {
+struct FlyaroundCommandOptions {
   ProjectOptions project;
   fs::path output;
   fs::path frames_dir;
@@ -51,48 +44,11 @@ struct FlyaroundOptions {
   MeshFlags mesh;
 };
 
-std::unique_ptr<CameraPath> MakePath(const FlyaroundOptions& options, const Project& project,
-                                     std::string* identity) {
-  BoundingBox scene = ComputeBoundingBox(*project.mesh);
-  if (options.path == "auto") {
-    AutoPath chosen = MakeAutoPath(project.model, scene);
-    if (!options.quiet) std::fprintf(stderr, "flyaround: path auto: %s\n", chosen.description.c_str());
-    *identity = "auto";
-    return std::move(chosen.path);
-  }
-  if (options.path == "orbit") {
-    *identity = "orbit";
-    return MakeOrbitPath(project.model, scene);
-  }
-  if (options.path == "photos") {
-    *identity = "photos";
-    return MakePhotosPath(project.model);
-  }
-  const fs::path file(options.path);
-  if (file.extension() != ".json") {
-    throw InputError("--path", "expected auto, orbit, photos or a keyframe FILE.json, got '" + options.path + "'");
-  }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "cannot open camera path file");
-  std::stringstream text;
-  text << in.rdbuf();
-  *identity = "file:" + text.str();
-  std::istringstream again(text.str());
-  return ReadKeyframesJson(again, file.string(), EstimateUp(project.model),
-                           MedianVerticalFov(project.model));
-}
-
-// The settings that decide the frames' pixels, so a resumed or sharded render never mixes
-// frames of different renders.
-nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
-                        const std::string& path_identity, int width, int height) {
+// The render flags that decide the frames' pixels, for the frames folder's manifest, so a
+// resumed or sharded render never mixes frames of different renders.
+nlohmann::json RenderSettings(const FlyaroundCommandOptions& options) {
   const RenderOptions& r = options.render.render;
-  return {{"inputs", InputsFingerprint(project)},
-          {"path", path_identity},
-          {"frames", options.frames},
-          {"width", width},
-          {"height", height},
-          {"k", r.k},
+  return {{"k", r.k},
           {"fitness", options.render.fitness},
           {"blend", options.render.blend},
           {"feather", r.source.feather_fraction},
@@ -111,20 +67,7 @@ nlohmann::json Manifest(const FlyaroundOptions& options, const Project& project,
           {"mesh_error", options.mesh.error_pixels}};
 }
 
-int RunFlyaround(FlyaroundOptions& options) {
-  const Stopwatch stopwatch;
-  const RenderOptions render_options = options.render.Resolve();
-  int width = 0, height = 0;
-  ParseSize(options.size, "--size", &width, &height);
-  CheckFrameFitsInMemory(width, height, render_options.supersample, "--size");
-  if (options.frames < 1 || options.frames > 1000000) {
-    throw InputError("--frames", "expected 1..1000000 frames, got " + std::to_string(options.frames));
-  }
-  EncodeOptions encode;
-  encode.fps = options.fps;
-  std::string why;
-  if (!encode.Validate(&why)) throw InputError("--fps", why);
-
+FrameSelection ParseSelection(const FlyaroundCommandOptions& options) {
   FrameSelection selection;
   if (!options.frames_range.empty()) {
     const auto range = ParseFrameRange(options.frames_range);
@@ -138,7 +81,87 @@ int RunFlyaround(FlyaroundOptions& options) {
     selection.shard_index = shard->first;
     selection.shard_count = shard->second;
   }
+  std::string why;
   if (!selection.Validate(options.frames, &why)) throw InputError("--frames-range", why);
+  return selection;
+}
+
+// Refuses outputs that would overwrite an input (OutputPolicy).
+void CheckOutputs(const FlyaroundCommandOptions& options, const Project& project) {
+  OutputPolicy outputs = ProjectInputs(project.paths);
+  if (options.path != "auto" && options.path != "orbit" && options.path != "photos") outputs.AddInput(options.path, "camera path file");
+  if (!options.no_encode) outputs.CheckFile(options.output, "-o");
+  if (!options.no_encode && options.gif) {
+    outputs.CheckFile(fs::path(options.output).replace_extension(".gif"), "--gif");
+  }
+  outputs.CheckFolder(options.frames_dir, "--frames-dir");
+}
+
+void PrintSupport(const PathSupport& support, size_t todo) {
+  if (support.unsupported.empty()) return;
+  std::fprintf(stderr, "vdtm: warning: %zu of %zu frames leave the photos' support (a photo within "
+                       "%.0f deg sees less than half of the proxy they show, or they show little "
+                       "of it): frames %s; --path auto stays where the photos are\n",
+               support.unsupported.size(), todo, SupportOptions{}.max_angle_deg,
+               FrameRanges(support.unsupported).c_str());
+}
+
+void PrintRendered(const FlyaroundCommandOptions& options, const FlyaroundFrames& frames, double fill_limit) {
+  if (frames.rendered == 0) return;
+  if (!options.quiet) {
+    std::fprintf(stderr, "flyaround: %s\n",
+                 DescribeSources(frames.prepared, frames.store_stats, frames.store_options).c_str());
+  }
+  if (!frames.with_holes.empty() && !options.quiet) {
+    std::fprintf(stderr, "flyaround: %zu frames keep holes no photo saw that are too large to "
+                         "fill (--fill-limit %.3g of the diagonal), which show the --background: frames %s\n",
+                 frames.with_holes.size(), fill_limit, FrameRanges(frames.with_holes).c_str());
+  }
+  if (frames.over_budget > 0) {
+    std::fprintf(stderr, "vdtm: warning: %d of %zu frames blended from fewer photos than preselection "
+                         "kept (up to %d left out) to fit --memory-budget %s; raise it for the full "
+                         "blend\n",
+                 frames.over_budget, frames.rendered, frames.most_dropped,
+                 FormatBytes(frames.store_options.budget_bytes).c_str());
+  }
+}
+
+void Encode(const FlyaroundCommandOptions& options, const FlyaroundOptions& fly, const FlyaroundFrames& frames,
+            const EncodeOptions& encode) {
+  if (options.no_encode) return;
+  if (frames.missing > 0) {
+    if (!options.quiet) {
+      std::fprintf(stderr, "flyaround: %d frames outside this run's %s are still missing in %s; the "
+                           "video is encoded by the run that completes them (or run again without "
+                           "--shard/--frames-range)\n",
+                   frames.missing, options.shard.empty() ? "--frames-range" : "--shard",
+                   options.frames_dir.string().c_str());
+    }
+    return;
+  }
+  const Stopwatch encode_stopwatch;
+  EncodeFlyaround(fly, options.output, options.gif, encode);
+  if (!options.quiet) {
+    std::fprintf(stderr, "flyaround: encoded %s (%d frames at %.6g fps) in %.1f s\n",
+                 options.output.string().c_str(), options.frames, options.fps, encode_stopwatch.Seconds());
+  }
+}
+
+int RunFlyaround(FlyaroundCommandOptions& options) {
+  const Stopwatch stopwatch;
+  FlyaroundOptions fly;
+  fly.render = options.render.Resolve();
+  ParseSize(options.size, "--size", &fly.width, &fly.height);
+  CheckFrameFitsInMemory(fly.width, fly.height, fly.render.supersample, "--size");
+  if (options.frames < 1 || options.frames > 1000000) {
+    throw InputError("--frames", "expected 1..1000000 frames, got " + std::to_string(options.frames));
+  }
+  fly.frames = options.frames;
+  EncodeOptions encode;
+  encode.fps = options.fps;
+  std::string why;
+  if (!encode.Validate(&why)) throw InputError("--fps", why);
+  fly.selection = ParseSelection(options);
 
   Project project = LoadProjectWithMesh(options.project, "; fit one with `vdtm proxy`");
   if (options.output.empty()) {
@@ -149,129 +172,33 @@ int RunFlyaround(FlyaroundOptions& options) {
   if (options.frames_dir.empty()) {
     options.frames_dir = options.output.parent_path() / (options.output.stem().string() + "_frames");
   }
-  OutputPolicy outputs = ProjectInputs(project.paths);
-  if (options.path != "auto" && options.path != "orbit" && options.path != "photos") outputs.AddInput(options.path, "camera path file");
-  if (!options.no_encode) outputs.CheckFile(options.output, "-o");
-  if (!options.no_encode && options.gif) {
-    outputs.CheckFile(fs::path(options.output).replace_extension(".gif"), "--gif");
-  }
-  outputs.CheckFolder(options.frames_dir, "--frames-dir");
+  CheckOutputs(options, project);
   // Before the path: an orbit frames the mesh the photos saw, not the skirts of a Poisson mesh.
   const ProxyDetailReport detail = ReduceProjectMesh(&project, options.mesh, &options.sources);
-  std::string path_identity;
-  const std::unique_ptr<CameraPath> path = MakePath(options, project, &path_identity);
-
-  if (ClaimFramesFolder(options.frames_dir, Manifest(options, project, path_identity, width, height),
-                        options.overwrite)) {
-    RemoveFrames(options.frames_dir, options.frames);
+  std::string path_description;
+  const std::unique_ptr<CameraPath> path = MakeNamedPath(options.path, project.model, ComputeBoundingBox(*project.mesh),
+                                                         &fly.path_identity, &path_description);
+  if (!options.quiet && options.path == "auto") {
+    std::fprintf(stderr, "flyaround: path auto: %s\n", path_description.c_str());
   }
+  fly.frames_dir = options.frames_dir;
+  fly.overwrite = options.overwrite;
+  fly.background = options.render.ResolveBackground();
+  fly.settings = RenderSettings(options);
+  fly.store = options.sources.Resolve(project, fly.width, fly.height, fly.render.supersample);
 
-  const std::vector<int> frames = selection.Frames(options.frames);
-  std::vector<int> todo;
-  std::vector<bool> done(options.frames, false);  // verified or rendered by this run
-  for (int frame : frames) {
-    if (!options.overwrite && FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
-      done[frame] = true;
-    } else {
-      todo.push_back(frame);
-    }
-  }
-
-  double prepare_seconds = 0.0, render_seconds = 0.0;
-  size_t source_count = 0;
-  Progress progress("flyaround", static_cast<int>(frames.size()), options.quiet, options.progress_every);
-  progress.Skip(static_cast<int>(frames.size() - todo.size()));
-  if (!todo.empty()) {
-    const Stopwatch prepare_stopwatch;
-    Renderer renderer(*project.mesh, render_options,
-                      options.sources.Resolve(project, width, height, render_options.supersample));
-    const PrepareReport prepared = AddProjectSources(project, {}, &renderer);
-    source_count = prepared.names.size();
-    if (source_count == 0) throw InputError(project.paths.sparse_dir.string(), "no photographs to render from");
-    prepare_seconds = prepare_stopwatch.Seconds();
-
-    // Before spending minutes on frames no photo can show, say which they are.
-    const PathSupport support =
-        MeasurePathSupport(renderer, project.model, *path, options.frames, todo, width, height);
-    if (!support.unsupported.empty()) {
-      std::fprintf(stderr, "vdtm: warning: %zu of %zu frames leave the photos' support (a photo within "
-                           "%.0f deg sees less than half of the proxy they show, or they show little "
-                           "of it): frames %s; --path auto stays where the photos are\n",
-                   support.unsupported.size(), todo.size(), SupportOptions{}.max_angle_deg,
-                   FrameRanges(support.unsupported).c_str());
-    }
-
-    Background video_background = options.render.ResolveBackground();
-    if (video_background.kind == Background::Kind::kTransparent) video_background.kind = Background::Kind::kBlack;
-    const Stopwatch render_stopwatch;
-    int frames_over_budget = 0, most_dropped = 0;
-    std::vector<int> frames_with_holes;
-    for (int frame : todo) {
-      const PathPose pose = path->Frame(frame, options.frames);
-      const RenderResult result = renderer.Render(FrameIntrinsics(pose, width, height), pose.cam_from_world);
-      if (result.dropped_for_budget > 0) {
-        ++frames_over_budget;
-        most_dropped = std::max(most_dropped, result.dropped_for_budget);
-      }
-      if (std::count(result.state.begin(), result.state.end(), PixelState::kHole) > 0) {
-        frames_with_holes.push_back(frame);
-      }
-      // Video frames are opaque: the render over its background (transparent is black here).
-      WriteImageLinear(FramePath(options.frames_dir, frame, options.frames),
-                       OverBackground(result.color, video_background, result.environment));
-      done[frame] = true;
-      progress.Step();
-    }
-    render_seconds = render_stopwatch.Seconds();
-    if (!options.quiet) std::fprintf(stderr, "flyaround: %s\n", DescribeSources(prepared, renderer.store()).c_str());
-    if (!frames_with_holes.empty() && !options.quiet) {
-      std::fprintf(stderr, "flyaround: %zu frames keep holes no photo saw that are too large to "
-                           "fill (--fill-limit %.3g of the diagonal), which show the --background: frames %s\n",
-                   frames_with_holes.size(), render_options.fill_limit,
-                   FrameRanges(frames_with_holes).c_str());
-    }
-    if (frames_over_budget > 0) {
-      std::fprintf(stderr, "vdtm: warning: %d of %zu frames blended from fewer photos than preselection "
-                           "kept (up to %d left out) to fit --memory-budget %s; raise it for the full "
-                           "blend\n",
-                   frames_over_budget, todo.size(), most_dropped,
-                   FormatBytes(renderer.store().options().budget_bytes).c_str());
-    }
-  }
+  Progress progress("flyaround", static_cast<int>(fly.selection.Frames(fly.frames).size()), options.quiet,
+                    options.progress_every);
+  const FlyaroundFrames frames = RenderFlyaroundFrames(project, *path, fly, &progress, PrintSupport);
+  PrintRendered(options, frames, fly.render.fill_limit);
   progress.Finish();
-
-  int missing = 0;
-  for (int frame = 0; frame < options.frames; ++frame) {
-    if (!done[frame] && !FrameIsComplete(FramePath(options.frames_dir, frame, options.frames), width, height)) {
-      ++missing;
-    }
-  }
-  const bool all_done = missing == 0;
-  if (!options.no_encode && all_done) {
-    const Stopwatch encode_stopwatch;
-    const std::string pattern = FramePattern(options.frames_dir, options.frames);
-    EncodeMp4(pattern, options.output, encode);
-    if (options.gif) {
-      fs::path gif = options.output;
-      gif.replace_extension(".gif");
-      EncodeGif(pattern, gif, encode);
-    }
-    if (!options.quiet) {
-      std::fprintf(stderr, "flyaround: encoded %s (%d frames at %.6g fps) in %.1f s\n",
-                   options.output.string().c_str(), options.frames, options.fps, encode_stopwatch.Seconds());
-    }
-  } else if (!options.no_encode && !options.quiet) {
-    std::fprintf(stderr, "flyaround: %d frames outside this run's %s are still missing in %s; the "
-                         "video is encoded by the run that completes them (or run again without "
-                         "--shard/--frames-range)\n",
-                 missing, options.shard.empty() ? "--frames-range" : "--shard",
-                 options.frames_dir.string().c_str());
-  }
+  Encode(options, fly, frames, encode);
   if (!options.quiet) {
     std::printf("%zu frames rendered (%zu already there) at %dx%d from %zu photos: prepare %.2f s, "
                 "%.1f ms/frame, total %.1f s\n",
-                todo.size(), frames.size() - todo.size(), width, height, source_count, prepare_seconds,
-                todo.empty() ? 0.0 : 1000.0 * render_seconds / todo.size(), stopwatch.Seconds());
+                frames.rendered, frames.selected - frames.rendered, fly.width, fly.height,
+                frames.prepared.names.size(), frames.prepare_seconds,
+                frames.rendered == 0 ? 0.0 : 1000.0 * frames.render_seconds / frames.rendered, stopwatch.Seconds());
     PrintProxyDetail(project, detail);
   }
   return 0;
@@ -280,7 +207,7 @@ int RunFlyaround(FlyaroundOptions& options) {
 }  // namespace
 
 void RegisterFlyaround(CLI::App& app, Runner* runner) {
-  auto options = std::make_shared<FlyaroundOptions>();
+  auto options = std::make_shared<FlyaroundCommandOptions>();
   CLI::App* command = app.add_subcommand(
       "flyaround", "Render a fly-around video along a camera path (resumable, shardable)");
   AddProjectFlags(command, &options->project);

@@ -109,15 +109,15 @@ inline void AddSourceFlags(CLI::App* command, SourceFlags* flags) {
 }
 
 // One line on how the sources were obtained and held, for a command's summary.
-inline std::string DescribeSources(const PrepareReport& report, const SourceStore& store) {
-  const SourceStore::Stats stats = store.stats();
+inline std::string DescribeSources(const PrepareReport& report, const SourceStore::Stats& stats,
+                                   const SourceStoreOptions& store_options) {
   char text[512];
   std::snprintf(text, sizeof(text),
                 "sources: %zu photos, %zu prepared (%.1f MP) and %zu from the cache %s in %.2f s; "
                 "budget %s, peak resident %s, %zu loads (%.0f ms), %zu evictions",
                 report.names.size(), report.prepared, report.megapixels, report.cache_hits,
-                store.options().cache_dir.string().c_str(), report.seconds,
-                FormatBytes(store.options().budget_bytes).c_str(),
+                store_options.cache_dir.string().c_str(), report.seconds,
+                FormatBytes(store_options.budget_bytes).c_str(),
                 FormatBytes(stats.peak_resident_bytes).c_str(), stats.loads, stats.load_ms,
                 stats.evictions);
   std::string line = text;
@@ -127,10 +127,14 @@ inline std::string DescribeSources(const PrepareReport& report, const SourceStor
                   "; %zu least recently used entries of other projects (%s) removed to keep "
                   "--cache-limit %s",
                   report.pruned.files, FormatBytes(report.pruned.bytes).c_str(),
-                  FormatBytes(store.options().cache_limit_bytes).c_str());
+                  FormatBytes(store_options.cache_limit_bytes).c_str());
     line += pruned;
   }
   return line;
+}
+
+inline std::string DescribeSources(const PrepareReport& report, const SourceStore& store) {
+  return DescribeSources(report, store.stats(), store.options());
 }
 
 }  // namespace vdtm::cli

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/numbers.h"
@@ -136,6 +139,36 @@ AutoPath MakeAutoPath(const Reconstruction& model, const BoundingBox& scene_box)
                 c.span_deg, c.largest_gap_deg, kMaxOrbitGapDeg, min_radius, max_radius);
   result.description = line;
   return result;
+}
+
+std::unique_ptr<CameraPath> MakeNamedPath(const std::string& spec, const Reconstruction& model,
+                                          const BoundingBox& scene_box, std::string* identity,
+                                          std::string* description) {
+  if (spec == "auto") {
+    AutoPath chosen = MakeAutoPath(model, scene_box);
+    *description = chosen.description;
+    *identity = "auto";
+    return std::move(chosen.path);
+  }
+  if (spec == "orbit") {
+    *identity = "orbit";
+    return MakeOrbitPath(model, scene_box);
+  }
+  if (spec == "photos") {
+    *identity = "photos";
+    return MakePhotosPath(model);
+  }
+  const std::filesystem::path file(spec);
+  if (file.extension() != ".json") {
+    throw InputError("--path", "expected auto, orbit, photos or a keyframe FILE.json, got '" + spec + "'");
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open camera path file");
+  std::stringstream text;
+  text << in.rdbuf();
+  *identity = "file:" + text.str();
+  std::istringstream again(text.str());
+  return ReadKeyframesJson(again, file.string(), EstimateUp(model), MedianVerticalFov(model));
 }
 
 }  // namespace vdtm

@@ -67,4 +67,12 @@ struct AutoPath {
 // The orbit (MakeOrbitPath) when the cameras surround the subject, else the arc.
 AutoPath MakeAutoPath(const Reconstruction& model, const BoundingBox& scene_box);
 
+// The path `spec` names (`vdtm flyaround --path`): "auto" (MakeAutoPath; *description says what
+// it chose, else it is left alone), "orbit", "photos", or a keyframe file FILE.json
+// (ReadKeyframesJson). *identity tells the path apart in a frames folder's manifest: the name,
+// or "file:" and the file's text. InputError for any other spec or an unreadable file.
+std::unique_ptr<CameraPath> MakeNamedPath(const std::string& spec, const Reconstruction& model,
+                                          const BoundingBox& scene_box, std::string* identity,
+                                          std::string* description);
+
 }  // namespace vdtm
