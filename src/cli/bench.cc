@@ -18,10 +18,9 @@
 #include "cli/source_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/run_program.h"
 #include "eval/bench.h"
+#include "eval/bench_run.h"
 #include "eval/evaluation.h"
-#include "synth/synth.h"
 
 namespace vdtm::cli {
 namespace {
@@ -60,10 +59,7 @@ bool ParseModeFlags(const std::string& flags, RenderOptions* options, std::strin
   return true;
 }
 
-struct ResolvedMode {
-  BenchMode mode;
-  RenderOptions options;
-};
+using ResolvedMode = BenchRunMode;
 
 // The modes named (all when empty), less those whose flags this build lacks: those are printed
 // and noted in *skipped.
@@ -101,53 +97,9 @@ std::vector<ResolvedMode> ResolveModes(const std::string& names, std::vector<std
   return modes;
 }
 
-void RequireGnuplot(const fs::path& dir) {
-  const fs::path log = dir / ".gnuplot_version.log";
-  const int status = RunProgram("gnuplot", {"--version"}, log);
-  std::error_code ignored;
-  fs::remove(log, ignored);
-  if (status != 0) {
-    throw InputError("gnuplot", "not found: vdtm bench draws its plots with gnuplot (Debian "
-                                "package gnuplot-nox; cmake/setup.sh installs it)");
-  }
-}
-
-// Writes dir/<stem>.gp and runs gnuplot on it into dir/<stem>.png (atomically).
-void Plot(const fs::path& dir, const std::string& stem, const std::string& script) {
-  const fs::path gp = dir / (stem + ".gp");
-  WriteFileAtomically(gp, [&](std::ostream& out) { out << script; });
-  AtomicOutput png(dir / (stem + ".png"));
-  const fs::path log = dir / (stem + ".gnuplot.log");
-  const int status = RunProgram(
-      "gnuplot", {"-e", "outfile='" + png.temp_path().string() + "'", gp.string()}, log);
-  if (status != 0) {
-    throw InputError(gp.string(), status < 0 ? "cannot run gnuplot (Debian package gnuplot-nox)"
-                                             : "gnuplot failed (exit " + std::to_string(status) +
-                                                   "); see " + log.string());
-  }
-  png.Commit();
-  std::error_code ignored;
-  fs::remove(log, ignored);
-}
-
 template <typename Rows, typename Writer>
 void WriteTable(const fs::path& path, const Rows& rows, Writer write) {
   WriteFileAtomically(path, [&](std::ostream& out) { write(out, rows); });
-}
-
-double MeanMs(const std::vector<ViewScore>& scores) { return MeanScore(scores).render_ms; }
-
-// Mean over `views` of the median frame time at width x height (0: the view's own size).
-double TimeViews(const PreparedRenderer& prepared, const std::vector<EvalView>& views, int width,
-                 int height, int repeats) {
-  double total = 0.0;
-  for (const EvalView& view : views) {
-    double ms = 0.0;
-    RenderTimed(prepared, view, width > 0 ? width : view.width, height > 0 ? height : view.height,
-                1, repeats, &ms);
-    total += ms;
-  }
-  return total / views.size();
 }
 
 std::vector<ScalingRow> Scaling(const Project& project, const ProjectSources& sources,
@@ -167,57 +119,17 @@ std::vector<ScalingRow> Scaling(const Project& project, const ProjectSources& so
       if (ParseModeFlags(it->flags, &resolved.options, &why)) modes.push_back(resolved);
     }
   }
-  std::vector<ScalingRow> rows;
-  // Output pixels: up to 3 of the views, at 0.25 to 4 MP with the first view's aspect.
-  const std::vector<EvalView> few(views.views.begin(),
-                                  views.views.begin() + std::min<size_t>(3, views.views.size()));
-  const double aspect = static_cast<double>(few[0].width) / few[0].height;
-  for (const ResolvedMode& mode : modes) {
-    const PreparedRenderer prepared = PrepareRenderer(*project.mesh, mode.options, sources);
-    for (double mp : {0.25, 0.5, 1.0, 2.0, 4.0}) {
-      ScalingRow row{"pixels", mode.mode.name, static_cast<int>(sources.names.size()), 0, 0};
-      row.width = static_cast<int>(std::lround(std::sqrt(mp * 1e6 * aspect)));
-      row.height = static_cast<int>(std::lround(row.width / aspect));
-      row.ms_per_frame = TimeViews(prepared, few, row.width, row.height, options.repeats);
-      row.prepare_ms = prepared.prepare_ms;
-      std::printf("scaling   %-12s %5.2f MP %4dx%-4d %9.1f ms\n", row.mode.c_str(),
-                  row.megapixels(), row.width, row.height, row.ms_per_frame);
-      std::fflush(stdout);
-      rows.push_back(row);
-    }
-  }
-  // Photos: synthetic captures of 12 to 96 photos, their held-out views at 320x240.
-  const fs::path captures = options.output / "scaling_captures";
-  std::error_code ignored;
-  fs::remove_all(captures, ignored);
-  for (int photos : {12, 24, 48, 96}) {
-    SynthOptions synth;
-    synth.num_photos = photos;
-    synth.width = 320;
-    synth.height = 240;
-    synth.samples = 1;
-    synth.num_heldout = 3;
-    const fs::path dir = captures / ("photos_" + std::to_string(photos));
-    GenerateSyntheticCapture(synth, dir);
-    ProjectOptions capture_options;
-    capture_options.project_dir = dir;
-    const Project capture = LoadProject(capture_options);
-    const std::unique_ptr<ProjectSources> capture_sources = LoadProjectSources(capture);
-    const EvalViewSet heldout = LoadHeldOutViews(dir / "truth/heldout/sparse/0", {}, EvalSize{});
-    for (const ResolvedMode& mode : modes) {
-      const PreparedRenderer prepared =
-          PrepareRenderer(*capture.mesh, mode.options, *capture_sources);
-      ScalingRow row{"photos", mode.mode.name, photos, synth.width, synth.height};
-      row.ms_per_frame = TimeViews(prepared, heldout.views, 0, 0, options.repeats);
-      row.prepare_ms = prepared.prepare_ms;
-      std::printf("scaling   %-12s %3d photos %9.1f ms\n", row.mode.c_str(), photos,
-                  row.ms_per_frame);
-      std::fflush(stdout);
-      rows.push_back(row);
-    }
-  }
-  fs::remove_all(captures, ignored);
-  return rows;
+  return RunScalingExperiment(*project.mesh, sources, views, modes, options.repeats,
+                              options.output / "scaling_captures", [](const ScalingRow& row) {
+                                if (row.sweep == "pixels") {
+                                  std::printf("scaling   %-12s %5.2f MP %4dx%-4d %9.1f ms\n", row.mode.c_str(),
+                                              row.megapixels(), row.width, row.height, row.ms_per_frame);
+                                } else {
+                                  std::printf("scaling   %-12s %3d photos %9.1f ms\n", row.mode.c_str(),
+                                              row.photos, row.ms_per_frame);
+                                }
+                                std::fflush(stdout);
+                              });
 }
 
 int RunBench(BenchCommandOptions& options) {
@@ -248,29 +160,18 @@ int RunBench(BenchCommandOptions& options) {
               views.views[0].height, sources->names.size(), options.repeats);
   std::fflush(stdout);
 
-  std::vector<BenchRow> rows;
-  for (const ResolvedMode& mode : modes) {
-    const PreparedRenderer prepared = PrepareRenderer(
-        *project.mesh, mode.options, *sources,
-        options.sources.Resolve(project, views.views[0].width, views.views[0].height,
-                                mode.options.supersample));
-    std::vector<ViewScore> scores;
-    for (const EvalView& view : views.views) {
-      scores.push_back(EvaluateView(prepared, view, 1, options.repeats));
-    }
-    BenchRow row;
-    row.mode = mode.mode.name;
-    row.flags = mode.mode.flags;
-    row.mean = MeanScore(scores);
-    row.ms_per_frame = MeanMs(scores);
-    row.prepare_ms = prepared.prepare_ms;
-    std::printf("mode      %-18s %9.1f ms/frame  covered: PSNR %6.2f dB SSIM %.4f, coverage "
-                "%5.1f%%; all pixels: PSNR %6.2f dB; prepare %.0f ms\n",
-                row.mode.c_str(), row.ms_per_frame, row.mean.covered.psnr, row.mean.covered.ssim,
-                100.0 * row.mean.coverage, row.mean.all.psnr, row.prepare_ms);
-    std::fflush(stdout);
-    rows.push_back(std::move(row));
-  }
+  std::vector<BenchRow> rows = RunBenchModes(
+      *project.mesh, *sources, views, modes, options.repeats,
+      [&](int supersample) {
+        return options.sources.Resolve(project, views.views[0].width, views.views[0].height, supersample);
+      },
+      [](const BenchRow& row) {
+        std::printf("mode      %-18s %9.1f ms/frame  covered: PSNR %6.2f dB SSIM %.4f, coverage "
+                    "%5.1f%%; all pixels: PSNR %6.2f dB; prepare %.0f ms\n",
+                    row.mode.c_str(), row.ms_per_frame, row.mean.covered.psnr, row.mean.covered.ssim,
+                    100.0 * row.mean.coverage, row.mean.all.psnr, row.prepare_ms);
+        std::fflush(stdout);
+      });
   MarkParetoFrontier(&rows);
   WriteTable(options.output / "tradeoff.csv", rows, WriteTradeoffCsv);
   WriteFileAtomically(options.output / "tradeoff.md",
@@ -283,7 +184,7 @@ int RunBench(BenchCommandOptions& options) {
                             ": " + views.kind + ", " + std::to_string(views.views.size()) +
                             " views, " + std::to_string(std::thread::hardware_concurrency()) +
                             " cores";
-  Plot(options.output, "tradeoff", TradeoffGnuplotScript(rows, title, "tradeoff.png"));
+  PlotWithGnuplot(options.output, "tradeoff", TradeoffGnuplotScript(rows, title, "tradeoff.png"));
   std::cout << '\n';
   WriteTradeoffMarkdown(std::cout, rows);
   std::cout.flush();
@@ -292,7 +193,7 @@ int RunBench(BenchCommandOptions& options) {
     const std::vector<ScalingRow> scaling = Scaling(project, *sources, views, modes, options);
     WriteTable(options.output / "scaling.csv", scaling, WriteScalingCsv);
     WriteTable(options.output / "scaling.md", scaling, WriteScalingMarkdown);
-    Plot(options.output, "scaling", ScalingGnuplotScript(scaling, "vdtm bench: scaling", "scaling.png"));
+    PlotWithGnuplot(options.output, "scaling", ScalingGnuplotScript(scaling, "vdtm bench: scaling", "scaling.png"));
     std::cout << '\n';
     WriteScalingMarkdown(std::cout, scaling);
     std::cout.flush();

@@ -1,10 +1,17 @@
 #include "eval/bench.h"
 
+#include <cmath>
+#include <filesystem>
 #include <sstream>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include "eval/bench_run.h"
 #include "eval/report.h"
+#include "importers/project.h"
+#include "synth/synth.h"
+#include "testing/captures.h"
 
 namespace vdtm {
 namespace {
@@ -80,6 +87,44 @@ TEST(BenchModes, NamesAreUniqueAndExactComesFirst) {
   EXPECT_EQ(modes[0].flags, "--preselect 0");
   for (size_t i = 0; i < modes.size(); ++i) {
     for (size_t j = i + 1; j < modes.size(); ++j) EXPECT_NE(modes[i].name, modes[j].name);
+  }
+}
+
+// The benchmark runs without the command: on a small synthetic capture's held-out views, one row
+// per mode in the order given, with finite, plausible figures.
+TEST(BenchRun, ScoresEveryModeOnTheHeldOutViews) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("vdtm_bench_run_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  GenerateSyntheticCapture(testing::SmallCapture(8, 96, 64, 2), dir);
+  ProjectOptions project_options;
+  project_options.project_dir = dir;
+  const Project project = LoadProject(project_options);
+  ASSERT_TRUE(project.mesh.has_value());
+  const std::unique_ptr<ProjectSources> sources = LoadProjectSources(project);
+  const EvalViewSet views = LoadHeldOutViews(dir / "truth/heldout/sparse/0", {}, EvalSize{});
+  ASSERT_EQ(views.views.size(), 2u);
+  std::vector<BenchRunMode> modes(2);
+  modes[0].mode = {"exact", "--preselect 0", ""};
+  modes[0].options.preselect = 0;
+  modes[1].mode = {"weights_vertex", "--preselect 0 --weights vertex", ""};
+  modes[1].options.preselect = 0;
+  modes[1].options.weights = WeightMode::kVertex;
+  int heard = 0;
+  const std::vector<BenchRow> rows = RunBenchModes(
+      *project.mesh, *sources, views, modes, 1, [](int) { return SourceStoreOptions{}; },
+      [&](const BenchRow&) { ++heard; });
+  fs::remove_all(dir);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(heard, 2);
+  for (size_t m = 0; m < rows.size(); ++m) {
+    EXPECT_EQ(rows[m].mode, modes[m].mode.name);
+    EXPECT_EQ(rows[m].flags, modes[m].mode.flags);
+    EXPECT_TRUE(std::isfinite(rows[m].ms_per_frame) && rows[m].ms_per_frame > 0.0) << rows[m].mode;
+    EXPECT_TRUE(std::isfinite(rows[m].mean.covered.psnr) && rows[m].mean.covered.psnr > 10.0) << rows[m].mode;
+    EXPECT_GT(rows[m].mean.covered.ssim, 0.0) << rows[m].mode;
+    EXPECT_GT(rows[m].mean.coverage, 0.3) << rows[m].mode;
+    EXPECT_LE(rows[m].mean.coverage, 1.0) << rows[m].mode;
   }
 }
 
