@@ -13,6 +13,7 @@
 #include "importers/image_io.h"
 #include "importers/project.h"
 #include "relief/relief.h"
+#include "relief/stereo_view.h"
 #include "relief/surface_error.h"
 #include "render/rasterizer.h"
 #include "synth/scene.h"
@@ -131,6 +132,35 @@ TEST(Relief, NoiseNoTwoPhotosShareMovesAlmostNothing) {
   const ReliefResult result = RefineProxyRelief(project, FastOptions());
   EXPECT_LT(result.report.area_moved, 0.01 * result.report.area_seen);
   EXPECT_LT(NewHoleFraction(project, result.mesh), 1e-3);
+}
+
+// A budget that holds the mesh, one key photo's search and its neighbours, and three pyramids
+// more: fewer photos are searched at once, some loaded twice, the votes spilled to disk; the
+// refined mesh is the unbudgeted one exactly, and the accounted peak stays within the budget.
+TEST(Relief, ABudgetForAFewPyramidsGivesTheSameMesh) {
+  const Project project = LoadFolder(kSample);
+  ReliefOptions options = FastOptions();
+  options.max_faces = 200000;  // the mesh is not what the budget limits here
+  const ReliefResult full = RefineProxyRelief(project, options);
+  EXPECT_EQ(full.report.pyramid_loads, full.report.photos);
+  const LocalFrame frame = LocalFrameFor(*project.mesh);
+  const std::vector<StereoShell> shells =
+      MakeStereoShells(project, LocalMesh::Make(*project.mesh, frame), frame, options.stereo_size, options.levels);
+  const size_t pyramid = shells[0].PyramidBytes();
+  const TempDir dir("relief_budget");
+  options.memory_budget = full.report.least_bytes + 3 * pyramid;
+  options.scratch_dir = dir.path();
+  const ReliefResult budgeted = RefineProxyRelief(project, options);
+  std::printf("%s\nbudget %zu, pyramid %zu\n", budgeted.report.Describe().c_str(), options.memory_budget, pyramid);
+  EXPECT_LT(options.memory_budget, full.report.peak_bytes);
+  EXPECT_GT(budgeted.report.batches, full.report.batches);  // fewer key photos at once
+  EXPECT_GT(budgeted.report.pyramid_loads, budgeted.report.photos);
+  EXPECT_GT(budgeted.report.spilled_bytes, 0u);
+  EXPECT_LE(budgeted.report.peak_bytes, options.memory_budget);
+  EXPECT_EQ(budgeted.report.grid_faces, full.report.grid_faces);
+  EXPECT_TRUE(budgeted.mesh.vertices == full.mesh.vertices);
+  EXPECT_TRUE(budgeted.mesh.faces == full.mesh.faces);
+  EXPECT_TRUE(fs::is_empty(dir.path()));  // the spill file is gone
 }
 
 TEST(Relief, CommandWritesAProxyAndRefusesToOverwriteItsInput) {

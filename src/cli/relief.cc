@@ -32,6 +32,8 @@ int RunRelief(ReliefCommandOptions& options) {
   outputs.CheckFile(options.output, "-o");
   std::optional<TriangleMesh> truth;
   if (!options.truth.empty()) truth = ReadMesh(options.truth);
+  // Votes beyond the budget spill beside the output (relief/relief_votes.h).
+  options.relief.scratch_dir = std::filesystem::absolute(options.output).parent_path();
   const ReliefResult result = RefineProxyRelief(project, options.relief);
   WritePly(options.output, result.mesh);
   std::printf("%s\nwrote     %s\n", result.report.Describe().c_str(), options.output.string().c_str());

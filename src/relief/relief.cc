@@ -1,7 +1,6 @@
 #include "relief/relief.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -10,8 +9,11 @@
 #include <tbb/task_arena.h>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "core/memory_budget.h"
 #include "core/quantile.h"
+#include "core/stopwatch.h"
+#include "relief/relief_batches.h"
 #include "relief/relief_setup.h"
 #include "relief/relief_subdivide.h"
 #include "relief/stereo_view.h"
@@ -21,49 +23,12 @@
 namespace vdtm {
 namespace {
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-// Bytes one key photo's search holds at its finest level of `pixels`: three cost volumes
-// (data, with the prior, aggregated) of the fine steps, each neighbour's cost map and the warp
-// buffers; the coarser levels need less.
-size_t SearchBytes(size_t pixels, const ReliefOptions& o) {
-  const size_t fine = 3 * 4 * static_cast<size_t>(o.search.fine_hypotheses);
-  const size_t coarse = 3 * 4 * static_cast<size_t>(o.search.coarse_hypotheses) / 4;
-  return pixels * (std::max(fine, coarse) + 4 * static_cast<size_t>(o.neighbours) + 64);
-}
-
 // Grid and fusion bytes per resampled face: the mesh (faces, vertices, normals, heights, rings)
 // and meshoptimizer's working set.
 constexpr size_t kBytesPerGridFace = 160;
 // The process itself (code of vdtm and its libraries, thread stacks, the allocator's slack):
 // 25-30 MB resident measured, rounded up.
 constexpr size_t kProcessBytes = size_t{48} << 20;
-
-size_t LargestFinestLevel(const std::vector<StereoView>& views) {
-  size_t largest = 0;
-  for (const StereoView& v : views) largest = std::max(largest, v.levels[0].grey.total());
-  return largest;
-}
-
-std::vector<ReliefDepthMap> SearchAll(const std::vector<StereoView>& views, double band,
-                                      const ReliefOptions& options, int concurrency) {
-  std::vector<ReliefDepthMap> maps(views.size());
-  tbb::task_arena arena(concurrency);
-  arena.execute([&] {
-    tbb::parallel_for(size_t{0}, views.size(), [&](size_t k) {
-      std::vector<const StereoView*> nbrs;
-      for (int j : SelectNeighbours(views, static_cast<int>(k), options.neighbours)) nbrs.push_back(&views[j]);
-      if (nbrs.empty()) {
-        maps[k].offset = cv::Mat(views[k].levels[0].grey.size(), CV_32F, cv::Scalar(NAN));
-        return;
-      }
-      maps[k] = SearchReliefDepth(views[k], nbrs, band, options.search);
-    });
-  });
-  return maps;
-}
 
 // The resampling targets: `edge_pixels` finest-level pixels where each face is seen closest,
 // lengthened until the grid fits in `max_faces` (or is the proxy itself).
@@ -121,70 +86,120 @@ bool ReliefOptions::Validate(std::string* why) const {
   return search.Validate(why);
 }
 
+namespace {
+
+struct MeshPlan {
+  std::vector<double> targets;  // per proxy face (GridTargets)
+  size_t faces = 0, fixed = 0;  // the grid's faces; the process and the grid, bytes
+};
+
+// The resampled mesh within what the budget leaves beside the largest key photo with its
+// neighbours; refuses, naming --memory-budget, when not even that fits beside the mesh.
+MeshPlan PlanMesh(const StereoInputs& in, const TriangleMesh& proxy, const std::vector<double>& footprint,
+                  const ReliefOptions& options, ReliefReport* report) {
+  size_t key_most = 0;
+  for (size_t k = 0; k < in.shells.size(); ++k) {
+    key_most = std::max(key_most, KeyPhotoBytes(in, static_cast<int>(k), 0, 0, options));
+  }
+  // Per face: the mesh, and the votes one key photo casts (a vertex a face at most; WorkBytes).
+  // As before batching, the mesh comes first: more key photos at once only speed the search up.
+  size_t max_faces = options.max_faces;
+  const size_t budget = options.memory_budget;
+  if (budget > kProcessBytes + key_most) {
+    max_faces = std::min(max_faces, (budget - kProcessBytes - key_most) / (kBytesPerGridFace + 12));
+  }
+  MeshPlan plan;
+  plan.targets = GridTargets(proxy, footprint, options, max_faces);
+  plan.faces = ReliefGridFaces(proxy, plan.targets, options.max_segments);
+  plan.fixed = kProcessBytes + plan.faces * kBytesPerGridFace;
+  // A grid has fewer vertices than faces, but for a few per connected piece of the proxy.
+  const size_t vertices = plan.faces + 3 * proxy.faces.size();
+  size_t least = 0, worst = 0;
+  for (size_t k = 0; k < in.shells.size(); ++k) {
+    const size_t bytes = KeyPhotoBytes(in, static_cast<int>(k), vertices, plan.fixed, options);
+    if (bytes > least) least = bytes, worst = k;
+  }
+  report->least_bytes = least;
+  if (budget > 0 && least > budget) {
+    const size_t pyramids = KeyPhotoBytes(in, static_cast<int>(worst), 0, 0, options);
+    throw InputError("--memory-budget", "model-based stereo needs at least " + FormatBytes(least) +
+                                            " (a key photo's and its neighbours' pyramids and its search " +
+                                            FormatBytes(pyramids) + ", mesh " + FormatBytes(least - pyramids) +
+                                            "), more than the budget of " + FormatBytes(budget));
+  }
+  return plan;
+}
+
+// Stages 1-3: what is known before any photo is decoded.
+void PlanStereo(const Project& project, const LocalMesh& local, const LocalFrame& frame,
+                const ReliefOptions& options, std::vector<StereoShell>* shells,
+                std::vector<std::vector<int>>* neighbours, ReliefReport* report) {
+  *shells = MakeStereoShells(project, local, frame, options.stereo_size, options.levels);
+  report->photos = shells->size();
+  if (shells->empty()) throw InputError(project.paths.sparse_dir.string(), "no registered images");
+  report->stereo_scale = (*shells)[0].cameras[0].intrinsics.fx /
+                         IdealPinholeOf(project.model.CameraOf(*(*shells)[0].image)).fx;
+  const ReliefBandEstimate band = ReliefBand(project.model, *shells, local, frame);
+  report->band = options.band > 0.0 ? options.band : band.band;
+  report->band_from_points = options.band == 0.0;
+  report->band_observations = band.observations;
+  neighbours->assign(shells->size(), {});
+  tbb::parallel_for(size_t{0}, shells->size(), [&](size_t k) {
+    (*neighbours)[k] = SelectNeighbours(*shells, static_cast<int>(k), options.neighbours);
+  });
+}
+
+}  // namespace
+
 ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& options) {
   std::string why;
   VDTM_CHECK_MSG(options.Validate(&why), why.c_str());
   if (!project.mesh) throw InputError(project.paths.sparse_dir.string(), "the project has no proxy mesh to refine");
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch total;
+  Stopwatch stage;
   ReliefResult result;
   ReliefReport& report = result.report;
   const TriangleMesh& proxy = *project.mesh;
   const LocalFrame frame = LocalFrameFor(proxy);
   const LocalMesh local = LocalMesh::Make(proxy, frame);
-  const size_t view_bytes = StereoViewBytes(project, options.stereo_size, options.levels) + kProcessBytes;
-  if (options.memory_budget > 0 && view_bytes > options.memory_budget) {
-    throw InputError("--memory-budget", "the photos' stereo pyramids (and the process) need " + FormatBytes(view_bytes) +
-                                            ", more than the budget of " + FormatBytes(options.memory_budget));
-  }
-  const std::vector<StereoView> views = LoadStereoViews(project, local, frame, options.stereo_size, options.levels);
-  report.seconds_load = Seconds(start);
-  report.photos = views.size();
-  if (views.empty()) throw InputError(project.paths.sparse_dir.string(), "no registered images");
-  report.stereo_scale = views[0].levels[0].camera.intrinsics.fx / IdealPinholeOf(project.model.CameraOf(*views[0].image)).fx;
-  const ReliefBandEstimate band = ReliefBand(project.model, views, frame);
-  report.band = options.band > 0.0 ? options.band : band.band;
-  report.band_from_points = options.band == 0.0;
-  report.band_observations = band.observations;
+  std::vector<StereoShell> shells;
+  std::vector<std::vector<int>> neighbours;
+  PlanStereo(project, local, frame, options, &shells, &neighbours, &report);
+  const std::vector<double> footprint = FaceFootprints(proxy, shells, frame);
+  const StereoInputs in{project, local, frame, shells, neighbours, report.band};
+  const MeshPlan mesh_plan = PlanMesh(in, proxy, footprint, options, &report);
 
-  const std::vector<double> footprint = FaceFootprints(proxy, views, frame);
-  const size_t per_search = SearchBytes(LargestFinestLevel(views), options);
-  // Within a budget the resampled mesh takes what the photos and one search leave.
-  size_t max_faces = options.max_faces;
-  if (options.memory_budget > view_bytes + per_search) {
-    max_faces = std::min(max_faces, (options.memory_budget - view_bytes - per_search) / kBytesPerGridFace);
-  }
-  const std::vector<double> targets = GridTargets(proxy, footprint, options, max_faces);
-  const size_t grid_bytes = ReliefGridFaces(proxy, targets, options.max_segments) * kBytesPerGridFace;
-  const size_t fixed = view_bytes + grid_bytes;
-  if (options.memory_budget > 0 && fixed + per_search > options.memory_budget) {
-    throw InputError("--memory-budget", "model-based stereo needs at least " + FormatBytes(fixed + per_search) +
-                                            " (photos " + FormatBytes(view_bytes) + ", one search " +
-                                            FormatBytes(per_search) + ", mesh " + FormatBytes(grid_bytes) +
-                                            "), more than the budget of " + FormatBytes(options.memory_budget));
-  }
-  int concurrency = tbb::this_task_arena::max_concurrency();
-  if (options.memory_budget > 0) {
-    concurrency = static_cast<int>(std::clamp<size_t>((options.memory_budget - fixed) / per_search, 1, concurrency));
-  }
-  report.concurrent_searches = concurrency;
-  report.estimated_bytes = fixed + per_search * static_cast<size_t>(concurrency);
-
-  const auto search_start = std::chrono::steady_clock::now();
-  const std::vector<ReliefDepthMap> maps = SearchAll(views, report.band, options, concurrency);
-  size_t searched = 0, confident = 0;
-  for (const ReliefDepthMap& m : maps) searched += m.searched, confident += m.confident;
-  report.confident_fraction = searched > 0 ? double(confident) / searched : 0.0;
-  report.seconds_search = Seconds(search_start);
-
-  const auto mesh_start = std::chrono::steady_clock::now();
-  ReliefGrid grid = SubdivideForRelief(proxy, targets, options.max_segments);
+  ReliefGrid grid = SubdivideForRelief(proxy, mesh_plan.targets, options.max_segments);
   report.proxy_faces = proxy.faces.size();
   report.grid_faces = grid.mesh.faces.size();
   std::vector<glm::vec3> local_vertices(grid.mesh.vertices.size());
   for (size_t v = 0; v < local_vertices.size(); ++v) local_vertices[v] = frame.ToLocal(grid.mesh.vertices[v]);
+  report.seconds_setup = stage.Lap();
+
+  ReliefMemory memory;
+  memory.Add(mesh_plan.fixed);
+  FusionEvidence evidence(local_vertices.size());
+  VoteStore votes(local_vertices.size(), shells.size(),
+                  options.scratch_dir.empty() ? std::filesystem::temp_directory_path() : options.scratch_dir);
+  const BatchReport batches = SearchInBatches(in, {grid, local_vertices, &evidence, &votes}, options,
+                                              options.memory_budget, mesh_plan.fixed, &memory);
+  report.confident_fraction = batches.searched > 0 ? double(batches.confident) / batches.searched : 0.0;
+  report.concurrent_searches = batches.most_keys;
+  report.estimated_bytes = batches.planned_bytes;
+  report.peak_bytes = memory.Peak();
+  report.pyramid_loads = batches.loads;
+  report.batches = batches.batches;
+  report.votes = votes.Votes();
+  report.vote_bytes = votes.Votes() * sizeof(VertexVote);
+  report.spilled_bytes = votes.SpilledBytes();
+  report.seconds_load = batches.seconds_load;
+  report.seconds_search = stage.Lap();
+
+  std::vector<glm::vec3> centres(shells.size());
+  for (size_t k = 0; k < shells.size(); ++k) centres[k] = shells[k].cameras[0].center;
   FusionOptions fusion = options.fusion;
   fusion.fill_passes = static_cast<int>(std::ceil(options.fill_pixels / options.edge_pixels));
-  const FusedHeights fused = FuseHeights(grid, local_vertices, views, maps, fusion);
+  const FusedHeights fused = FuseHeights(grid, local_vertices, centres, votes, std::move(evidence), fusion);
   Displace(&grid, fused, 1.0 / report.stereo_scale, &report);
   double closest = INFINITY;
   for (double f : footprint) closest = std::min(closest, f);
@@ -193,29 +208,29 @@ ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& opti
   result.mesh = std::move(simplified.mesh);
   report.simplify_error = simplified.error;
   report.output_faces = result.mesh.faces.size();
-  report.seconds_mesh = Seconds(mesh_start);
-  report.seconds_total = Seconds(start);
+  report.seconds_mesh = stage.Lap();
+  report.seconds_total = total.Seconds();
   return result;
 }
 
 std::string ReliefReport::Describe() const {
-  char text[1536];
-  std::snprintf(text, sizeof(text),
-                "photos    %zu, searched at %.3g of their size, band |ln(z/z_proxy)| <= %.3g (%s)\n"
-                "stereo    %.1f %% of the searched pixels answered, %d photos at once (about %s)\n"
+  return Format("photos    %zu, searched at %.3g of their size, band |ln(z/z_proxy)| <= %.3g (%s)\n"
+                "stereo    %.1f %% of the searched pixels answered, %d photos at once (about %s, peak %s)\n"
+                "batches   %zu, %zu pyramids loaded for %zu photos (%zu reloads); %zu votes, %s (%s spilled)\n"
                 "mesh      %zu proxy faces -> %zu resampled -> %zu written (simplified within %.3g)\n"
                 "moved     %zu of %zu seen vertices; %.1f %% of the seen surface (%.4g of %.4g)\n"
                 "by        median %.4g, p90 %.4g, max %.4g (photo pixels: %.3g, %.3g, %.3g)\n"
-                "time      %.2f s (load %.2f, stereo %.2f, mesh %.2f)",
+                "time      %.2f s (setup %.2f, stereo %.2f of which loading %.2f, mesh %.2f)",
                 photos, stereo_scale, band,
                 band_from_points ? ("from " + std::to_string(band_observations) + " sparse observations").c_str()
                                  : "--band",
-                100.0 * confident_fraction, concurrent_searches, FormatBytes(estimated_bytes).c_str(), proxy_faces,
+                100.0 * confident_fraction, concurrent_searches, FormatBytes(estimated_bytes).c_str(),
+                FormatBytes(peak_bytes).c_str(), batches, pyramid_loads, photos, pyramid_loads - photos, votes,
+                FormatBytes(vote_bytes).c_str(), FormatBytes(spilled_bytes).c_str(), proxy_faces,
                 grid_faces, output_faces, simplify_error, vertices_moved, vertices_seen,
                 area_seen > 0 ? 100.0 * area_moved / area_seen : 0.0, area_moved, area_seen, moved_median,
-                moved_p90, moved_max, moved_median_px, moved_p90_px, moved_max_px, seconds_total, seconds_load,
-                seconds_search, seconds_mesh);
-  return text;
+                moved_p90, moved_max, moved_median_px, moved_p90_px, moved_max_px, seconds_total, seconds_setup,
+                seconds_search, seconds_load, seconds_mesh);
 }
 
 }  // namespace vdtm

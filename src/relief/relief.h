@@ -2,15 +2,16 @@
 // refines a rough proxy into a mesh that carries the recesses, reliefs and mouldings the photos
 // agree on, in the proxy's frame. The algorithm, stage by stage:
 //
-//   1. LoadStereoViews      grey pyramids of the photos' ideal pinhole images, the proxy's depth
-//                           from each camera (stereo_view.h);
+//   1. MakeStereoShells     the photos' cameras at each searched level, before any is decoded
+//                           (stereo_view.h);
 //   2. ReliefBand           how far off the proxy to search, from the data: the sparse points'
 //                           log depth relative to the proxy where the photos observed them;
 //   3. SelectNeighbours     per key photo, the photos that see its middle from a useful angle;
-//   4. SearchReliefDepth    per key photo, the proxy depth offset per pixel (depth_search.h),
-//                           the photos in parallel within the memory budget;
-//   5. SubdivideForRelief   the proxy resampled at a few pixels of the photos (relief_subdivide.h);
-//   6. FuseHeights          a height per vertex where the photos agree (relief_fusion.h);
+//   4. SubdivideForRelief   the proxy resampled at a few pixels of the photos (relief_subdivide.h);
+//   5. SearchInBatches      per key photo, the proxy depth offset per pixel (depth_search.h) from
+//                           grey pyramids loaded when needed, in batches within the memory budget
+//                           (relief_batches.h); each depth map cast into votes per vertex and freed;
+//   6. FuseHeights          a height per vertex where the photos' votes agree (relief_fusion.h);
 //   7. SimplifyMesh         what stayed flat collapses back to few faces, within `simplify_pixels`
 //                           of the photos (the bound of simplify/proxy_detail.h).
 //
@@ -20,6 +21,7 @@
 #pragma once
 
 #include <cstddef>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -42,7 +44,9 @@ struct ReliefOptions {
   size_t max_faces = 4000000;  // of the resampled proxy (edges lengthen to stay within it, and
                                // within what memory_budget leaves beside photos and a search)
   double simplify_pixels = 0.25;  // error bound of the final simplification, photo pixels
-  size_t memory_budget = 0;       // bytes; 0 = no limit
+  size_t memory_budget = 0;       // bytes; 0 = no limit (relief_batches.h)
+  std::filesystem::path scratch_dir;  // where votes spill beyond the budget; empty = the system's
+                                      // temporary folder
   DepthSearchOptions search;
   FusionOptions fusion;
 
@@ -62,9 +66,14 @@ struct ReliefReport {
   double moved_median = 0.0, moved_p90 = 0.0, moved_max = 0.0;           // world units
   double moved_median_px = 0.0, moved_p90_px = 0.0, moved_max_px = 0.0;  // photo pixels
   double simplify_error = 0.0;        // world units
-  size_t estimated_bytes = 0;         // what the run holds at most (checked against the budget)
-  int concurrent_searches = 1;
-  double seconds_load = 0.0, seconds_search = 0.0, seconds_mesh = 0.0, seconds_total = 0.0;
+  size_t estimated_bytes = 0;         // what the largest batch was planned to hold at most
+  size_t peak_bytes = 0;              // what the run held at most, as it accounts (ReliefMemory)
+  size_t least_bytes = 0;             // the least budget it needs: one key photo and the mesh
+  int concurrent_searches = 1;        // key photos searched at once, at most
+  size_t batches = 0, pyramid_loads = 0;  // loads: photos + reloads
+  size_t votes = 0, vote_bytes = 0, spilled_bytes = 0;
+  double seconds_setup = 0.0, seconds_search = 0.0, seconds_load = 0.0, seconds_mesh = 0.0,
+         seconds_total = 0.0;  // seconds_load: of seconds_search
 
   std::string Describe() const;  // several lines, for the command's summary
 };
@@ -75,8 +84,9 @@ struct ReliefResult {
 };
 
 // Refines `project`'s proxy mesh from its photographs. Throws InputError when the project has no
-// mesh, a photo cannot be read, or the run cannot fit in `options.memory_budget` (naming
-// --memory-budget); VDTM_CHECKs options.Validate().
+// mesh, a photo cannot be read, or not even one key photo with its neighbours fits in
+// `options.memory_budget` beside the mesh (naming --memory-budget); VDTM_CHECKs
+// options.Validate(). The photo count does not bound what fits.
 ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& options);
 
 }  // namespace vdtm

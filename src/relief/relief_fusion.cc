@@ -36,9 +36,10 @@ double Consensus(std::vector<Vote>& votes, const FusionOptions& options) {
   return std::abs(height) <= 0.5 * best_tolerance ? 0.0 : height;
 }
 
-// Photo k's vote for vertex v, if it sees v and answered there; `footprint` lowered to its pixel.
-bool VoteOf(const StereoLevel& level, const ReliefDepthMap& map, const glm::vec3& v, const glm::vec3& n,
-            const FusionOptions& options, Vote* vote, double* footprint, bool* seen) {
+// Photo k's answer s for vertex v, if it sees v and answered there; `footprint` lowered to its
+// pixel, `seen` set where the proxy depth test passes.
+bool AnswerAt(const StereoLevel& level, const ReliefDepthMap& map, const glm::vec3& v, const glm::vec3& n,
+              const FusionOptions& options, float* s, double* footprint, uint8_t* seen) {
   const glm::vec3 q = level.camera.CamFromLocal(v);
   const PinholeIntrinsics& k = level.camera.intrinsics;
   if (!(q.z > 0.0f)) return false;
@@ -48,16 +49,20 @@ bool VoteOf(const StereoLevel& level, const ReliefDepthMap& map, const glm::vec3
   const double pixel = q.z / std::min(k.fx, k.fy);
   // The vertex lies on the proxy: it is the surface there unless another face is in front.
   if (!(std::abs(proxy_z - q.z) <= 3.0 * pixel + 1e-3 * q.z)) return false;
-  *seen = true;
+  *seen = 1;
   const glm::vec3 to_vertex = v - level.camera.center;
   const double along = glm::dot(to_vertex, n);
   if (std::abs(along) < options.min_cos * glm::length(to_vertex)) return false;
   *footprint = std::min(*footprint, pixel);
-  float s = 0.0f;
-  if (!LookupNearest(map.offset, u, w, &s) || std::isnan(s)) return false;
-  vote->height = std::expm1(static_cast<double>(s)) * along;
-  vote->tolerance = options.agreement_steps * map.step * std::abs(along);
-  return true;
+  return !map.offset.empty() && LookupNearest(map.offset, u, w, s) && !std::isnan(*s);
+}
+
+// The vote of an answer s of a photo at `centre` (local frame) whose finest hypotheses are
+// `step` apart: the height along n, h = (e^s - 1) n . (v - c), and its agreement tolerance.
+Vote VoteOf(float s, const glm::vec3& centre, double step, const glm::vec3& v, const glm::vec3& n,
+            const FusionOptions& options) {
+  const double along = glm::dot(v - centre, n);
+  return Vote{std::expm1(static_cast<double>(s)) * along, options.agreement_steps * step * std::abs(along)};
 }
 
 std::vector<std::vector<uint32_t>> Neighbours(const TriangleMesh& mesh) {
@@ -106,28 +111,53 @@ void FillPass(const ReliefGrid& grid, const std::vector<std::vector<uint32_t>>& 
 
 }  // namespace
 
+FusionEvidence::FusionEvidence(size_t vertices)
+    : footprint(vertices, std::numeric_limits<double>::infinity()), seen(vertices, 0) {}
+
+void CastVotes(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices, const StereoLevel& level,
+               const ReliefDepthMap& map, uint32_t photo, const FusionOptions& options, FusionEvidence* evidence,
+               VoteStore* store) {
+  const size_t count = local_vertices.size();
+  std::vector<float> answer(count, std::numeric_limits<float>::quiet_NaN());
+  tbb::parallel_for(size_t{0}, count, [&](size_t i) {
+    float s = 0.0f;
+    if (AnswerAt(level, map, local_vertices[i], glm::vec3(grid.normal[i]), options, &s, &evidence->footprint[i],
+                 &evidence->seen[i])) {
+      answer[i] = s;
+    }
+  });
+  std::vector<VertexVote> votes;
+  for (size_t i = 0; i < count; ++i) {
+    if (!std::isnan(answer[i])) votes.push_back(VertexVote{static_cast<uint32_t>(i), answer[i]});
+  }
+  store->Add(photo, map.step, std::move(votes));
+}
+
 FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices,
-                         const std::vector<StereoView>& views, const std::vector<ReliefDepthMap>& maps,
+                         const std::vector<glm::vec3>& centres, const VoteStore& store, FusionEvidence evidence,
                          const FusionOptions& options) {
   const size_t count = local_vertices.size();
   FusedHeights fused;
   fused.height.assign(count, 0.0);
-  fused.footprint.assign(count, std::numeric_limits<double>::infinity());
-  std::vector<uint8_t> seen(count, 0), answered(count, 0);
-  tbb::parallel_for(size_t{0}, count, [&](size_t i) {
-    const glm::vec3 n(grid.normal[i]);
-    std::vector<Vote> votes;
-    bool any_seen = false;
-    for (size_t k = 0; k < views.size(); ++k) {
-      Vote vote{};
-      if (VoteOf(views[k].levels[0], maps[k], local_vertices[i], n, options, &vote, &fused.footprint[i], &any_seen)) {
-        votes.push_back(vote);
+  std::vector<uint8_t> answered(count, 0);
+  std::vector<uint32_t> begin;
+  std::vector<PhotoVote> chunk_votes;
+  for (size_t chunk = 0; chunk < store.Chunks(); ++chunk) {
+    store.ReadChunk(chunk, &begin, &chunk_votes);
+    const size_t first = chunk * VoteStore::kChunkVertices;
+    tbb::parallel_for(size_t{0}, begin.size() - 1, [&](size_t j) {
+      const size_t i = first + j;
+      const glm::vec3 n(grid.normal[i]);
+      std::vector<Vote> votes;
+      for (uint32_t e = begin[j]; e < begin[j + 1]; ++e) {
+        const PhotoVote& p = chunk_votes[e];
+        votes.push_back(VoteOf(p.s, centres[p.photo], store.Step(p.photo), local_vertices[i], n, options));
       }
-    }
-    seen[i] = any_seen ? 1 : 0;
-    answered[i] = votes.empty() ? 0 : 1;
-    if (!grid.fixed[i]) fused.height[i] = Consensus(votes, options);
-  });
+      answered[i] = votes.empty() ? 0 : 1;
+      if (!grid.fixed[i]) fused.height[i] = Consensus(votes, options);
+    });
+  }
+  fused.footprint = std::move(evidence.footprint);
   const std::vector<std::vector<uint32_t>> ring = Neighbours(grid.mesh);
   for (int pass = 0; pass < options.fill_passes; ++pass) FillPass(grid, ring, &fused.height);
   for (double& h : fused.height) {
@@ -135,7 +165,7 @@ FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& l
   }
   for (int pass = 0; pass < options.median_passes; ++pass) MedianPass(grid, ring, &fused.height);
   for (size_t i = 0; i < count; ++i) {
-    fused.seen += seen[i];
+    fused.seen += evidence.seen[i];
     fused.answered += answered[i];
   }
   return fused;

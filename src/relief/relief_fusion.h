@@ -22,6 +22,7 @@
 
 #include "relief/depth_search.h"
 #include "relief/relief_subdivide.h"
+#include "relief/relief_votes.h"
 #include "relief/stereo_view.h"
 
 namespace vdtm {
@@ -44,10 +45,24 @@ struct FusedHeights {
   size_t answered = 0;              // of those, vertices some photo answered for
 };
 
-// `local_vertices` are the grid's vertices in the views' local frame; `maps[k]` is the answer of
-// `views[k]` at its finest level.
+// What the photos' proxy depth tests say per vertex, gathered key photo by key photo.
+struct FusionEvidence {
+  explicit FusionEvidence(size_t vertices);
+  std::vector<double> footprint;  // world size of a finest-level pixel, the smallest so far
+  std::vector<uint8_t> seen;      // 1 where some photo sees the vertex
+};
+
+// Photo `photo`'s votes from its finest level `level` and its answer `map` (no answer where
+// map.offset is empty: it still sees) into `store`, and what it sees into `evidence`. Fusion
+// needs nothing else of the photo, so its depth map can go. `local_vertices` are the grid's
+// vertices in the views' local frame. Parallel over the vertices.
+void CastVotes(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices, const StereoLevel& level,
+               const ReliefDepthMap& map, uint32_t photo, const FusionOptions& options, FusionEvidence* evidence,
+               VoteStore* store);
+
+// The heights from every photo's votes; `centres[k]` is photo k's camera centre (local frame).
 FusedHeights FuseHeights(const ReliefGrid& grid, const std::vector<glm::vec3>& local_vertices,
-                         const std::vector<StereoView>& views, const std::vector<ReliefDepthMap>& maps,
+                         const std::vector<glm::vec3>& centres, const VoteStore& store, FusionEvidence evidence,
                          const FusionOptions& options);
 
 }  // namespace vdtm

@@ -104,47 +104,73 @@ int FinestStereoLevel(int width, int height, int max_size) {
   return level;
 }
 
-std::vector<StereoView> LoadStereoViews(const Project& project, const LocalMesh& mesh,
-                                        const LocalFrame& frame, int max_size, int levels) {
-  // One photo at a time per thread, decoded, reduced to its pyramid and let go: what stays
-  // resident is the pyramids, not every decoded photo. Exceptions are caught inside the parallel
-  // region and rethrown after it, first one first.
+std::vector<StereoShell> MakeStereoShells(const Project& project, const LocalMesh& mesh, const LocalFrame& frame,
+                                          int max_size, int levels) {
   const std::vector<Image>& images = project.model.images;
-  std::vector<StereoView> views(images.size());
-  std::vector<std::exception_ptr> errors(images.size());
+  std::vector<StereoShell> shells(images.size());
   tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
-    try {
-      ProjectPhoto photo = LoadProjectPhoto(project, images[i]);
-      views[i] = LoadOne(project, &photo, mesh, frame, max_size, levels);
-    } catch (...) {
-      errors[i] = std::current_exception();
+    StereoShell& shell = shells[i];
+    shell.image = &images[i];
+    const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(images[i]));
+    shell.photo_pixels = static_cast<size_t>(k.width) * k.height;
+    // The sizes pyrDown gives (LoadOne): each level rounds up the halves of the one before.
+    cv::Size size(k.width, k.height);
+    const int finest = FinestStereoLevel(size.width, size.height, max_size);
+    for (int l = 0; l < finest + levels; ++l) {
+      if (l > 0) size = cv::Size((size.width + 1) / 2, (size.height + 1) / 2);
+      if (l >= finest) shell.cameras.push_back(ViewCamera::Make(LevelIntrinsics(k, l, size), images[i].cam_from_world, frame));
     }
+    const GBuffer depth = Rasterize(mesh, shell.cameras.back(), GBufferContents::kDepthAndFace);
+    std::vector<float> depths;
+    for (float z : depth.depth) {
+      if (std::isfinite(z)) depths.push_back(z);
+    }
+    if (depths.empty()) return;
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    shell.middle = shell.cameras.back().LocalFromCam(glm::vec3(0.0f, 0.0f, depths[depths.size() / 2]));
+    shell.has_middle = true;
+  });
+  return shells;
+}
+
+size_t StereoShell::PyramidBytes() const {
+  size_t bytes = 0;
+  for (const ViewCamera& c : cameras) bytes += 9 * static_cast<size_t>(c.intrinsics.width) * c.intrinsics.height;
+  return bytes;
+}
+
+size_t StereoViewBytes(const StereoView& view) {
+  size_t bytes = 0;
+  for (const StereoLevel& l : view.levels) {
+    bytes += l.grey.total() * l.grey.elemSize() + l.valid.total() * l.valid.elemSize() +
+             l.proxy_depth.total() * l.proxy_depth.elemSize();
+  }
+  return bytes;
+}
+
+std::vector<StereoView> LoadStereoViews(const Project& project, const std::vector<int>& photos,
+                                        const LocalMesh& mesh, const LocalFrame& frame, int max_size, int levels,
+                                        int concurrency) {
+  // One photo at a time per thread, decoded, reduced to its pyramid and let go. Exceptions are
+  // caught inside the parallel region and rethrown after it, first one first.
+  const std::vector<Image>& images = project.model.images;
+  std::vector<StereoView> views(photos.size());
+  std::vector<std::exception_ptr> errors(photos.size());
+  tbb::task_arena arena(std::max(1, concurrency));
+  arena.execute([&] {
+    tbb::parallel_for(size_t{0}, photos.size(), [&](size_t i) {
+      try {
+        ProjectPhoto photo = LoadProjectPhoto(project, images[static_cast<size_t>(photos[i])]);
+        views[i] = LoadOne(project, &photo, mesh, frame, max_size, levels);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    });
   });
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }
   return views;
-}
-
-size_t StereoViewBytes(const Project& project, int max_size, int levels) {
-  // Each coarser level is a quarter of the one before.
-  const double pyramid = (1.0 - std::pow(0.25, levels)) / 0.75;
-  size_t bytes = 0, largest_photo = 0;
-  for (const Image& image : project.model.images) {
-    const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
-    int w = k.width, h = k.height;
-    const int finest = FinestStereoLevel(w, h, max_size);
-    for (int l = 0; l < finest; ++l) w = (w + 1) / 2, h = (h + 1) / 2;
-    // Kept: grey (4) + validity (1) + proxy depth (4) per texel of the pyramid, and the depth
-    // map its search leaves for fusion (4 per texel of the finest level).
-    bytes += static_cast<size_t>(static_cast<double>(w) * h * (9 * pyramid + 4));
-    largest_photo = std::max(largest_photo, static_cast<size_t>(k.width) * k.height);
-  }
-  // While loading, per photo in flight (one per thread): decoded (3 + 1 bytes per pixel), its
-  // full-size grey and validity and the resampling's scratch, 12 bytes per pixel together.
-  const size_t in_flight = std::min(project.model.images.size(),
-                                    static_cast<size_t>(tbb::this_task_arena::max_concurrency()));
-  return bytes + in_flight * largest_photo * 12;
 }
 
 }  // namespace vdtm
