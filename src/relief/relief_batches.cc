@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -39,12 +40,21 @@ size_t KeyMapBytes(const StereoInputs& in, int key) {
   return 4 * FinestPixels(in.shells[static_cast<size_t>(key)]);
 }
 
-// What a batch of `keys` holds beside pyramids: searches and depth maps at once, then the depth
-// maps while the votes are cast one key photo after another (a float per vertex while casting,
-// up to 8 bytes a vertex of votes per key photo).
+// Key photos a batch takes per thread, at most, when they fit: a thread that finishes its search
+// early takes the next one instead of waiting for the batch's slowest.
+constexpr size_t kKeysPerThread = 4;
+
+// What a batch of `keys` holds beside pyramids: the depth maps, and the searches of as many at
+// once as there are threads (the largest ones), then the votes cast one key photo after another
+// (a float per vertex while casting, up to 8 bytes a vertex of votes per key photo).
 size_t WorkBytes(const StereoInputs& in, const std::vector<int>& keys, size_t vertices, const ReliefOptions& options) {
-  size_t search = 0, maps = 0;
-  for (int k : keys) search += KeySearchBytes(in, k, options), maps += KeyMapBytes(in, k);
+  std::vector<size_t> searches;
+  size_t maps = 0;
+  for (int k : keys) searches.push_back(KeySearchBytes(in, k, options)), maps += KeyMapBytes(in, k);
+  std::sort(searches.rbegin(), searches.rend());
+  const size_t threads = static_cast<size_t>(tbb::this_task_arena::max_concurrency());
+  size_t search = 0;
+  for (size_t i = 0; i < std::min(threads, searches.size()); ++i) search += searches[i];
   return std::max(search, (8 * keys.size() + 4) * vertices) + maps;
 }
 
@@ -88,11 +98,12 @@ class Scheduler {
     return next_[photo] < uses.size() ? uses[next_[photo]] : kNever;
   }
 
-  // As many key photos from `pos` as there are threads, while they fit in the budget (the first
+  // Up to kKeysPerThread key photos a thread from `pos`, while they fit in the budget (the first
   // always does: SearchInBatches' precondition).
   Plan PlanAt(size_t pos) {
     Plan plan;
-    while (pos + plan.keys.size() < order_.size() && static_cast<int>(plan.keys.size()) < threads_) {
+    const size_t most = kKeysPerThread * static_cast<size_t>(threads_);
+    while (pos + plan.keys.size() < order_.size() && plan.keys.size() < most) {
       const int key = order_[pos + plan.keys.size()];
       Plan next = plan;
       next.keys.push_back(key);
@@ -172,20 +183,24 @@ class Scheduler {
   void SearchAndCast(const Plan& plan) {
     const size_t vertices = out_.local_vertices.size();
     std::vector<ReliefDepthMap> maps(plan.keys.size());
-    size_t search = 0, map_bytes = 0;
-    for (int k : plan.keys) search += KeySearchBytes(in_, k, options_), map_bytes += KeyMapBytes(in_, k);
-    memory_->Add(search + map_bytes);
-    tbb::task_arena arena(static_cast<int>(plan.keys.size()));
-    arena.execute([&] {
-      tbb::parallel_for(size_t{0}, plan.keys.size(), [&](size_t i) {
+    size_t map_bytes = 0;
+    for (int k : plan.keys) map_bytes += KeyMapBytes(in_, k);
+    memory_->Add(map_bytes);
+    // One search per thread at once (WorkBytes counts as many), each accounted while it runs.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, plan.keys.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i) {
         const size_t k = static_cast<size_t>(plan.keys[i]);
-        if (in_.neighbours[k].empty()) return;
+        if (in_.neighbours[k].empty()) continue;
         std::vector<const StereoView*> nbrs;
         for (int j : in_.neighbours[k]) nbrs.push_back(resident_[static_cast<size_t>(j)].get());
-        maps[i] = SearchReliefDepth(*resident_[k], nbrs, in_.band, options_.search);
-      });
+        const size_t search = KeySearchBytes(in_, plan.keys[i], options_);
+        memory_->Add(search);
+        // Isolated: a thread waiting inside the search's own parallel loops must not start
+        // another key photo's search (more searches at once than the plan allows for).
+        tbb::this_task_arena::isolate([&] { maps[i] = SearchReliefDepth(*resident_[k], nbrs, in_.band, options_.search); });
+        memory_->Release(search);
+      }
     });
-    memory_->Release(search);
     for (size_t i = 0; i < plan.keys.size(); ++i) {
       const int k = plan.keys[i];
       report_.searched += maps[i].searched;

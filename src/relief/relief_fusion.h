@@ -1,5 +1,7 @@
 // Fusing the key photos' depth maps (depth_search.h) into a height per vertex of the resampled
 // proxy (relief_subdivide.h), along the proxy's normal: "model only what the scene requires".
+// Streaming: each depth map is cast into votes (CastVotes, relief_votes.h) as soon as it is found
+// and freed; FuseHeights then reads only the votes.
 //
 // Vertex v (normal n) is seen by photo k when it projects into the frame in front of the camera
 // and agrees with k's proxy depth map (so a photo does not vote for surface it cannot see).
