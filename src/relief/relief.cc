@@ -107,6 +107,8 @@ MeshPlan PlanMesh(const StereoInputs& in, const TriangleMesh& proxy, const std::
   const size_t budget = options.memory_budget;
   if (budget > kProcessBytes + key_most) {
     max_faces = std::min(max_faces, (budget - kProcessBytes - key_most) / (kBytesPerGridFace + 12));
+  } else if (budget > 0) {
+    max_faces = 1;  // the proxy itself: the least there is, for the refusal below
   }
   MeshPlan plan;
   plan.targets = GridTargets(proxy, footprint, options, max_faces);
@@ -124,7 +126,8 @@ MeshPlan PlanMesh(const StereoInputs& in, const TriangleMesh& proxy, const std::
     const size_t pyramids = KeyPhotoBytes(in, static_cast<int>(worst), 0, 0, options);
     throw InputError("--memory-budget", "model-based stereo needs at least " + FormatBytes(least) +
                                             " (a key photo's and its neighbours' pyramids and its search " +
-                                            FormatBytes(pyramids) + ", mesh " + FormatBytes(least - pyramids) +
+                                            FormatBytes(pyramids) + ", the process and the mesh " +
+                                            FormatBytes(least - pyramids) +
                                             "), more than the budget of " + FormatBytes(budget));
   }
   return plan;
@@ -215,7 +218,7 @@ ReliefResult RefineProxyRelief(const Project& project, const ReliefOptions& opti
 
 std::string ReliefReport::Describe() const {
   return Format("photos    %zu, searched at %.3g of their size, band |ln(z/z_proxy)| <= %.3g (%s)\n"
-                "stereo    %.1f %% of the searched pixels answered, %d photos at once (about %s, peak %s)\n"
+                "stereo    %.1f %% of the searched pixels answered, up to %d key photos a batch (about %s, peak %s)\n"
                 "batches   %zu, %zu pyramids loaded for %zu photos (%zu reloads); %zu votes, %s (%s spilled)\n"
                 "mesh      %zu proxy faces -> %zu resampled -> %zu written (simplified within %.3g)\n"
                 "moved     %zu of %zu seen vertices; %.1f %% of the seen surface (%.4g of %.4g)\n"

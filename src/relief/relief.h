@@ -69,7 +69,7 @@ struct ReliefReport {
   size_t estimated_bytes = 0;         // what the largest batch was planned to hold at most
   size_t peak_bytes = 0;              // what the run held at most, as it accounts (ReliefMemory)
   size_t least_bytes = 0;             // the least budget it needs: one key photo and the mesh
-  int concurrent_searches = 1;        // key photos searched at once, at most
+  int concurrent_searches = 1;        // key photos a batch, at most (one search a thread at once)
   size_t batches = 0, pyramid_loads = 0;  // loads: photos + reloads
   size_t votes = 0, vote_bytes = 0, spilled_bytes = 0;
   double seconds_setup = 0.0, seconds_search = 0.0, seconds_load = 0.0, seconds_mesh = 0.0,
