@@ -24,12 +24,11 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kMaxTanIncidence = 20.0f;
 constexpr int kTile = 16;
 
-// A candidate that passed the frame and side tests at one pixel.
+// A candidate that passed the frame and side tests at one pixel: its penalty and its slot in
+// the tile's arrays (TileCandidates), where its projection waits until the walk reaches it.
 struct Probe {
-  int32_t candidate;
   float penalty;
-  float u, v, z;
-  float d2, n_dot_d;  // |p - c|^2 and n . (p - c), for the incidence angle if it is tested
+  int32_t q;
 };
 
 // A visible candidate with its sample, in the running selection of one pixel.
@@ -233,13 +232,8 @@ Candidate WithCoarsestDepth(const Candidate& c, const RenderOptions& options) {
   return coarse;
 }
 
-bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
-               float tan_incidence) {
-  const int x = std::min(c.depth_w - 1, std::max(0, static_cast<int>(u * c.depth_sx)));
-  const int y = std::min(c.depth_h - 1, std::max(0, static_cast<int>(v * c.depth_sy)));
-  const int32_t seen = DepthFaceAt(c, static_cast<size_t>(y) * c.depth_w + x);
-  if (seen == face) return true;
-  if (seen == kNoFace) return false;
+bool OnSeenFace(const Candidate& c, int32_t seen, const glm::vec3& p, float z,
+                float tan_incidence) {
   // The ray c + t (p - c) meets the seen face's plane n . q = w at t = (w - n . c) / n . (p - c),
   // at camera depth t z.
   const glm::vec4 plane = c.face_planes[seen];
@@ -302,6 +296,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
       tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4),
       [&](const tbb::blocked_range2d<int>& range) {
         std::vector<Probe> probes(n);
+        const float* lut = SrgbDecodeTable();
         TileCandidates tile(n);
         std::vector<int32_t> tile_faces;
         std::vector<Sample> chosen;
@@ -365,7 +360,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   if (tile.penalty[q] == kInf) continue;
                   const int32_t j = tile.index[q];
                   Probe pr;
-                  pr.candidate = j;
+                  pr.q = q;
                   if (rank_row != nullptr) {
                     pr.penalty = static_cast<float>(rank_row[j]);
                   } else if (options.fitness != FitnessMetric::kThesis) {
@@ -374,12 +369,6 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   } else {
                     pr.penalty = tile.penalty[q];
                   }
-                  const float inv_z = 1.0f / tile.hz[q];
-                  pr.u = tile.hx[q] * inv_z;
-                  pr.v = tile.hy[q] * inv_z;
-                  pr.z = tile.hz[q];
-                  pr.d2 = tile.d2[q];
-                  pr.n_dot_d = tile.n_dot_d[q];
                   // Insertion keeps ties in candidate order (stable): deterministic.
                   int at = valid++;
                   while (at > 0 && probes[at - 1].penalty > pr.penalty) {
@@ -402,23 +391,32 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 for (int q = 0; q < valid; ++q) {
                   if (mode != BlendMode::kViewDependent && static_cast<int>(chosen.size()) == wanted) break;
                   const Probe& pr = probes[q];
-                  const float tan_incidence =
-                      std::sqrt(std::max(0.0f, pr.d2 - pr.n_dot_d * pr.n_dot_d)) /
-                      std::abs(pr.n_dot_d);
-                  if (!VisibleIn(candidates[pr.candidate], p, pr.u, pr.v, pr.z, face, tan_incidence)) continue;
+                  const int t = pr.q;
+                  const int32_t j = tile.index[t];
+                  const Candidate& c = candidates[j];
+                  const float inv_z = 1.0f / tile.hz[t];
+                  const float u = tile.hx[t] * inv_z, v = tile.hy[t] * inv_z, z = tile.hz[t];
+                  const float d2 = tile.d2[t], n_dot_d = tile.n_dot_d[t];
+                  // Visible: the depth map's face, or (rarely) on that face's plane.
+                  const int32_t seen = SeenFaceAt(c, u, v);
+                  if (seen != face) {
+                    if (seen == kNoFace) continue;
+                    const float tan_incidence =
+                        std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
+                    if (!OnSeenFace(c, seen, p, z, tan_incidence)) continue;
+                  }
                   // Source pixels per output pixel: the surface patch one output pixel
                   // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
-                  const float cos_r = std::abs(pr.n_dot_d) / std::sqrt(pr.d2);
-                  const Candidate& c = candidates[pr.candidate];
-                  const float footprint = SourceFootprint(pixel_footprint, c.focal, pr.z, cos_r, cos_v);
+                  const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
+                  const float footprint = SourceFootprint(pixel_footprint, c.focal, z, cos_r, cos_v);
                   // The frame's own edge: the feather's outermost texels are not 0 (a photo
                   // reproduces itself to its border), so it is ramped to 0 over the last half
                   // pixel, where bilinear sampling clamps: continuous at the frame edge too.
-                  const float edge = std::min({pr.u, c.width - pr.u, pr.v, c.height - pr.v});
-                  glm::vec4 texel = SampleFiltered(*c.view, c.first_level, pr.u, pr.v, footprint);
+                  const float edge = std::min({u, c.width - u, v, c.height - v});
+                  glm::vec4 texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
                   if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
                   if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
-                  chosen.push_back({pr.candidate, pr.penalty, texel, SlotShare(texel.w)});
+                  chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w)});
                   mass += chosen.back().share;
                   if (mode == BlendMode::kViewDependent && mass >= needed) break;
                 }

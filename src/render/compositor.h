@@ -56,13 +56,28 @@ Candidate MakeCoarseCandidate(const SourceView& view, int32_t source, const Rend
 // preselection; it samples no colour.
 Candidate WithCoarsestDepth(const Candidate& c, const RenderOptions& options);
 
+// The face the candidate's depth map holds at its pixel (u, v): the texel containing (u, v), no
+// interpolation across silhouettes, so a far surface never borrows a near one's depth; kNoFace
+// where the candidate sees nothing.
+inline int32_t SeenFaceAt(const Candidate& c, float u, float v) {
+  const int x = std::min(c.depth_w - 1, std::max(0, static_cast<int>(u * c.depth_sx)));
+  const int y = std::min(c.depth_h - 1, std::max(0, static_cast<int>(v * c.depth_sy)));
+  return DepthFaceAt(c, static_cast<size_t>(y) * c.depth_w + x);
+}
+// Does the local point p, at camera depth `z`, lie on the plane of the face `seen` (a real
+// face, not kNoFace) along the candidate's ray to p, within the depth- and slope-scaled bias?
+bool OnSeenFace(const Candidate& c, int32_t seen, const glm::vec3& p, float z,
+                float tan_incidence);
 // Is the local point p, at camera depth `z` and pixel (u, v) of the candidate, on the first
-// surface the candidate sees there? Same face as the depth map's texel, or the depth of that
-// texel's face along the ray to p within the depth- and slope-scaled bias. The texel is the one
-// containing (u, v): no interpolation across silhouettes, so a far surface never borrows a near
-// one's depth; an empty texel sees nothing.
-bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, float z, int32_t face,
-               float tan_incidence);
+// surface the candidate sees there? Same face as the depth map's texel (SeenFaceAt), or on that
+// face's plane (OnSeenFace); an empty texel sees nothing.
+inline bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, float z,
+                      int32_t face, float tan_incidence) {
+  const int32_t seen = SeenFaceAt(c, u, v);
+  if (seen == face) return true;
+  if (seen == kNoFace) return false;
+  return OnSeenFace(c, seen, p, z, tan_incidence);
+}
 
 // The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,
 // y >= 0, x <= W z, y <= H z, z >= 0, from the rows of P.

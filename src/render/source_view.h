@@ -167,7 +167,9 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
 // centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
 // feather. Each tap is linearised through the sRGB table and premultiplied before the taps are
 // blended, so a masked texel's colour never leaks into a sample.
-inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v) {
+// `lut` is SrgbDecodeTable(), passed in by loops that sample many times.
+inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
+                             const float* lut = SrgbDecodeTable()) {
   const int w = level.width, h = level.height;
   const float x = u - 0.5f, y = v - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
@@ -180,7 +182,6 @@ inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v) {
   y1 = y1 < 0 ? 0 : (y1 >= h ? h - 1 : y1);
   const Rgba8* row0 = level.data() + static_cast<size_t>(y0) * w;
   const Rgba8* row1 = level.data() + static_cast<size_t>(y1) * w;
-  const float* lut = SrgbDecodeTable();
   const auto tap = [lut](const Rgba8& t, float weight) {
     const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);
     return glm::vec4(lut[t.r] * a, lut[t.g] * a, lut[t.b] * a, a);
@@ -200,7 +201,7 @@ inline glm::vec4 SampleBilinear(const SourceView& view, float u, float v) {
 // Levels finer than `first_level` are not used: the frame sampling at that level or coarser
 // (Renderer picks it per frame and photo, so the result does not depend on what is resident).
 inline glm::vec4 SampleFiltered(const SourceView& view, int first_level, float u, float v,
-                                float footprint) {
+                                float footprint, const float* lut = SrgbDecodeTable()) {
   constexpr float kSqrt2 = 1.41421356f;
   const int last = view.color_levels() - 1;
   float level = 0.0f;
@@ -212,7 +213,7 @@ inline glm::vec4 SampleFiltered(const SourceView& view, int first_level, float u
   const float t = level - static_cast<float>(l0);
   const auto at = [&](int l) {
     const float s = 1.0f / static_cast<float>(1 << l);
-    return SampleLevel(view.color[l], u * s, v * s);
+    return SampleLevel(view.color[l], u * s, v * s, lut);
   };
   const glm::vec4 a = at(l0);
   if (t <= 0.0f || l0 >= last) return a;
