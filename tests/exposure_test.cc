@@ -88,17 +88,16 @@ Recovery RecoverGains(double exposure_stops, double balance_stops, const std::st
   return r;
 }
 
-TEST(Exposure, GainsMatchTheSyntheticExposureWithinThreePercent) {
+TEST(Exposure, GainsMatchTheSyntheticExposureWithinTwoPercent) {
   const Recovery r = RecoverGains(0.5, 0.0, "exposure_gain");
   EXPECT_GT(r.untouched, 0.15);  // the capture does vary
-  // Measured 2.40 % (worst photo and channel); issue 14 asks for 2 %: not met yet.
-  EXPECT_LT(r.worst, 0.03);
+  EXPECT_LT(r.worst, 0.02);  // measured 1.30 % (worst photo and channel)
 }
 
-TEST(Exposure, GainsMatchTheSyntheticWhiteBalanceWithinThreePercent) {
+TEST(Exposure, GainsMatchTheSyntheticWhiteBalanceWithinTwoPercent) {
   const Recovery r = RecoverGains(0.25, 0.25, "exposure_balance");
   EXPECT_GT(r.untouched, 0.15);
-  EXPECT_LT(r.worst, 0.03);  // measured 2.28 %
+  EXPECT_LT(r.worst, 0.02);  // measured 1.32 %
 }
 
 // Pair measurements of known log gains, a fifth of them wrong by a lot: Huber's IRLS keeps the

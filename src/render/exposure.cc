@@ -148,8 +148,8 @@ bool ExposureOptions::Validate(std::string* why) const {
     return false;
   }
   if (!(dark >= 0.0f && dark < saturated && saturated <= 1.0f && huber > 0.0f &&
-        min_feather > 0.0f && min_feather <= 1.0f)) {
-    *why = "exposure thresholds must satisfy 0 <= dark < saturated <= 1, huber > 0, feather in (0, 1]";
+        mad_floor > 0.0f && min_feather > 0.0f && min_feather <= 1.0f)) {
+    *why = "exposure thresholds must satisfy 0 <= dark < saturated <= 1, huber > 0, mad_floor > 0, feather in (0, 1]";
     return false;
   }
   return true;
@@ -250,7 +250,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
   struct PairRatio {
     int j;
     glm::vec3 ratio;
-    int count;
+    glm::vec3 weight;  // per channel: samples / MAD^2
   };
   for (int pass = 0; pass < exposure.passes; ++pass) {
     std::vector<std::vector<PairRatio>> found(n);
@@ -281,9 +281,17 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
         const int count = static_cast<int>(r[0].size());
         compared[i] += count;
         if (count < exposure.min_pair_samples) continue;
-        glm::vec3 median;
-        for (int k = 0; k < 3; ++k) median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
-        found[i].push_back({j, median, count});
+        // The pair's measurement, and its precision: the median's variance is about
+        // (1.4826 MAD)^2 pi / (2 n) for n samples, so a pair whose ratios spread (the proxy
+        // misregistered there, the views far apart) counts less than a tight one of as many.
+        glm::vec3 median, weight;
+        for (int k = 0; k < 3; ++k) {
+          median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
+          for (float& x : r[k]) x = std::abs(x - median[k]);
+          const float mad = std::max(UpperMedianInPlace(r[k].begin(), r[k].end()), exposure.mad_floor);
+          weight[k] = static_cast<float>(count) / (mad * mad);
+        }
+        found[i].push_back({j, median, weight});
       }
     });
 
@@ -292,7 +300,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
     for (int i = 0; i < n; ++i) {
       for (const PairRatio& pr : found[i]) {
         for (int k = 0; k < 3; ++k) {
-          channel[k].push_back({i, pr.j, static_cast<double>(pr.ratio[k]), static_cast<double>(pr.count)});
+          channel[k].push_back({i, pr.j, static_cast<double>(pr.ratio[k]), static_cast<double>(pr.weight[k])});
         }
       }
       estimate.pairs += found[i].size();
@@ -311,7 +319,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
 SourceKey ExposureKey(const std::vector<SourceKey>& source_keys, const RenderOptions& options,
                       const ExposureOptions& exposure) {
   SourceKeyHasher hasher;
-  hasher.AddString("exposure 1");
+  hasher.AddString("exposure 2");  // 2: pairs weighted by their spread (mad_floor)
   for (const SourceKey& k : source_keys) hasher.AddValue(k);
   hasher.AddValue(options.depth_bias_pixels);
   hasher.AddValue(exposure.samples_per_photo);
@@ -322,6 +330,7 @@ SourceKey ExposureKey(const std::vector<SourceKey>& source_keys, const RenderOpt
   hasher.AddValue(exposure.saturated);
   hasher.AddValue(exposure.min_pair_samples);
   hasher.AddValue(exposure.huber);
+  hasher.AddValue(exposure.mad_floor);
   hasher.AddValue(exposure.iterations);
   hasher.AddValue(exposure.passes);
   return hasher.Finish();

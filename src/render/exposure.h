@@ -31,7 +31,12 @@
 //              (dark or clipped in one of them: the same limits for both, so the selection does
 //              not bias the ratio; `passes` passes, the first with gains 1); the pair's per-channel
 //              median of log c_i - log c_j is its measurement (robust to occluders, shadows and
-//              highlights that one photo sees, up to half of the samples);
+//              highlights that one photo sees, up to half of the samples), and its weight
+//              n_ij = samples / MAD^2 (MAD at least `mad_floor`), the inverse of the median's
+//              variance up to a constant: where the proxy is misregistered or the views far
+//              apart, the ratios spread and the pair counts less (on a synthetic capture with
+//              relief the proxy lacks, the worst gain error fell from 2.4 % with n_ij = samples
+//              to 1.3 %; 0.8 % with the true mesh as the proxy);
 //   solve      per channel, minimise sum_ij n_ij rho(m_ij - (a_i - a_j)) by iteratively
 //              reweighted least squares with Huber's loss (scale `huber` in log units): an N x N
 //              symmetric positive definite system (the graph Laplacian plus a tiny ridge that
@@ -60,6 +65,7 @@ struct ExposureOptions {
   int samples_per_photo = 1024;
   int max_partners = 24;
   int color_size = 256;        // the coarse colour level sampled: longer side at most this
+  float mad_floor = 0.004f;  // log units: below the 8-bit quantisation of mid-tones
   float min_feather = 0.75f;   // of both samples (premultiplied coverage at the coarse level)
   float dark = 0.02f;          // linear; every channel above it
   float saturated = 0.85f;     // linear (sRGB code ~237); every channel below it
