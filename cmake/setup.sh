@@ -9,7 +9,7 @@ packages=(
   libopencv-dev libceres-dev libeigen3-dev
   libopenimageio-dev openimageio-tools
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev libfmt-dev
-  colmap ffmpeg parallel bc gnuplot-nox chromium
+  colmap sqlite3 ffmpeg parallel bc gnuplot-nox chromium
   slurm-wlm munge iproute2
 )
 

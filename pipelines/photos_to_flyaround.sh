@@ -17,7 +17,9 @@
 # when it leaves photos out, a second pass uses COLMAP's settings for wide baselines (affine
 # shape, domain-size pooling, guided matching); --plain-sift / --robust-sift force either. Every photo is read at most
 # --max-image-size px (1600) on its long side for at most --max-features (4096) features
-# (COLMAP's "medium" quality; its defaults are 3200 and 8192).
+# (COLMAP's "medium" quality; its defaults are 3200 and 8192). When a matcher other than
+# exhaustive leaves photos out of the model, each of them is matched against every photo and the
+# mapper runs again, if that adds no more pairs than the plan matched (else the log says why not).
 # --camera-params passes known intrinsics ("f,cx,cy,k" for SIMPLE_RADIAL) to COLMAP instead of
 # guessing them from EXIF.
 #
@@ -42,7 +44,7 @@ SCRIPT_NAME=photos_to_flyaround
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 source "$(dirname "${BASH_SOURCE[0]}")/matching_plan.sh"
 
-usage() { sed -n '2,39p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,41p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 [ $# -ge 2 ] || usage
 IMAGES=$(cd "$1" 2>/dev/null && pwd) || die "$1: images folder not found"
 OUT=$2
@@ -122,6 +124,18 @@ if [ -f "$STATE_DIR/plan" ] && ! cmp -s "$STATE_DIR/plan" "$OUT/logs/plan.log"; 
 fi
 cp "$OUT/logs/plan.log" "$STATE_DIR/plan"
 
+# sift_settings ROBUST: the matching and mapper options of a pass (SIFT_MATCH_ARGS,
+# SIFT_MAPPER_ARGS), the wide-baseline ones when ROBUST is 1.
+sift_settings() {
+  SIFT_MATCH_ARGS=(--SiftMatching.use_gpu 0) SIFT_MAPPER_ARGS=()
+  if [ "$1" = 1 ]; then
+    SIFT_MATCH_ARGS+=(--SiftMatching.guided_matching 1)
+    # Fewer inliers per photo across wide baselines: COLMAP's defaults (30, ratio 0.25) split the
+    # synthetic ring into two models in 3 of 3 mapper runs, these in none.
+    SIFT_MAPPER_ARGS+=(--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15)
+  fi
+}
+
 # colmap_steps ROBUST [SUFFIX]: features, matching and mapping into $OUT/database.db and
 # $OUT/sparse, with the wide-baseline SIFT when ROBUST is 1; the steps are named with SUFFIX
 # (their markers and logs). A mapper that finds no model stops the script unless MAPPER_MAY_FAIL
@@ -131,15 +145,14 @@ colmap_steps() {
   local feature_args=(--ImageReader.single_camera "$SINGLE_CAMERA" --ImageReader.camera_model "$CAMERA_MODEL"
                       --SiftExtraction.use_gpu 0 --SiftExtraction.max_image_size "$PLAN_MAX_IMAGE_SIZE"
                       --SiftExtraction.max_num_features "$PLAN_MAX_FEATURES")
-  local match_args=(--SiftMatching.use_gpu 0) mapper_args=()
+  local match_args mapper_args
   [ -n "$CAMERA_PARAMS" ] && feature_args+=(--ImageReader.camera_params "$CAMERA_PARAMS")
   if [ "$robust" = 1 ]; then
     feature_args+=(--SiftExtraction.estimate_affine_shape 1 --SiftExtraction.domain_size_pooling 1)
-    match_args+=(--SiftMatching.guided_matching 1)
-    # Fewer inliers per photo across wide baselines: COLMAP's defaults (30, ratio 0.25) split the
-    # synthetic ring into two models in 3 of 3 mapper runs, these in none.
-    mapper_args+=(--Mapper.abs_pose_min_num_inliers 15 --Mapper.abs_pose_min_inlier_ratio 0.15)
   fi
+  sift_settings "$robust"
+  match_args=("${SIFT_MATCH_ARGS[@]}")
+  mapper_args=(${SIFT_MAPPER_ARGS[@]+"${SIFT_MAPPER_ARGS[@]}"})
   case "$PLAN_MATCHER" in
     sequential)
       match_args+=(--SequentialMatching.overlap "$PLAN_SEQUENTIAL_OVERLAP" --SequentialMatching.quadratic_overlap 1)
@@ -205,6 +218,66 @@ else
 fi
 [ -n "$best" ] || die "COLMAP registered no model; see $OUT/logs/mapper.log"
 echo "$SCRIPT_NAME: model $best registers $best_count of $total photos"
+
+# complete_registration DB ROBUST: the photos a matcher other than exhaustive left out of the
+# model $best are matched against every photo (a pair list; COLMAP skips the pairs matched
+# already) and the mapper runs again, when that adds no more pairs than DB holds (the matching
+# time at most doubles); the larger model is kept. Sequential matching leaves out a photo whose
+# neighbours in name order share too little with it (50 synthetic photos on two rings: the far
+# side of the upper ring, 7 photos).
+complete_registration() {
+  local db=$1 robust=$2 dir="$OUT/completion"
+  mkdir -p "$dir/model_txt"
+  sqlite3 "$db" "SELECT name FROM images;" | LC_ALL=C sort > "$dir/photos.txt"
+  colmap model_converter --input_path "$best" --output_path "$dir/model_txt" --output_type TXT \
+    > "$OUT/logs/completion_model.log" 2>&1 || die "colmap model_converter failed; see $OUT/logs/completion_model.log"
+  # images.txt: two lines per image, the first "ID QW QX QY QZ TX TY TZ CAMERA_ID NAME".
+  awk '!/^#/ && ++n % 2 == 1 { for (i = 0; i < 9; ++i) sub(/^[^ ]+ /, ""); print }' "$dir/model_txt/images.txt" |
+    LC_ALL=C sort > "$dir/registered.txt"
+  LC_ALL=C comm -23 "$dir/photos.txt" "$dir/registered.txt" > "$dir/left_out.txt"
+  local left photos matched pairs
+  left=$(grep -c . "$dir/left_out.txt" || true)
+  photos=$(grep -c . "$dir/photos.txt" || true)
+  [ "$left" -gt 0 ] || return 0
+  if grep -q ' ' "$dir/photos.txt"; then
+    echo "$SCRIPT_NAME: $left photos left out; not matched again: a name holds a space, which COLMAP's pair lists cannot carry"
+    return 0
+  fi
+  matched=$(sqlite3 "$db" "SELECT count(*) FROM matches;")  # the pairs matched, with or without matches
+  pairs=$((left * (photos - 1) - left * (left - 1) / 2))
+  if [ "$pairs" -gt "$matched" ]; then
+    echo "$SCRIPT_NAME: $left photos left out; matching them against every photo would be $pairs pairs, more than the $matched the plan matched: not tried (give --vocab-tree FILE, or --matcher exhaustive)"
+    return 0
+  fi
+  echo "$SCRIPT_NAME: $left photos left out; each against every photo ($pairs pairs), then the mapper again"
+  # Each left-out photo against every photo, a pair of two left-out ones once.
+  awk 'NR == FNR { left[$0] = 1; order[++u] = $0; next } { all[++n] = $0 }
+       END { for (i = 1; i <= u; ++i) for (j = 1; j <= n; ++j)
+               if (all[j] != order[i] && !((all[j] in left) && all[j] < order[i])) print order[i] " " all[j] }' \
+    "$dir/left_out.txt" "$dir/photos.txt" > "$dir/pairs.txt"
+  sift_settings "$robust"
+  run_step matching_completion "$OUT/logs/matching_completion.log" \
+    colmap matches_importer --database_path "$db" --match_list_path "$dir/pairs.txt" --match_type pairs \
+      "${SIFT_MATCH_ARGS[@]}"
+  mkdir -p "$dir/sparse"
+  RUN_STEP_MAY_FAIL=1 run_step mapper_completion "$OUT/logs/mapper_completion.log" \
+    colmap mapper --database_path "$db" --image_path "$IMAGES" --output_path "$dir/sparse" \
+      ${SIFT_MAPPER_ARGS[@]+"${SIFT_MAPPER_ARGS[@]}"}
+  local kept=$best kept_count=$best_count
+  largest_model "$dir/sparse"
+  if [ "$best_count" -gt "$kept_count" ]; then
+    echo "$SCRIPT_NAME: model $best registers $best_count of $total photos"
+  else
+    echo "$SCRIPT_NAME: the mapper again registers $best_count; keeping $kept"
+    best=$kept best_count=$kept_count
+  fi
+}
+if [ "$best_count" -lt "$total" ] && [ "$PLAN_MATCHER" != exhaustive ]; then
+  case "$best" in
+    "$OUT/plain_sift/"*) complete_registration "$OUT/plain_sift/database.db" 0 ;;
+    *) complete_registration "$OUT/database.db" "$( [ "$PLAN_ROBUST" = 0 ] && echo 0 || echo 1)" ;;
+  esac
+fi
 
 if [ -n "$MESH" ]; then
   PROXY=$MESH

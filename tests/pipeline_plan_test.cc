@@ -2,6 +2,7 @@
 // `--print-plan`: which matcher a capture gets from its photo count, names and EXIF GPS, and the
 // errors for a bad --matcher or --vocab-tree; and the second, wide-baseline SIFT pass, with a
 // stand-in for COLMAP. No structure from motion runs; seconds.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -220,6 +221,89 @@ TEST_F(PipelinePlan, PhotosLeftOutByPlainSiftGetTheWideBaselineSettings) {
     for (const auto& line : lines) n += line.size() + 1;
     return n;
   }()) << "COLMAP ran again";
+}
+
+// A stand-in for COLMAP whose database is a real SQLite file (the pipeline counts its pairs and
+// reads its photo names): matching records $STUB_PAIRS pairs, the mapper registers the first 20
+// of sample_project's 24 photos (a model without points) until the pair list of the completion
+// pass was imported, then all 24 (sample_project's model). model_converter is the real COLMAP.
+constexpr const char* kSqliteColmapStub = R"stub(#!/usr/bin/env bash
+echo "$*" >> "$STUB_LOG"
+arg() { local key=$1; shift; while [ $# -gt 1 ]; do [ "$1" = "$key" ] && { echo "$2"; return; }; shift; done; }
+db=$(arg --database_path "$@")
+case "$1" in
+  feature_extractor)
+    sqlite3 "$db" "CREATE TABLE images(name TEXT); CREATE TABLE matches(pair_id INTEGER, rows INTEGER);"
+    (cd "$(arg --image_path "$@")" && ls) | while read -r name; do sqlite3 "$db" "INSERT INTO images VALUES('$name');"; done ;;
+  sequential_matcher)
+    for i in $(seq "$STUB_PAIRS"); do echo "INSERT INTO matches VALUES($i, 0);"; done | sqlite3 "$db" ;;
+  matches_importer)
+    cp "$(arg --match_list_path "$@")" "$STUB_LOG.pairs"
+    sqlite3 "$db" "CREATE TABLE imported(x INTEGER);" ;;
+  mapper)
+    out=$(arg --output_path "$@")
+    mkdir -p "$out/0"
+    if sqlite3 "$db" "SELECT 1 FROM imported;" >/dev/null 2>&1; then
+      "$REAL_COLMAP" model_converter --input_path "$SAMPLE_MODEL" --output_path "$out/0" --output_type BIN >/dev/null
+    else
+      txt=$(mktemp -d)
+      cp "$SAMPLE_MODEL/cameras.txt" "$txt/"
+      : > "$txt/points3D.txt"
+      grep -v '^#' "$SAMPLE_MODEL/images.txt" | awk 'NR % 2 == 1 && ++n <= 20 { print; print "" }' > "$txt/images.txt"
+      "$REAL_COLMAP" model_converter --input_path "$txt" --output_path "$out/0" --output_type BIN >/dev/null
+      rm -r "$txt"
+    fi ;;
+  model_converter) "$REAL_COLMAP" "$@" ;;
+esac
+)stub";
+
+// Runs the pipeline on sample_project's photos with the SQLite stand-in, sequential matching and
+// plain SIFT (one pass), the stand-in's matcher recording `pairs` pairs.
+test_util::CommandResult RunWithSqliteStub(const fs::path& dir, int pairs) {
+  const fs::path sample = fs::path(VDTM_SOURCE_DIR) / "sample_project";
+  const fs::path bin = dir / "bin";
+  fs::create_directories(bin);
+  std::ofstream(bin / "colmap") << kSqliteColmapStub;
+  fs::permissions(bin / "colmap", fs::perms::owner_all);
+  return RunCommand("REAL_COLMAP=$(command -v colmap) STUB_LOG=" + Quote(dir / "colmap_calls.txt") +
+                    " STUB_PAIRS=" + std::to_string(pairs) + " SAMPLE_MODEL=" + Quote(sample / "sparse" / "0") +
+                    " PATH=" + Quote(bin) + ":$PATH VDTM=" + test_util::Vdtm() + " " + Script() + " " +
+                    Quote(sample / "images") + " " + Quote(dir / "work") + " --matcher sequential --plain-sift --mesh " +
+                    Quote(sample / "proxy.ply") + " -- --frames 2 --size 80x60 -q");
+}
+
+TEST_F(PipelinePlan, PhotosSequentialMatchingLeftOutAreMatchedWithEveryPhoto) {
+  if (!test_util::HaveColmap()) GTEST_SKIP() << "colmap is not installed (cmake/setup.sh installs it)";
+  if (std::system("command -v sqlite3 >/dev/null 2>&1") != 0) GTEST_SKIP() << "sqlite3 missing (cmake/setup.sh installs it)";
+  const auto run = RunWithSqliteStub(dir_.path(), 100);
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  // 4 left out, each against the 23 others, the 6 pairs among them once: 86 <= 100 matched.
+  EXPECT_TRUE(Says(run, "model " + (dir_.path() / "work" / "sparse" / "0").string() + " registers 20 of 24 photos"));
+  EXPECT_TRUE(Says(run, "4 photos left out; each against every photo (86 pairs), then the mapper again"));
+  EXPECT_TRUE(Says(run, "model " + (dir_.path() / "work" / "completion" / "sparse" / "0").string() +
+                            " registers 24 of 24 photos"));
+  EXPECT_TRUE(fs::exists(dir_.path() / "work" / "flyaround.mp4"));
+
+  std::istringstream pairs(test_util::ReadText(dir_.path() / "colmap_calls.txt.pairs"));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(pairs, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 86u);
+  EXPECT_EQ(lines.front(), "photo_20.png photo_00.png");
+  EXPECT_EQ(lines.back(), "photo_23.png photo_19.png");  // photo_23 with photo_20-22: listed with them
+  const std::string calls = test_util::ReadText(dir_.path() / "colmap_calls.txt");
+  EXPECT_NE(calls.find("matches_importer --database_path"), std::string::npos) << calls;
+  EXPECT_NE(calls.find("--match_type pairs --SiftMatching.use_gpu 0\n"), std::string::npos) << calls;
+}
+
+TEST_F(PipelinePlan, TooManyLeftOutToMatchWithEveryPhotoKeepsTheModelAndSaysWhy) {
+  if (!test_util::HaveColmap()) GTEST_SKIP() << "colmap is not installed (cmake/setup.sh installs it)";
+  if (std::system("command -v sqlite3 >/dev/null 2>&1") != 0) GTEST_SKIP() << "sqlite3 missing (cmake/setup.sh installs it)";
+  const auto run = RunWithSqliteStub(dir_.path(), 50);
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_TRUE(Says(run, "4 photos left out; matching them against every photo would be 86 pairs, more than the 50 "
+                        "the plan matched: not tried (give --vocab-tree FILE, or --matcher exhaustive)"));
+  EXPECT_EQ(test_util::ReadText(dir_.path() / "colmap_calls.txt").find("matches_importer"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_.path() / "work" / "flyaround.mp4"));
 }
 
 }  // namespace
