@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/memory_budget.h"
 
@@ -26,6 +27,9 @@ void SourceStore::Account(long long delta) {
 
 void SourceStore::Release(size_t j) {
   SourceView& view = views_[j];
+  // A source prepared in this process owns its levels (heap memory, not a mapping of its file):
+  // freed, they stay in the allocator's arenas until trimmed (MakeRoom does).
+  for (const TexelLevel& level : view.color) freed_heap_ |= !level.texels.empty();
   for (TexelLevel& level : view.color) level.Release();
   for (int l = 0; l + 1 < view.depth_levels(); ++l) view.depth[l].Release();
   // The coarsest depth level was read, not mapped: the mappings go.
@@ -51,6 +55,14 @@ bool SourceStore::MakeRoom(size_t incoming) {
     }
     if (victim == views_.size()) return false;
     Evict(victim);
+  }
+  // What was evicted leaves the process before anything is loaded in its place: without this,
+  // the levels of sources prepared here stayed in glibc's arenas (below its mmap threshold) while
+  // mapped levels arrived, and the first frame after a cold preparation of 24 photos of 24 MP
+  // peaked 6 % over a 2G budget (RssAnon 538 MiB against 127 MiB warm).
+  if (freed_heap_) {
+    ReleaseFreedMemory();
+    freed_heap_ = false;
   }
   return true;
 }

@@ -113,6 +113,7 @@ class SourceStore {
   std::vector<Entry> entries_;
   mutable std::mutex mutex_;
   uint64_t clock_ = 0;
+  bool freed_heap_ = false;  // Release freed owned levels since the last trim
   Stats stats_;
 };
 
