@@ -69,6 +69,8 @@ vdtm_module(relief    DIR src/relief    DEPS vdtm_simplify)
 vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
 vdtm_module(video     DIR src/video     DEPS vdtm_path nlohmann_json::nlohmann_json)
 vdtm_module(web       DIR src/web       DEPS vdtm_render nlohmann_json::nlohmann_json)
+# `vdtm info`'s report: statistics over the project and what the stages would make of it.
+vdtm_module(inspect   DIR src/inspect   DEPS vdtm_simplify vdtm_path nlohmann_json::nlohmann_json)
 # The viewer's HTML/JS/GLSL, embedded into vdtm_web (web/web_assets.h).
 file(GLOB web_site_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/web/site/*)
 string(REPLACE ";" "|" web_site_list "${web_site_files}")
@@ -79,7 +81,7 @@ add_custom_command(
   DEPENDS ${web_site_files} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the web viewer" VERBATIM)
 target_sources(vdtm_web PRIVATE ${CMAKE_BINARY_DIR}/generated/web_assets.cc)
-vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_inspect vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)
