@@ -9,7 +9,7 @@
 
 #include "importers/project.h"
 #include "path/auto_path.h"
-#include "path/path_support.h"
+#include "video/path_support.h"
 #include "render/project_render.h"
 #include "synth/synth.h"
 #include "test_util.h"

@@ -14,7 +14,7 @@
 
 #include "refine/refine.h"
 #include "refine/similarity.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 namespace {

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/numbers.h"
 #include "core/statistics.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 namespace {

@@ -5,8 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/numbers.h"
-#include "render/view_geometry.h"
-#include "render/view_support.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 namespace {
@@ -100,12 +99,6 @@ TEST(AutoPath, SurroundingCamerasGiveTheOrbit) {
   EXPECT_TRUE(chosen.coverage.surrounds);
   EXPECT_NE(dynamic_cast<const OrbitPath*>(chosen.path.get()), nullptr);
   EXPECT_NE(chosen.description.find("orbit"), std::string::npos);
-}
-
-TEST(FrameRanges, ConsecutiveFramesCollapse) {
-  EXPECT_EQ(FrameRanges({}), "");
-  EXPECT_EQ(FrameRanges({3}), "3");
-  EXPECT_EQ(FrameRanges({3, 4, 5, 7, 9, 10}), "3-5, 7, 9-10");
 }
 
 }  // namespace

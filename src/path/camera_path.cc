@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "core/numbers.h"
 #include "core/statistics.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 namespace {
@@ -55,6 +55,17 @@ glm::dvec3 Vec3(const nlohmann::json& value, const std::string& name, const std:
 }
 
 }  // namespace
+
+PinholeIntrinsics FrameIntrinsics(const PathPose& pose, int width, int height) {
+  PinholeIntrinsics k;
+  k.width = width;
+  k.height = height;
+  k.fy = 0.5 * height / std::tan(0.5 * pose.vertical_fov_deg * kPi / 180.0);
+  k.fx = k.fy;
+  k.cx = 0.5 * width;
+  k.cy = 0.5 * height;
+  return k;
+}
 
 PathPose CameraPath::Frame(int i, int n) const {
   if (n <= 1) return At(0.0);

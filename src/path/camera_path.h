@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "geometry/mesh.h"
+#include "geometry/pinhole.h"
 #include "geometry/rigid3.h"
 #include "scene/reconstruction.h"
 
@@ -27,6 +28,9 @@ struct PathPose {
   Rigid3d cam_from_world;
   double vertical_fov_deg = 50.0;
 };
+
+// The pinhole of a path pose for frames of `width` x `height` pixels (square pixels, centred).
+PinholeIntrinsics FrameIntrinsics(const PathPose& pose, int width, int height);
 
 class CameraPath {
  public:

@@ -7,7 +7,7 @@
 
 #include "core/error.h"
 #include "core/numbers.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 namespace {

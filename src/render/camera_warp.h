@@ -7,7 +7,7 @@
 
 #include "core/image.h"
 #include "geometry/camera.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 
 namespace vdtm {
 

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "geometry/mesh_subdivide.h"
 #include "render/render_test_util.h"
-#include "render/view_geometry.h"
+#include "geometry/pinhole.h"
 #include "simplify/mesh_simplify.h"
 #include "simplify/proxy_detail.h"
 #include "simplify/seen_faces.h"

@@ -16,7 +16,7 @@
 #include "core/progress.h"
 #include "importers/project.h"
 #include "path/camera_path.h"
-#include "path/path_support.h"
+#include "video/path_support.h"
 #include "render/environment.h"
 #include "render/project_render.h"
 #include "render/render_options.h"

@@ -18,7 +18,7 @@
 #include "core/image.h"
 #include "importers/project.h"
 #include "path/auto_path.h"
-#include "path/path_support.h"
+#include "video/path_support.h"
 #include "render/project_render.h"
 #include "render/renderer.h"
 #include "synth/scene.h"

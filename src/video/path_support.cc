@@ -1,4 +1,4 @@
-#include "path/path_support.h"
+#include "video/path_support.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,17 +15,6 @@ namespace {
 constexpr size_t kReferencePhotos = 64;
 
 }  // namespace
-
-PinholeIntrinsics FrameIntrinsics(const PathPose& pose, int width, int height) {
-  PinholeIntrinsics k;
-  k.width = width;
-  k.height = height;
-  k.fy = 0.5 * height / std::tan(0.5 * pose.vertical_fov_deg * kPi / 180.0);
-  k.fx = k.fy;
-  k.cx = 0.5 * width;
-  k.cy = 0.5 * height;
-  return k;
-}
 
 PathSupport MeasurePathSupport(const Renderer& renderer, const Reconstruction& model,
                                const CameraPath& path, int frame_count, const std::vector<int>& frames,

@@ -1,6 +1,6 @@
 // Whether a camera path stays where the photographs can show the scene: each frame's support
 // (render/view_support.h), judged against how much of their own frames the photos' views of the
-// proxy fill.
+// proxy fill. The fly-around's warning (video/flyaround.h); path itself renders nothing.
 #pragma once
 
 #include <vector>
@@ -11,9 +11,6 @@
 #include "scene/reconstruction.h"
 
 namespace vdtm {
-
-// The pinhole of a path pose for frames of `width` x `height` pixels (square pixels, centred).
-PinholeIntrinsics FrameIntrinsics(const PathPose& pose, int width, int height);
 
 struct PathSupportOptions {
   SupportOptions support;
