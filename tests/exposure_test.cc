@@ -15,7 +15,8 @@
 
 #include "importers/image_io.h"
 #include "importers/project.h"
-#include "render/project_render.h"
+#include "render/camera_view.h"
+#include "render_io/project_render.h"
 #include "render/renderer.h"
 #include "synth/random.h"
 #include "synth/synth.h"

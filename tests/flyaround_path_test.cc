@@ -10,7 +10,7 @@
 #include "importers/project.h"
 #include "path/auto_path.h"
 #include "video/path_support.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "synth/synth.h"
 #include "test_util.h"
 #include "testing/captures.h"

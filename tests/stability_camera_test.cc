@@ -14,7 +14,7 @@
 
 #include "importers/colmap/colmap_io.h"
 #include "render/coverage.h"
-#include "render/project_render.h"
+#include "render/camera_view.h"
 #include "render/source_view.h"
 #include "stability_test_util.h"
 #include "testing/cameras.h"

@@ -11,7 +11,7 @@
 #include "cli/render_flags.h"
 #include "cli/source_flags.h"
 #include "core/error.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 
 namespace vdtm::cli {
 namespace {

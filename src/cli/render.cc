@@ -15,8 +15,9 @@
 #include "core/stopwatch.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
-#include "render/layers.h"
-#include "render/project_render.h"
+#include "render_io/layers.h"
+#include "render/camera_view.h"
+#include "render_io/project_render.h"
 
 namespace vdtm::cli {
 namespace {

@@ -14,7 +14,7 @@
 #include "importers/project.h"
 #include "core/memory_budget.h"
 #include "render/source_budget.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/source_store.h"
 
 namespace vdtm::cli {

@@ -21,7 +21,8 @@
 #include "geometry/camera.h"
 #include "geometry/rigid3.h"
 #include "importers/project.h"
-#include "render/project_render.h"
+#include "render/camera_view.h"
+#include "render_io/project_render.h"
 #include "render/renderer.h"
 
 namespace vdtm {

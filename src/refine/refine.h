@@ -96,7 +96,7 @@ struct RefineOptions {
 };
 
 // One registered image's photo as the project loader decodes it (ProjectPhoto,
-// render/project_render.h): 8-bit sRGB RGB at the camera's size, and its validity (1 byte per
+// render_io/project_render.h): 8-bit sRGB RGB at the camera's size, and its validity (1 byte per
 // pixel, 1 = usable; null or empty for all-valid). Photos may be absent (null) when the
 // photometric term is off. They are read only while the refinement prepares its photometric
 // term (grey pyramids, surface samples); RefineMemoryBytes says what it holds.

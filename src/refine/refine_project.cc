@@ -5,7 +5,7 @@
 
 #include "core/error.h"
 #include "core/memory_budget.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 
 namespace vdtm {
 namespace {
@@ -33,7 +33,7 @@ RefineReport RefineProject(const Project& project, const RefineOptions& options,
                            size_t memory_budget, Reconstruction* refined, TriangleMesh* aligned) {
   const bool photometric = RefineUsesPhotos(project, options);
   // The photos through the project's one loader (8-bit sRGB with their validity from masks and
-  // pure blue, loaded in parallel; render/project_render.h), after checking that they and what
+  // pure blue, loaded in parallel; render_io/project_render.h), after checking that they and what
   // the refinement builds from them fit in --memory-budget.
   std::vector<ProjectPhoto> loaded;
   if (photometric) {

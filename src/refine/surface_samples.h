@@ -32,7 +32,7 @@ struct SurfaceSampleOptions {
   uint64_t seed = 1;
 };
 
-// `photos[i]` (8-bit sRGB RGB, as a project's photos are loaded: render/project_render.h) and
+// `photos[i]` (8-bit sRGB RGB, as a project's photos are loaded: render_io/project_render.h) and
 // `validity[i]` (1 byte per pixel, 1 = usable; may be null or empty for all-valid) belong to
 // model.images[i]; `pyramids[i]` is that photo's grey pyramid (texture is measured on its level
 // 0). The photos are prepared as the renderer prepares its sources (depth maps, feather weights)

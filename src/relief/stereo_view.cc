@@ -10,7 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/source_view.h"
 
 namespace vdtm {

@@ -8,7 +8,7 @@
 
 #include "core/quantile.h"
 #include "relief/stereo_view.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/rasterizer.h"
 
 namespace vdtm {

@@ -8,7 +8,7 @@
 
 #include "render/camera_warp.h"
 #include "render/fitness.h"
-#include "render/project_render.h"
+#include "render/camera_view.h"
 #include "render/render_test_util.h"
 
 namespace vdtm {

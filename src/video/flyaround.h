@@ -18,7 +18,7 @@
 #include "path/camera_path.h"
 #include "video/path_support.h"
 #include "render/environment.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/render_options.h"
 #include "render/source_store.h"
 #include "video/encoder.h"

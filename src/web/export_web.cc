@@ -16,7 +16,7 @@
 #include "core/image_cv.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/renderer.h"
 #include "web/web_assets.h"
 

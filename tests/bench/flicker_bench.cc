@@ -19,7 +19,7 @@
 #include "importers/project.h"
 #include "path/auto_path.h"
 #include "video/path_support.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "render/renderer.h"
 #include "synth/scene.h"
 #include "synth/shading.h"

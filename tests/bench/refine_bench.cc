@@ -12,7 +12,7 @@
 #include "importers/project.h"
 #include "refine/refine.h"
 #include "refine/similarity.h"
-#include "render/project_render.h"
+#include "render_io/project_render.h"
 #include "synth/synth.h"
 
 namespace vdtm {

@@ -1,5 +1,5 @@
-// Rendering a project's views: loading its photographs as sources, and rendering the view of a
-// COLMAP camera of any model (pinhole canvas, then resampled into the camera; camera_warp.h).
+// A project's photographs as render sources: loaded (through the I/O layer), keyed and added to
+// a renderer. Rendering takes images; this layer, above render and the I/O layer, reads them.
 #pragma once
 
 #include <string>
@@ -57,18 +57,5 @@ struct PrepareReport {
 // of sources, so a second run and every shard read the estimate instead of making it).
 PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
                                 Renderer* renderer);
-
-struct ViewRender {
-  FloatImage rgba;      // linear RGB + alpha at the requested size
-  FloatImage environment;  // RenderOptions::environment: the background (environment.h), same size
-  RenderResult result;  // on the (pinhole) canvas the renderer drew
-};
-
-// Renders the view of `camera` at `cam_from_world`. Pinhole cameras are rendered directly at
-// `width` x `height` (0: the camera's size; the intrinsics scale with the size); distorted ones
-// on an enclosing pinhole canvas, resampled into the camera, then resized if asked.
-ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
-                            const Rigid3d& cam_from_world, int width, int height,
-                            const std::vector<bool>& enabled = {});
 
 }  // namespace vdtm

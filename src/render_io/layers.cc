@@ -1,4 +1,4 @@
-#include "render/layers.h"
+#include "render_io/layers.h"
 
 #include <algorithm>
 #include <cmath>
