@@ -182,9 +182,9 @@ TEST(ExportWeb, BrowserMatchesRenderAndPhotos) {
   std::smatch match;
   ASSERT_TRUE(std::regex_search(dom.out, match, std::regex("\"camera\":\"pos=([-0-9.e]+),([-0-9.e]+),([-0-9.e]+)&amp;q=([-0-9.e]+),([-0-9.e]+),([-0-9.e]+),([-0-9.e]+)")));
   const Image* heldout_image = views.FindImageByName(view);
-  const glm::dvec3 centre = heldout_image->CenterInWorld();
+  const glm::dvec3 center = heldout_image->CenterInWorld();
   const glm::dquat q = heldout_image->cam_from_world.rotation;
-  const double expected[7] = {centre.x, centre.y, centre.z, q.w, q.x, q.y, q.z};
+  const double expected[7] = {center.x, center.y, center.z, q.w, q.x, q.y, q.z};
   for (int i = 0; i < 7; ++i) EXPECT_NEAR(std::stod(match[i + 1].str()), expected[i], 1e-6) << i;
   ASSERT_TRUE(std::regex_search(dom.out, match, std::regex("\"median_ms\":([0-9.]+)")));
   EXPECT_NE(dom.out.find("\"snapped\":\"photo_"), std::string::npos);  // N snapped to a photo

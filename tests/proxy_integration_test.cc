@@ -76,12 +76,12 @@ TEST(ProxyCommand, LundDoorFitsAProxyAndReportsIt) {
   size_t facing = 0;
   for (const auto& f : mesh.faces) {
     const glm::dvec3 a = mesh.vertices[f[0]], b = mesh.vertices[f[1]], c = mesh.vertices[f[2]];
-    const glm::dvec3 n = glm::cross(b - a, c - a), centre = (a + b + c) / 3.0;
+    const glm::dvec3 n = glm::cross(b - a, c - a), center = (a + b + c) / 3.0;
     bool seen = false;
     for (const auto& photo : photos) {
       const glm::dvec3 eye(photo["centre"][0].get<double>(), photo["centre"][1].get<double>(),
                            photo["centre"][2].get<double>());
-      seen |= glm::dot(n, eye - centre) > 0.0;
+      seen |= glm::dot(n, eye - center) > 0.0;
     }
     facing += seen;
   }

@@ -56,10 +56,10 @@ Reconstruction Perturbed(const Reconstruction& truth, const Perturbation& p) {
   for (Image& image : model.images) {
     const glm::dvec3 axis = glm::normalize(glm::dvec3(normal(rng), normal(rng), normal(rng)));
     const glm::dquat turn = glm::angleAxis(0.5 * M_PI / 180.0 * normal(rng), axis);
-    const glm::dvec3 centre =
+    const glm::dvec3 center =
         image.CenterInWorld() + 0.01 * SceneSize() * glm::dvec3(normal(rng), normal(rng), normal(rng));
     image.cam_from_world.rotation = glm::normalize(turn * image.cam_from_world.rotation);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
     const Camera& camera = model.CameraOf(image);
     for (Point2D& observation : image.points2D) {
       if (observation.point3D_id == kInvalidPoint3DId || !(unit(rng) < p.outlier_fraction)) continue;
@@ -130,9 +130,9 @@ Outcome RefineCopy(const Perturbation& perturbation, const std::string& flags, c
               "%.3g %%, datum on %d points; written points reproject within %.3g px (median); "
               "kept %s\n",
               tag, outcome.before.median_rotation_deg, outcome.as_given.median_rotation_deg,
-              outcome.aligned.median_rotation_deg, 100.0 * outcome.before.median_centre_error / size,
-              100.0 * outcome.as_given.median_centre_error / size,
-              100.0 * outcome.aligned.median_centre_error / size,
+              outcome.aligned.median_rotation_deg, 100.0 * outcome.before.median_center_error / size,
+              100.0 * outcome.as_given.median_center_error / size,
+              100.0 * outcome.aligned.median_center_error / size,
               100.0 * outcome.report.value("/points_moved/median"_json_pointer, 0.0) / size,
               outcome.report.value("datum_points", 0), outcome.reprojection_median,
               outcome.report.value("freedom", std::string()).c_str());
@@ -143,7 +143,7 @@ Outcome RefineCopy(const Perturbation& perturbation, const std::string& flags, c
 // alignment: median rotation error in degrees and centre error in % of the scene.
 struct AlignedFigures {
   double rotation_deg;
-  double centre_percent;
+  double center_percent;
 };
 constexpr AlignedFigures kBeforePoses{0.00107, 0.00115};
 constexpr AlignedFigures kBeforeOutliers{0.00112, 0.00215};
@@ -162,12 +162,12 @@ void ExpectInTheProxysFrame(const Outcome& o, const AlignedFigures& before) {
   const double size = SceneSize();
   ASSERT_EQ(o.as_given.matched, 24u);
   EXPECT_GT(o.before.median_rotation_deg, 0.2);
-  EXPECT_GT(o.before.median_centre_error, 0.005 * size);
+  EXPECT_GT(o.before.median_center_error, 0.005 * size);
   EXPECT_LE(o.as_given.median_rotation_deg, 0.05);
-  EXPECT_LE(o.as_given.median_centre_error, 0.0005 * size);
+  EXPECT_LE(o.as_given.median_center_error, 0.0005 * size);
   EXPECT_LE(o.aligned.median_rotation_deg, before.rotation_deg + kConvergenceSpread.rotation_deg);
-  EXPECT_LE(100.0 * o.aligned.median_centre_error / size,
-            before.centre_percent + kConvergenceSpread.centre_percent);
+  EXPECT_LE(100.0 * o.aligned.median_center_error / size,
+            before.center_percent + kConvergenceSpread.center_percent);
   // Points: the datum used them, they barely moved, and they agree with the written cameras.
   EXPECT_GT(o.report.value("datum_points", 0), 1000);
   EXPECT_LT(o.report.value("/points_moved/median"_json_pointer, 1.0), 0.0005 * size);

@@ -56,11 +56,11 @@ TEST(RefineIntegration, NoisyPosesErrorsDropTenfold) {
   const PoseComparison after = ComparePoses(refined, truth);
   ASSERT_EQ(after.matched, 12u);
   std::printf("median rotation error %.4f -> %.5f deg, centre error %.4g -> %.4g\n",
-              before.median_rotation_deg, after.median_rotation_deg, before.median_centre_error,
-              after.median_centre_error);
+              before.median_rotation_deg, after.median_rotation_deg, before.median_center_error,
+              after.median_center_error);
   EXPECT_GT(before.median_rotation_deg, 0.2);
   EXPECT_LE(after.median_rotation_deg * 10.0, before.median_rotation_deg);
-  EXPECT_LE(after.median_centre_error * 10.0, before.median_centre_error);
+  EXPECT_LE(after.median_center_error * 10.0, before.median_center_error);
 
   const nlohmann::json report = ReadJson(json);
   EXPECT_EQ(report["freedom"], "poses");

@@ -151,13 +151,13 @@ TEST(RenderIntegration, HeldOutViewsBeatTheBaselines) {
 TriangleMesh FitPlaneProxy(const Reconstruction& model) {
   std::vector<glm::dvec3> points;
   for (const Point3D& p : model.points3D) points.push_back(p.xyz);
-  glm::dvec3 centre(0.0), normal(0.0), axis_u(0.0), axis_v(0.0);
+  glm::dvec3 center(0.0), normal(0.0), axis_u(0.0), axis_v(0.0);
   for (int round = 0; round < 3; ++round) {
-    centre = glm::dvec3(0.0);
-    for (const glm::dvec3& p : points) centre += p / static_cast<double>(points.size());
+    center = glm::dvec3(0.0);
+    for (const glm::dvec3& p : points) center += p / static_cast<double>(points.size());
     cv::Mat cov(3, 3, CV_64F, cv::Scalar(0));
     for (const glm::dvec3& p : points) {
-      const glm::dvec3 d = p - centre;
+      const glm::dvec3 d = p - center;
       for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) cov.at<double>(a, b) += d[a] * d[b];
       }
@@ -168,7 +168,7 @@ TriangleMesh FitPlaneProxy(const Reconstruction& model) {
     axis_v = {vectors.at<double>(1, 0), vectors.at<double>(1, 1), vectors.at<double>(1, 2)};
     normal = {vectors.at<double>(2, 0), vectors.at<double>(2, 1), vectors.at<double>(2, 2)};
     std::vector<double> residuals;
-    for (const glm::dvec3& p : points) residuals.push_back(std::abs(glm::dot(p - centre, normal)));
+    for (const glm::dvec3& p : points) residuals.push_back(std::abs(glm::dot(p - center, normal)));
     std::vector<double> sorted = residuals;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     const double limit = 2.5 * sorted[sorted.size() / 2];
@@ -180,16 +180,16 @@ TriangleMesh FitPlaneProxy(const Reconstruction& model) {
   }
   double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300;
   for (const glm::dvec3& p : points) {
-    lo_u = std::min(lo_u, glm::dot(p - centre, axis_u));
-    hi_u = std::max(hi_u, glm::dot(p - centre, axis_u));
-    lo_v = std::min(lo_v, glm::dot(p - centre, axis_v));
-    hi_v = std::max(hi_v, glm::dot(p - centre, axis_v));
+    lo_u = std::min(lo_u, glm::dot(p - center, axis_u));
+    hi_u = std::max(hi_u, glm::dot(p - center, axis_u));
+    lo_v = std::min(lo_v, glm::dot(p - center, axis_v));
+    hi_v = std::max(hi_v, glm::dot(p - center, axis_v));
   }
   const double mu = 0.15 * (hi_u - lo_u), mv = 0.15 * (hi_v - lo_v);
   lo_u -= mu, hi_u += mu, lo_v -= mv, hi_v += mv;
   TriangleMesh mesh;
-  mesh.vertices = {centre + lo_u * axis_u + lo_v * axis_v, centre + hi_u * axis_u + lo_v * axis_v,
-                   centre + hi_u * axis_u + hi_v * axis_v, centre + lo_u * axis_u + hi_v * axis_v};
+  mesh.vertices = {center + lo_u * axis_u + lo_v * axis_v, center + hi_u * axis_u + lo_v * axis_v,
+                   center + hi_u * axis_u + hi_v * axis_v, center + lo_u * axis_u + hi_v * axis_v};
   mesh.faces = {{0, 1, 2}, {0, 2, 3}};
   return mesh;
 }

@@ -84,9 +84,9 @@ TEST(StabilityCamera, FocalLengthsFromATenthToAHundredTimesTheImageSize) {
 // cam_from_world of a camera at `centre` whose image centre looks at `target` although its
 // principal point lies elsewhere: LookAt, then turned so that the ray through the image centre
 // points along the gaze.
-Rigid3d AimImageCentre(const glm::dvec3& centre, const glm::dvec3& target,
+Rigid3d AimImageCenter(const glm::dvec3& center, const glm::dvec3& target,
                        const PinholeIntrinsics& k) {
-  const Rigid3d look = LookAt(centre, target, {0, -1, 0});
+  const Rigid3d look = LookAt(center, target, {0, -1, 0});
   const glm::dvec3 ray = glm::normalize(
       glm::dvec3((k.width / 2.0 - k.cx) / k.fx, (k.height / 2.0 - k.cy) / k.fy, 1.0));
   const glm::dvec3 z(0, 0, 1);
@@ -98,7 +98,7 @@ Rigid3d AimImageCentre(const glm::dvec3& centre, const glm::dvec3& target,
   return out;
 }
 
-TEST(StabilityCamera, PrincipalPointFarFromTheCentre) {
+TEST(StabilityCamera, PrincipalPointFarFromTheCenter) {
   // (cx, cy) = (-1.5 W, 2 H): the principal point far outside the frame, for photos and views.
   const Camera camera = stability::PinholeCamera(96, 72, 90.0, -1.5 * 96, 2.0 * 72);
   Capture capture;
@@ -108,11 +108,11 @@ TEST(StabilityCamera, PrincipalPointFarFromTheCentre) {
   for (int i = 0; i < 8; ++i) {
     const double a = 2.0 * M_PI * i / 8;
     capture.poses.push_back(
-        AimImageCentre({5.0 * std::cos(a), -1.5, 5.0 * std::sin(a)}, {0, 0, 0}, k));
+        AimImageCenter({5.0 * std::cos(a), -1.5, 5.0 * std::sin(a)}, {0, 0, 0}, k));
   }
   capture.Photograph();
   const double a = 0.31;
-  ExpectRendersWell(capture, AimImageCentre({4.5 * std::cos(a), -1.0, 4.5 * std::sin(a)},
+  ExpectRendersWell(capture, AimImageCenter({4.5 * std::cos(a), -1.0, 4.5 * std::sin(a)},
                                             {0, 0, 0}, k),
                     "principal point at (-1.5 W, 2 H)");
 }

@@ -38,8 +38,8 @@ Reconstruction MakeScene(int num_images, int num_points, int far_points, double 
     image.image_id = static_cast<uint32_t>(i + 1);
     image.camera_id = 1;
     image.name = "image" + std::to_string(i) + ".png";
-    const glm::dvec3 centre(6.0 * std::sin(a), -1.0 - 0.3 * (i % 3), -6.0 * std::cos(a));
-    image.cam_from_world = LookAt(centre, {0, 0, 0}, {0, -1, 0});
+    const glm::dvec3 center(6.0 * std::sin(a), -1.0 - 0.3 * (i % 3), -6.0 * std::cos(a));
+    image.cam_from_world = LookAt(center, {0, 0, 0}, {0, -1, 0});
     model.images.push_back(image);
   }
   std::mt19937_64 rng(seed);
@@ -84,10 +84,10 @@ Reconstruction WithPoseNoise(const Reconstruction& truth, double degrees, double
     Image& image = noisy.images[i];
     const glm::dvec3 axis = glm::normalize(glm::dvec3(normal(rng), normal(rng), normal(rng)));
     const glm::dquat turn = glm::angleAxis(degrees * M_PI / 180.0 * normal(rng), axis);
-    const glm::dvec3 centre = image.CenterInWorld() +
+    const glm::dvec3 center = image.CenterInWorld() +
                               fraction * size * glm::dvec3(normal(rng), normal(rng), normal(rng));
     image.cam_from_world.rotation = glm::normalize(turn * image.cam_from_world.rotation);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
   }
   noisy.RebuildIndex();
   return noisy;
@@ -116,14 +116,14 @@ RefineReport Refine(const Reconstruction& input, Reconstruction* output,
 }
 
 struct Change {
-  double rotation_deg = 0.0, centre = 0.0;
+  double rotation_deg = 0.0, center = 0.0;
 };
 Change LargestChange(const Reconstruction& a, const Reconstruction& b) {
   Change worst;
   for (size_t i = 0; i < a.images.size(); ++i) {
     worst.rotation_deg = std::max(worst.rotation_deg, RotationAngleDegrees(a.images[i].cam_from_world.rotation,
                                                                            b.images[i].cam_from_world.rotation));
-    worst.centre = std::max(worst.centre,
+    worst.center = std::max(worst.center,
                             glm::length(a.images[i].CenterInWorld() - b.images[i].CenterInWorld()));
   }
   return worst;
@@ -150,10 +150,10 @@ TEST(StabilityRefine, NoiseFreeProblemDoesNotMove) {
   const Change change = LargestChange(truth, refined);
   std::printf("noise-free: largest rotation change %.3g deg, centre change %.3g of the scene; "
               "reprojection RMS %.3g -> %.3g px\n",
-              change.rotation_deg, change.centre / report.scene_size,
+              change.rotation_deg, change.center / report.scene_size,
               report.before.reprojection_rms_pixels, report.after.reprojection_rms_pixels);
   EXPECT_LT(change.rotation_deg, 1e-6);
-  EXPECT_LT(change.centre, 1e-8 * report.scene_size);
+  EXPECT_LT(change.center, 1e-8 * report.scene_size);
   EXPECT_LT(report.after.reprojection_rms_pixels, 1e-6);
 }
 
@@ -229,18 +229,18 @@ TEST(StabilityRefine, PointsAtInfinityLikeDepth) {
     const PoseComparison after = ComparePoses(refined, truth);
     std::printf("40 points at %.0e: noise-free moves %.3g deg / %.3g; noisy median rotation "
                 "error %.3g -> %.3g deg, centre %.3g -> %.3g (%d iterations: %s)\n",
-                far, change.rotation_deg, change.centre, before.median_rotation_deg,
-                after.median_rotation_deg, before.median_centre_error, after.median_centre_error,
+                far, change.rotation_deg, change.center, before.median_rotation_deg,
+                after.median_rotation_deg, before.median_center_error, after.median_center_error,
                 report.stages.back().iterations, report.stages.back().termination.c_str());
     EXPECT_LT(change.rotation_deg, 1e-6) << far;
-    EXPECT_LT(change.centre, 1e-6) << far;
+    EXPECT_LT(change.center, 1e-6) << far;
     // Every depth converges fully. At 1e12 the far points' Jacobian columns are ~1e-10 of the
     // near ones'; stepped in model units, Levenberg-Marquardt's damping held them to about a
     // trust radius per iteration and the solve ended on its function tolerance after 2
     // iterations at 0.331 -> 0.0139 deg. Stepped in units of their distance (ScaledPointManifold,
     // cost_functions.h) they converge as near points do: 0.331 -> 8.3e-11 deg in 4 iterations.
     EXPECT_LT(after.median_rotation_deg * 1e6, before.median_rotation_deg) << far;
-    EXPECT_LT(after.median_centre_error * 1e6, before.median_centre_error) << far;
+    EXPECT_LT(after.median_center_error * 1e6, before.median_center_error) << far;
   }
 }
 
@@ -260,12 +260,12 @@ TEST(StabilityRefine, SceneTranslatedBy1e6ConvergesLikeAtTheOrigin) {
     std::printf("translated by %.0e: median rotation error %.3g deg (at the origin %.3g), centre "
                 "%.3g (%.3g); reprojection RMS %.3g px\n",
                 t, after.median_rotation_deg, reference.median_rotation_deg,
-                after.median_centre_error, reference.median_centre_error,
+                after.median_center_error, reference.median_center_error,
                 report.after.reprojection_rms_pixels);
     EXPECT_NEAR(after.median_rotation_deg, reference.median_rotation_deg,
                 1e-3 * reference.median_rotation_deg + 1e-7);
-    EXPECT_NEAR(after.median_centre_error, reference.median_centre_error,
-                1e-3 * reference.median_centre_error + 1e-7);
+    EXPECT_NEAR(after.median_center_error, reference.median_center_error,
+                1e-3 * reference.median_center_error + 1e-7);
     EXPECT_LT(report.after.reprojection_rms_pixels, 1e-3);
   }
 }

@@ -126,7 +126,7 @@ struct GrazingScene {
   TriangleMesh mesh = GridPlane(-1.0, 31.0, -16.0, 16.0, 32, 32);
   Camera camera = stability::PinholeCamera(96, 72, 90.0);
   glm::dvec3 target{10.0, 0.0, 0.0};
-  glm::dvec3 v_centre, a_centre, b_centre;
+  glm::dvec3 v_center, a_center, b_center;
   double alpha = 5.0 * M_PI / 180.0;
 
   explicit GrazingScene(double incidence) : incidence_deg(incidence) {
@@ -137,13 +137,13 @@ struct GrazingScene {
                                              std::sin(incidence_rad) * std::sin(azimuth),
                                              std::cos(incidence_rad));
     };
-    v_centre = at(theta, 0.0);
-    a_centre = at(theta - alpha, 0.0);
+    v_center = at(theta, 0.0);
+    a_center = at(theta - alpha, 0.0);
     // The azimuth that puts B alpha off V's ray: cos alpha = cos^2 theta + sin^2 theta cos beta.
     const double c = std::cos(theta), s = std::sin(theta);
-    b_centre = at(theta, std::acos((std::cos(alpha) - c * c) / (s * s)));
+    b_center = at(theta, std::acos((std::cos(alpha) - c * c) / (s * s)));
   }
-  Rigid3d Pose(const glm::dvec3& centre) const { return LookAt(centre, target, {0, 0, 1}); }
+  Rigid3d Pose(const glm::dvec3& center) const { return LookAt(center, target, {0, 0, 1}); }
 };
 
 // Pixel distance in photo `source` from the world point t (on the plane) to the plane's edge
@@ -204,7 +204,7 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
     Capture capture;
     capture.mesh = scene.mesh;
     capture.camera = scene.camera;
-    capture.poses = {scene.Pose(scene.a_centre), scene.Pose(scene.b_centre)};
+    capture.poses = {scene.Pose(scene.a_center), scene.Pose(scene.b_center)};
     capture.texture_scale = 2.0;
     capture.Photograph();
     RenderOptions options;
@@ -212,7 +212,7 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
     options.source.mipmaps = false;  // the feather at T is then the photo's own, not a mip mean
     const Renderer renderer = MakeRenderer(capture, options);
     const PinholeIntrinsics k = capture.intrinsics();
-    const Rigid3d v_pose = scene.Pose(scene.v_centre);
+    const Rigid3d v_pose = scene.Pose(scene.v_center);
 
     // Each photo alone: its weight at the pixel nearest T is feather / D.
     const RenderResult only_a = renderer.Render(k, v_pose, {true, false});
@@ -227,7 +227,7 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
     // Expected ratio from the thesis penalty in double at the pixel's surface point.
     const glm::vec3 p_local = both.gbuffer.position[i];
     const glm::dvec3 p = glm::dvec3(p_local) + renderer.frame().origin;
-    const glm::dvec3 n(0, 0, 1), uv = glm::normalize(p - scene.v_centre);
+    const glm::dvec3 n(0, 0, 1), uv = glm::normalize(p - scene.v_center);
     const auto penalty = [&](const glm::dvec3& c) {
       const glm::dvec3 u = glm::normalize(p - c);
       return glm::length(glm::cross(u, uv)) / std::abs(glm::dot(n, u));
@@ -236,7 +236,7 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
     // Alone, a photo is short of the k+1 slots: ULR's threshold is (k+1) / its slot share times
     // its penalty (SlotThreshold), so w = feather (1 - share / (k+1)) / D.
     const double slots = options.k + 1;
-    const double expected = penalty(scene.b_centre) / penalty(scene.a_centre) * feather_a / feather_b *
+    const double expected = penalty(scene.b_center) / penalty(scene.a_center) * feather_a / feather_b *
                             (1.0 - SlotShare(feather_a) / slots) / (1.0 - SlotShare(feather_b) / slots);
     const double measured = only_a.total_weight[i] / only_b.total_weight[i];
     const size_t unseen_a = WronglyUnseen(only_a, renderer, 0);
@@ -246,7 +246,7 @@ TEST(StabilityRender, GrazingAnglesKeepWeightsFiniteAndPenaliseObliquePhotos) {
                 "px, speckle %zu / %zu / %zu px\n",
                 incidence, measured, expected, feather_a, feather_b, both.top_source[i], unseen_a,
                 unseen_b, CountSpeckle(only_a), CountSpeckle(only_b), CountSpeckle(both));
-    EXPECT_GT(penalty(scene.b_centre), penalty(scene.a_centre));
+    EXPECT_GT(penalty(scene.b_center), penalty(scene.a_center));
     EXPECT_NEAR(measured / expected, 1.0, 0.02) << incidence;
     EXPECT_EQ(both.top_source[i], 0) << "the less oblique photo A must dominate";
     // A continuous plane has no silhouette at T, only its far edge: each photo trusts T fully
@@ -332,7 +332,7 @@ TEST(StabilityRender, NearPlaneCameraInsideTheBoundingBoxClipsWithoutWrapAround)
   const PinholeIntrinsics k = capture.intrinsics();
   struct View {
     const char* what;
-    glm::dvec3 centre, target;
+    glm::dvec3 center, target;
   };
   const View views[] = {
       {"looking at the wall", {2.2, 0.3, 1.0}, {12.0, -0.5, 1.4}},
@@ -342,7 +342,7 @@ TEST(StabilityRender, NearPlaneCameraInsideTheBoundingBoxClipsWithoutWrapAround)
       {"1e-4 above the ground", {2.0, 0.0, 1e-4}, {12.0, 0.0, 1.0}},
   };
   for (const View& view : views) {
-    const Rigid3d pose = LookAt(view.centre, view.target, {0, 0, 1});
+    const Rigid3d pose = LookAt(view.center, view.target, {0, 0, 1});
     const RenderResult r = renderer.Render(k, pose);
     ASSERT_TRUE(AllFinite(r)) << view.what;
     const glm::dmat3 world_from_cam = glm::transpose(pose.RotationMatrix());
@@ -350,7 +350,7 @@ TEST(StabilityRender, NearPlaneCameraInsideTheBoundingBoxClipsWithoutWrapAround)
     for (int y = 0; y < k.height; ++y) {
       for (int x = 0; x < k.width; ++x) {
         const glm::dvec3 ray((x + 0.5 - k.cx) / k.fx, (y + 0.5 - k.cy) / k.fy, 1.0);
-        const bool hit = AnalyticHit(view.centre, world_from_cam * ray);
+        const bool hit = AnalyticHit(view.center, world_from_cam * ray);
         mismatches += hit != r.gbuffer.Covered(r.gbuffer.Index(x, y));
       }
     }
@@ -360,7 +360,7 @@ TEST(StabilityRender, NearPlaneCameraInsideTheBoundingBoxClipsWithoutWrapAround)
                 view.what, mismatches, k.width * k.height, psnr,
                 CountState(r, PixelState::kColoured));
     EXPECT_LE(mismatches, 2) << view.what;
-    EXPECT_GE(psnr, view.centre.z < 0.01 ? 25.0 : 30.0) << view.what;  // 1e-4 up: all grazing
+    EXPECT_GE(psnr, view.center.z < 0.01 ? 25.0 : 30.0) << view.what;  // 1e-4 up: all grazing
   }
 }
 
@@ -508,7 +508,7 @@ TEST(StabilityRender, CameraSeeingOnlyBackFaces) {
 }
 
 // Each photo's validity: 0 where it sees the surface within `radius` of `centre` (world).
-std::vector<FloatImage> MaskAround(const Capture& capture, const glm::dvec3& centre,
+std::vector<FloatImage> MaskAround(const Capture& capture, const glm::dvec3& center,
                                    double radius) {
   const LocalFrame frame = LocalFrameFor(capture.mesh);
   const LocalMesh local = LocalMesh::Make(capture.mesh, frame);
@@ -521,7 +521,7 @@ std::vector<FloatImage> MaskAround(const Capture& capture, const glm::dvec3& cen
       for (int x = 0; x < g.width; ++x) {
         const size_t i = g.Index(x, y);
         if (g.Covered(i) &&
-            glm::length(glm::dvec3(g.position[i]) + frame.origin - centre) < radius) {
+            glm::length(glm::dvec3(g.position[i]) + frame.origin - center) < radius) {
           mask.at(x, y) = 0.0f;
         }
       }
@@ -533,10 +533,10 @@ std::vector<FloatImage> MaskAround(const Capture& capture, const glm::dvec3& cen
 
 TEST(StabilityRender, AllPhotosMaskedAtAPixelGiveAHole) {
   const Capture capture = BoxCapture();
-  const glm::dvec3 centre(0.0, -0.7, 0.0);  // the middle of the box's top face
+  const glm::dvec3 center(0.0, -0.7, 0.0);  // the middle of the box's top face
   // The photos see the top face at ~80 degrees, where one pixel spans ~0.35 across it.
   const double radius = 0.75;
-  const std::vector<FloatImage> masks = MaskAround(capture, centre, radius);
+  const std::vector<FloatImage> masks = MaskAround(capture, center, radius);
   const Rigid3d pose = LookAt({0.3, -5.0, 0.6}, {0, 0, 0}, {0, 0, -1});  // from above
   for (const bool fill : {false, true}) {
     RenderOptions options;
@@ -550,7 +550,7 @@ TEST(StabilityRender, AllPhotosMaskedAtAPixelGiveAHole) {
     for (size_t i = 0; i < r.state.size(); ++i) {
       if (!r.gbuffer.Covered(i)) continue;
       const double d =
-          glm::length(glm::dvec3(r.gbuffer.position[i]) + renderer.frame().origin - centre);
+          glm::length(glm::dvec3(r.gbuffer.position[i]) + renderer.frame().origin - center);
       // Well inside the mask: a photo seeing the face more obliquely samples a
       // coarser mip level, whose feather reaches a level texel into the mask (from the unmasked
       // side only: texels are premultiplied, nothing masked leaks).

@@ -32,15 +32,15 @@ TEST(Rigid3d, QuaternionIsWxyzAsColmapWritesIt) {
   ExpectNear(r * glm::dvec3(0.0, 1.0, 0.0), glm::dvec3(-1.0, 0.0, 0.0), 1e-15);
 }
 
-TEST(Rigid3d, CameraCentreIsMinusRTransposeT) {
+TEST(Rigid3d, CameraCenterIsMinusRTransposeT) {
   std::mt19937 rng(3);
   for (int i = 0; i < 100; ++i) {
     const Rigid3d cam_from_world = RandomRigid(rng);
-    const glm::dvec3 centre =
+    const glm::dvec3 center =
         -(glm::transpose(cam_from_world.RotationMatrix()) * cam_from_world.translation);
-    ExpectNear(cam_from_world.Inverse().translation, centre, 1e-12);
+    ExpectNear(cam_from_world.Inverse().translation, center, 1e-12);
     // The centre maps to the camera origin.
-    ExpectNear(cam_from_world * centre, glm::dvec3(0.0), 1e-12);
+    ExpectNear(cam_from_world * center, glm::dvec3(0.0), 1e-12);
   }
 }
 

@@ -66,18 +66,18 @@ TEST(AutoPath, ArcGoesThereAndBackOverTheCameras) {
   ASSERT_NE(arc, nullptr);
   EXPECT_TRUE(arc->closed());
   EXPECT_NEAR(arc->span(), 0.5 * kPi, 1e-9);
-  const auto centre = [&](double t) { return arc->At(t).cam_from_world.Inverse().translation; };
+  const auto center = [&](double t) { return arc->At(t).cam_from_world.Inverse().translation; };
   const auto azimuth = [&](double t) {
-    const glm::dvec3 c = centre(t);
+    const glm::dvec3 c = center(t);
     return std::atan2(c.y, c.x) * 180.0 / kPi;
   };
   // Starts at one end, turns at the other at t = 1/2, and is back at t = 1.
   EXPECT_NEAR(std::abs(azimuth(0.0)), 45.0, 1e-6);
   EXPECT_NEAR(azimuth(0.5), -azimuth(0.0), 1e-6);
-  EXPECT_LT(glm::length(centre(1.0) - centre(0.0)), 1e-9);
+  EXPECT_LT(glm::length(center(1.0) - center(0.0)), 1e-9);
   // At the photos' distance from the axis and height, looking at the subject.
   for (double t : {0.0, 0.2, 0.5, 0.9}) {
-    const glm::dvec3 c = centre(t);
+    const glm::dvec3 c = center(t);
     EXPECT_NEAR(std::hypot(c.x, c.y), 10.0, 1e-6);
     EXPECT_NEAR(c.z, 2.0, 1e-6);
     const PathPose pose = arc->At(t);
@@ -86,8 +86,8 @@ TEST(AutoPath, ArcGoesThereAndBackOverTheCameras) {
   }
   // Smooth: consecutive frames of a 360-frame video move by similar small steps, slower at the
   // ends (cosine ease) than in the middle.
-  const double middle_step = glm::length(centre(0.25 + 1.0 / 360) - centre(0.25));
-  const double end_step = glm::length(centre(1.0 / 360) - centre(0.0));
+  const double middle_step = glm::length(center(0.25 + 1.0 / 360) - center(0.25));
+  const double end_step = glm::length(center(1.0 / 360) - center(0.0));
   EXPECT_LT(end_step, 0.05 * middle_step);
   EXPECT_GT(middle_step, 0.0);
 }

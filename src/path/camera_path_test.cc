@@ -14,7 +14,7 @@ namespace {
 
 
 // A ring of cameras around `centre` in a tilted world (up = unit `up`), all looking at it.
-Reconstruction Ring(const glm::dvec3& centre, const glm::dvec3& up, double radius, double height, int n) {
+Reconstruction Ring(const glm::dvec3& center, const glm::dvec3& up, double radius, double height, int n) {
   Reconstruction model;
   model.cameras.push_back(Camera{1, CameraModelId::kPinhole, 640, 480, {500, 500, 320, 240}});
   const glm::dvec3 u = glm::normalize(glm::cross(up, glm::dvec3(0.3, 0.2, 0.9)));
@@ -25,8 +25,8 @@ Reconstruction Ring(const glm::dvec3& centre, const glm::dvec3& up, double radiu
     image.image_id = i + 1;
     image.camera_id = 1;
     image.name = "img_" + std::string(1, static_cast<char>('a' + i));
-    const glm::dvec3 eye = centre + height * up + radius * (std::cos(a) * u + std::sin(a) * v);
-    image.cam_from_world = LookAt(eye, centre, up);
+    const glm::dvec3 eye = center + height * up + radius * (std::cos(a) * u + std::sin(a) * v);
+    image.cam_from_world = LookAt(eye, center, up);
     model.images.push_back(image);
   }
   model.RebuildIndex();
@@ -35,14 +35,14 @@ Reconstruction Ring(const glm::dvec3& centre, const glm::dvec3& up, double radiu
 
 TEST(CameraPath, OrbitRecoversTheRingOfPhotos) {
   const glm::dvec3 up = glm::normalize(glm::dvec3(0.2, -1.0, 0.3));
-  const glm::dvec3 centre(1e6, 2e6, -5e5);  // geo-registered
-  const Reconstruction model = Ring(centre, up, 12.0, 3.0, 16);
+  const glm::dvec3 center(1e6, 2e6, -5e5);  // geo-registered
+  const Reconstruction model = Ring(center, up, 12.0, 3.0, 16);
   BoundingBox box;
-  box.Extend(centre - glm::dvec3(5.0));
-  box.Extend(centre + glm::dvec3(5.0));
+  box.Extend(center - glm::dvec3(5.0));
+  box.Extend(center + glm::dvec3(5.0));
   const auto orbit = MakeOrbitPath(model, box);
   EXPECT_NEAR(glm::dot(orbit->up(), up), 1.0, 1e-9);
-  EXPECT_LT(glm::length(orbit->look_at() - centre), 1e-6);
+  EXPECT_LT(glm::length(orbit->look_at() - center), 1e-6);
   EXPECT_NEAR(orbit->radius(), 12.0, 1e-6);
   EXPECT_NEAR(orbit->height(), 3.0, 1e-6);
   // Frame 0 stands where the first photo (by name) stands.
@@ -52,7 +52,7 @@ TEST(CameraPath, OrbitRecoversTheRingOfPhotos) {
   // Closed: frame n would be frame 0 again, and every frame looks at the centre.
   for (int i = 0; i < 360; i += 37) {
     const Rigid3d pose = orbit->Frame(i, 360).cam_from_world;
-    const glm::dvec3 in_cam = pose * centre;
+    const glm::dvec3 in_cam = pose * center;
     EXPECT_NEAR(in_cam.x / in_cam.z, 0.0, 1e-9);
     EXPECT_NEAR(in_cam.y / in_cam.z, 0.0, 1e-9);
     EXPECT_GT(in_cam.z, 0.0);

@@ -200,9 +200,9 @@ TEST_P(ProxyFitOnSyntheticBuilding, FacesWithinTwoPercentAndTwoDegrees) {
   for (const auto& f : mesh.faces) {
     const glm::dvec3 a = mesh.vertices[f[0]], b = mesh.vertices[f[1]], cc = mesh.vertices[f[2]];
     const glm::dvec3 n = glm::cross(b - a, cc - a);
-    const glm::dvec3 centre = (a + b + cc) / 3.0;
+    const glm::dvec3 center = (a + b + cc) / 3.0;
     bool seen = false;
-    for (const ProxyCamera& camera : scene.input.cameras) seen |= glm::dot(n, camera.center - centre) > 0;
+    for (const ProxyCamera& camera : scene.input.cameras) seen |= glm::dot(n, camera.center - center) > 0;
     facing += seen;
   }
   // A box's bottom face (under the ground) is the only part no camera faces.

@@ -64,9 +64,9 @@ struct ReprojectionCost {
   double inv_sigma;
 
   template <typename T>
-  bool operator()(const T* rotation, const T* centre, const T* camera, const T* point,
+  bool operator()(const T* rotation, const T* center, const T* camera, const T* point,
                   T* residuals) const {
-    const T relative[3] = {point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]};
+    const T relative[3] = {point[0] - center[0], point[1] - center[1], point[2] - center[2]};
     T point_in_cam[3];
     ceres::QuaternionRotatePoint(rotation, relative, point_in_cam);
     T pixel[2];
@@ -118,10 +118,10 @@ struct PhotometricCost {
   double inv_sigma;
 
   template <typename T>
-  bool operator()(const T* rotation, const T* centre, const T* camera, const T* colour,
+  bool operator()(const T* rotation, const T* center, const T* camera, const T* colour,
                   T* residuals) const {
-    const T relative[3] = {T(sample[0]) - centre[0], T(sample[1]) - centre[1],
-                           T(sample[2]) - centre[2]};
+    const T relative[3] = {T(sample[0]) - center[0], T(sample[1]) - center[1],
+                           T(sample[2]) - center[2]};
     T point_in_cam[3];
     ceres::QuaternionRotatePoint(rotation, relative, point_in_cam);
     T pixel[2];

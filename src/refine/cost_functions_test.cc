@@ -56,7 +56,7 @@ TEST(ReprojectionCost, PassesGradientCheckerForEveryModel) {
   ceres::QuaternionManifold quaternion;
   const std::vector<const ceres::Manifold*> manifolds = {&quaternion, nullptr, nullptr, nullptr};
   std::vector<double> rotation = SkewRotation();
-  std::vector<double> centre = {0.2, -0.1, -3.0};
+  std::vector<double> center = {0.2, -0.1, -3.0};
   for (const ModelCase& m : Models()) {
     SCOPED_TRACE(GetCameraModel(m.model).name);
     std::unique_ptr<ceres::CostFunction> cost(ReprojectionCost::Create(m.model, 300.0, 200.0, 0.7));
@@ -65,7 +65,7 @@ TEST(ReprojectionCost, PassesGradientCheckerForEveryModel) {
     for (const std::vector<double>& p :
          std::vector<std::vector<double>>{{0.3, -0.2, 0.5}, {-0.6, 0.4, 0.2}, {0.01, 0.02, 0.0}}) {
       std::vector<double> point = p;
-      const double* blocks[] = {rotation.data(), centre.data(), params.data(), point.data()};
+      const double* blocks[] = {rotation.data(), center.data(), params.data(), point.data()};
       ceres::GradientChecker::ProbeResults results;
       EXPECT_TRUE(checker.Probe(blocks, 1e-6, &results)) << results.error_log;
       EXPECT_TRUE(results.return_value);
@@ -76,7 +76,7 @@ TEST(ReprojectionCost, PassesGradientCheckerForEveryModel) {
 
 TEST(ReprojectionCost, PointBehindTheCameraReturnsFalseWithoutNaN) {
   const std::vector<double> identity = {1, 0, 0, 0};
-  const std::vector<double> centre = {0, 0, 0};
+  const std::vector<double> center = {0, 0, 0};
   ceres::QuaternionManifold quaternion;
   const std::vector<const ceres::Manifold*> manifolds = {&quaternion, nullptr, nullptr, nullptr};
   for (const ModelCase& m : Models()) {
@@ -84,7 +84,7 @@ TEST(ReprojectionCost, PointBehindTheCameraReturnsFalseWithoutNaN) {
     std::unique_ptr<ceres::CostFunction> cost(ReprojectionCost::Create(m.model, 300.0, 200.0));
     for (const std::vector<double>& point :
          std::vector<std::vector<double>>{{0.1, 0.2, -1.0}, {0.0, 0.0, 0.0}, {1.0, 1.0, -1e-12}}) {
-      const double* blocks[] = {identity.data(), centre.data(), m.params.data(), point.data()};
+      const double* blocks[] = {identity.data(), center.data(), m.params.data(), point.data()};
       double residuals[2] = {123.0, 456.0};
       EXPECT_FALSE(cost->Evaluate(blocks, residuals, nullptr));
       // Untouched, so never NaN.
@@ -100,17 +100,17 @@ TEST(ReprojectionCost, PointBehindTheCameraReturnsFalseWithoutNaN) {
 
 TEST(ReprojectionCost, ZeroAtTheTrueProjection) {
   const std::vector<double> rotation = SkewRotation();
-  const std::vector<double> centre = {0.2, -0.1, -3.0};
+  const std::vector<double> center = {0.2, -0.1, -3.0};
   const std::vector<double> params = {500, 450, 320, 240};
   const double point[3] = {0.3, -0.2, 0.5};
   // The expected pixel by hand: R (p - c), then pinhole.
-  double relative[3] = {point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]};
+  double relative[3] = {point[0] - center[0], point[1] - center[1], point[2] - center[2]};
   double in_cam[3];
   ceres::UnitQuaternionRotatePoint(rotation.data(), relative, in_cam);
   const double x = 500 * in_cam[0] / in_cam[2] + 320, y = 450 * in_cam[1] / in_cam[2] + 240;
   std::unique_ptr<ceres::CostFunction> cost(
       ReprojectionCost::Create(CameraModelId::kPinhole, x, y));
-  const double* blocks[] = {rotation.data(), centre.data(), params.data(), point};
+  const double* blocks[] = {rotation.data(), center.data(), params.data(), point};
   double residuals[2];
   ASSERT_TRUE(cost->Evaluate(blocks, residuals, nullptr));
   EXPECT_NEAR(residuals[0], 0.0, 1e-9);
@@ -125,7 +125,7 @@ TEST(PhotometricCost, PassesGradientCheckerForEveryModel) {
   ceres::QuaternionManifold quaternion;
   const std::vector<const ceres::Manifold*> manifolds = {&quaternion, nullptr, nullptr, nullptr};
   std::vector<double> rotation = SkewRotation();
-  std::vector<double> centre = {0.2, -0.1, -3.0};
+  std::vector<double> center = {0.2, -0.1, -3.0};
   for (const ModelCase& m : Models()) {
     SCOPED_TRACE(GetCameraModel(m.model).name);
     for (const std::vector<double>& p :
@@ -135,7 +135,7 @@ TEST(PhotometricCost, PassesGradientCheckerForEveryModel) {
       ceres::GradientChecker checker(cost.get(), &manifolds, DiffOptions());
       std::vector<double> params = m.params;
       double colour = 0.4;
-      const double* blocks[] = {rotation.data(), centre.data(), params.data(), &colour};
+      const double* blocks[] = {rotation.data(), center.data(), params.data(), &colour};
       ceres::GradientChecker::ProbeResults results;
       EXPECT_TRUE(checker.Probe(blocks, 1e-5, &results)) << results.error_log;
       EXPECT_TRUE(std::isfinite(results.residuals[0]));
@@ -146,13 +146,13 @@ TEST(PhotometricCost, PassesGradientCheckerForEveryModel) {
 TEST(PhotometricCost, SampleBehindTheCameraReturnsFalseWithoutNaN) {
   const std::vector<float> texture = Texture(64, 48);
   const PyramidLevelGrid level(texture.data(), 64, 48, 0.1, 0.1);
-  const std::vector<double> identity = {1, 0, 0, 0}, centre = {0, 0, 0};
+  const std::vector<double> identity = {1, 0, 0, 0}, center = {0, 0, 0};
   const double sample[3] = {0.1, 0.2, -1.0};
   for (const ModelCase& m : Models()) {
     std::unique_ptr<ceres::CostFunction> cost(
         PhotometricCost::Create(m.model, sample, &level, 0.05));
     double colour = 0.5, residual = 7.0;
-    const double* blocks[] = {identity.data(), centre.data(), m.params.data(), &colour};
+    const double* blocks[] = {identity.data(), center.data(), m.params.data(), &colour};
     EXPECT_FALSE(cost->Evaluate(blocks, &residual, nullptr));
     EXPECT_EQ(residual, 7.0);
   }
@@ -163,14 +163,14 @@ TEST(PhotometricCost, ReadsTheImageAtTheProjection) {
   const int w = 64, h = 48;
   const std::vector<float> texture = Texture(w, h);
   const PyramidLevelGrid level(texture.data(), w, h, 1.0, 1.0);
-  const std::vector<double> identity = {1, 0, 0, 0}, centre = {0, 0, 0};
+  const std::vector<double> identity = {1, 0, 0, 0}, center = {0, 0, 0};
   const std::vector<double> params = {50, 50, 32, 24};
   // Pixel centre (10.5, 20.5) on the z = 2 plane.
   const double sample[3] = {(10.5 - 32) / 50 * 2, (20.5 - 24) / 50 * 2, 2.0};
   std::unique_ptr<ceres::CostFunction> cost(
       PhotometricCost::Create(CameraModelId::kPinhole, sample, &level, 1.0));
   double colour = 0.25, residual = 0.0;
-  const double* blocks[] = {identity.data(), centre.data(), params.data(), &colour};
+  const double* blocks[] = {identity.data(), center.data(), params.data(), &colour};
   ASSERT_TRUE(cost->Evaluate(blocks, &residual, nullptr));
   EXPECT_NEAR(residual, texture[20 * w + 10] - 0.25, 1e-6);
 }

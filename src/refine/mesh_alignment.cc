@@ -77,14 +77,14 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
   const size_t stride =
       std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
   // Re-centred on the points' centroid, so the rotation acts about the data, not a far origin.
-  glm::dvec3 centre(0.0);
+  glm::dvec3 center(0.0);
   std::vector<glm::dvec3> points;
   for (size_t i = 0; i < points_in_world.size(); i += stride) points.push_back(points_in_world[i]);
-  for (const glm::dvec3& p : points) centre += p;
-  centre /= static_cast<double>(points.size());
-  for (glm::dvec3& p : points) p -= centre;
+  for (const glm::dvec3& p : points) center += p;
+  center /= static_cast<double>(points.size());
+  for (glm::dvec3& p : points) p -= center;
   std::vector<glm::dvec3> vertices(mesh.vertices.size());
-  for (size_t i = 0; i < vertices.size(); ++i) vertices[i] = mesh.vertices[i] - centre;
+  for (size_t i = 0; i < vertices.size(); ++i) vertices[i] = mesh.vertices[i] - center;
   std::vector<glm::dvec3> normals(mesh.faces.size(), glm::dvec3(0.0));
   for (size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& face = mesh.faces[f];
@@ -122,8 +122,8 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
   double median = associate(current());
   result.median_distance_before = median;
   BoundingBox box = ComputeBoundingBox(mesh);
-  box.min -= centre;
-  box.max -= centre;
+  box.min -= center;
+  box.max -= center;
   const double size = std::max(box.Diagonal(), 1e-300);
   for (int iteration = 0; iteration < 20; ++iteration) {
     ceres::Problem problem;
@@ -157,7 +157,7 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
   Similarity3d local = current();
   result.aligned_from_mesh = local;
   result.aligned_from_mesh.translation =
-      local.translation + centre - local.scale * (local.rotation * centre);
+      local.translation + center - local.scale * (local.rotation * center);
   return result;
 }
 

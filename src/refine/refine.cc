@@ -127,7 +127,7 @@ State Refiner::InitialState() const {
     const glm::dquat& q = image.cam_from_world.rotation;
     pose.rotation = {q.w, q.x, q.y, q.z};
     const glm::dvec3 c = image.CenterInWorld() - origin_;
-    pose.centre = {c.x, c.y, c.z};
+    pose.center = {c.x, c.y, c.z};
     state.poses.push_back(pose);
   }
   for (const Camera& camera : input_.cameras) state.cameras.push_back(camera.params);
@@ -216,9 +216,9 @@ void Refiner::WriteOutput(const State& state, Reconstruction* output) const {
     Rigid3d& cam_from_world = output->images[i].cam_from_world;
     cam_from_world.rotation = glm::normalize(
         glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]));
-    const glm::dvec3 centre =
-        state.origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]);
-    cam_from_world.translation = -(cam_from_world.rotation * centre);
+    const glm::dvec3 center =
+        state.origin + glm::dvec3(pose.center[0], pose.center[1], pose.center[2]);
+    cam_from_world.translation = -(cam_from_world.rotation * center);
   }
   for (size_t c = 0; c < output->cameras.size(); ++c) output->cameras[c].params = state.cameras[c];
   std::vector<double> error_sum(output->points3D.size(), 0.0);

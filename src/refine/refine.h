@@ -133,8 +133,8 @@ struct RefineCameraChange {
   int point_observations = 0;
   int photometric_observations = 0;
   double rotation_deg = 0.0;           // change of orientation
-  double centre_shift = 0.0;           // change of the centre, model units
-  double centre_shift_fraction = 0.0;  // ... as a fraction of the scene size
+  double center_shift = 0.0;           // change of the centre, model units
+  double center_shift_fraction = 0.0;  // ... as a fraction of the scene size
 };
 
 struct RefineStage {

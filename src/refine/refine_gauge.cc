@@ -123,7 +123,7 @@ void Refiner::RestoreDatum(State* state) {
     to.clear();
     for (size_t i = 0; i < input_.images.size(); ++i) {
       if (fixed_[i]) continue;
-      const auto& c = state->poses[i].centre;
+      const auto& c = state->poses[i].center;
       from.push_back(state->origin + glm::dvec3(c[0], c[1], c[2]));
       to.push_back(input_.images[i].CenterInWorld());
     }
@@ -132,7 +132,7 @@ void Refiner::RestoreDatum(State* state) {
   // In the refinement frame: x' = S(x + origin) - origin', with origin' the reference's new centre.
   if (!input_from_refined) return;
   const Similarity3d& s = *input_from_refined;
-  const auto& rc = state->poses[static_cast<size_t>(reference_image_)].centre;
+  const auto& rc = state->poses[static_cast<size_t>(reference_image_)].center;
   const glm::dvec3 new_origin = s * (state->origin + glm::dvec3(rc[0], rc[1], rc[2]));
   const auto move = [&](double* x) {
     const glm::dvec3 moved = s * (state->origin + glm::dvec3(x[0], x[1], x[2])) - new_origin;
@@ -146,11 +146,11 @@ void Refiner::RestoreDatum(State* state) {
     if (fixed_[i]) {
       // Unmoved in the world: only re-expressed in the new frame.
       const glm::dvec3 c =
-          state->origin + glm::dvec3(pose.centre[0], pose.centre[1], pose.centre[2]) - new_origin;
-      pose.centre = {c.x, c.y, c.z};
+          state->origin + glm::dvec3(pose.center[0], pose.center[1], pose.center[2]) - new_origin;
+      pose.center = {c.x, c.y, c.z};
       continue;
     }
-    move(pose.centre.data());
+    move(pose.center.data());
     // cam_from_input = cam_from_refined * refined_from_input.
     const glm::dquat q = glm::normalize(
         glm::dquat(pose.rotation[0], pose.rotation[1], pose.rotation[2], pose.rotation[3]) *

@@ -70,7 +70,7 @@ void Refiner::AddReprojectionResiduals(ceres::LossFunction* loss, State* state, 
     const size_t c = camera_of_image_[o.image];
     problem->AddResidualBlock(
         ReprojectionCost::Create(input_.cameras[c].model, o.x, o.y, options_.reprojection_sigma_pixels), loss,
-        state->poses[o.image].rotation.data(), state->poses[o.image].centre.data(), state->cameras[c].data(),
+        state->poses[o.image].rotation.data(), state->poses[o.image].center.data(), state->cameras[c].data(),
         state->points[o.point].data());
   }
 }
@@ -102,7 +102,7 @@ void Refiner::AddPhotometricResiduals(ceres::LossFunction* loss, int level, Stat
       problem->AddResidualBlock(
           PhotometricCost::Create(input_.cameras[c].model, point, &pyramids_[j]->level(level),
                                   options_.photometric_sigma),
-          loss, state->poses[j].rotation.data(), state->poses[j].centre.data(), state->cameras[c].data(),
+          loss, state->poses[j].rotation.data(), state->poses[j].center.data(), state->cameras[c].data(),
           &(*colours)[s]);
     }
   }
@@ -113,12 +113,12 @@ void Refiner::SetPoseBlocks(bool photometric, State* state, ceres::Problem* prob
   camera_free->assign(input_.cameras.size(), false);
   for (size_t i = 0; i < input_.images.size(); ++i) {
     double* rotation = state->poses[i].rotation.data();
-    double* centre = state->poses[i].centre.data();
+    double* center = state->poses[i].center.data();
     if (!problem->HasParameterBlock(rotation)) continue;
     problem->SetManifold(rotation, new ceres::QuaternionManifold);
     if (fixed_[i]) {
       problem->SetParameterBlockConstant(rotation);
-      problem->SetParameterBlockConstant(centre);
+      problem->SetParameterBlockConstant(center);
       continue;
     }
     (*camera_free)[camera_of_image_[i]] = true;
@@ -126,9 +126,9 @@ void Refiner::SetPoseBlocks(bool photometric, State* state, ceres::Problem* prob
     if (!photometric && !options_.fix_points) {
       if (static_cast<int>(i) == reference_image_) {
         problem->SetParameterBlockConstant(rotation);
-        problem->SetParameterBlockConstant(centre);
+        problem->SetParameterBlockConstant(center);
       } else if (static_cast<int>(i) == sphere_image_) {
-        problem->SetManifold(centre, new ceres::SphereManifold<3>);
+        problem->SetManifold(center, new ceres::SphereManifold<3>);
       }
     }
   }
@@ -182,7 +182,7 @@ ceres::Solver::Options Refiner::SolverOptions(const State& state, const ceres::P
   double pose_norm2 = 0.0, all_norm2 = 0.0;
   for (const State::Pose& pose : state.poses) {
     for (double v : pose.rotation) pose_norm2 += v * v;
-    for (double v : pose.centre) pose_norm2 += v * v;
+    for (double v : pose.center) pose_norm2 += v * v;
   }
   all_norm2 = pose_norm2;
   for (const auto& p : state.points) {

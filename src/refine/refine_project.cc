@@ -79,8 +79,8 @@ nlohmann::json RefineReportJson(const RefineReport& report, const fs::path& outp
                        {"point_observations", c.point_observations},
                        {"photometric_observations", c.photometric_observations},
                        {"rotation_change_deg", c.rotation_deg},
-                       {"centre_change", c.centre_shift},
-                       {"centre_change_fraction", c.centre_shift_fraction}});
+                       {"centre_change", c.center_shift},
+                       {"centre_change_fraction", c.center_shift_fraction}});
   }
   nlohmann::json trials = nlohmann::json::array();
   for (const RefineTrial& t : report.trials) {
@@ -188,7 +188,7 @@ void WriteRefineReportText(const RefineReport& report, const fs::path& output, s
                "fraction", "points");
   for (const RefineCameraChange& c : report.cameras) {
     std::fprintf(out, "          %-24s %10.4f %12.5g %10.2e %8d%s\n", c.name.c_str(),
-                 c.rotation_deg, c.centre_shift, c.centre_shift_fraction, c.point_observations,
+                 c.rotation_deg, c.center_shift, c.center_shift_fraction, c.point_observations,
                  c.fixed ? ("  fixed: " + c.fixed_reason).c_str() : "");
   }
   for (const RefineStage& s : report.stages) {

@@ -103,8 +103,8 @@ std::vector<RefineCameraChange> Refiner::CameraChanges(const Reconstruction& out
     change.photometric_observations = photometric_count_[i];
     change.rotation_deg =
         RotationAngleDegrees(before.cam_from_world.rotation, after.cam_from_world.rotation);
-    change.centre_shift = glm::length(after.CenterInWorld() - before.CenterInWorld());
-    change.centre_shift_fraction = change.centre_shift / scene_size;
+    change.center_shift = glm::length(after.CenterInWorld() - before.CenterInWorld());
+    change.center_shift_fraction = change.center_shift / scene_size;
     changes.push_back(change);
   }
   return changes;

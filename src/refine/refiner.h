@@ -25,7 +25,7 @@ namespace vdtm::refine_detail {
 struct State {
   struct Pose {
     std::array<double, 4> rotation{1.0, 0.0, 0.0, 0.0};  // cam_from_world, (w, x, y, z)
-    std::array<double, 3> centre{0.0, 0.0, 0.0};
+    std::array<double, 3> center{0.0, 0.0, 0.0};
   };
   std::vector<Pose> poses;                    // per model image
   std::vector<std::vector<double>> cameras;   // per model camera
@@ -112,8 +112,8 @@ class Refiner {
 
   std::optional<glm::dvec2> Project(const State& state, size_t image, const double* point) const {
     const State::Pose& pose = state.poses[image];
-    const double relative[3] = {point[0] - pose.centre[0], point[1] - pose.centre[1],
-                                point[2] - pose.centre[2]};
+    const double relative[3] = {point[0] - pose.center[0], point[1] - pose.center[1],
+                                point[2] - pose.center[2]};
     double in_cam[3], pixel[2];
     ceres::UnitQuaternionRotatePoint(pose.rotation.data(), relative, in_cam);
     const Camera& camera = input_.cameras[camera_of_image_[image]];

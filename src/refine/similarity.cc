@@ -137,10 +137,10 @@ PoseComparison ComparePoses(const Reconstruction& estimate, const Reconstruction
         est[i]->cam_from_world.rotation * glm::conjugate(truth_from_estimate->rotation);
     result.rotation_deg.push_back(
         RotationAngleDegrees(cam_from_truth, tru[i]->cam_from_world.rotation));
-    result.centre_error.push_back(glm::length(*truth_from_estimate * from[i] - to[i]));
+    result.center_error.push_back(glm::length(*truth_from_estimate * from[i] - to[i]));
   }
   result.median_rotation_deg = Median(result.rotation_deg);
-  result.median_centre_error = Median(result.centre_error);
+  result.median_center_error = Median(result.center_error);
   return result;
 }
 

@@ -52,9 +52,9 @@ double RotationAngleDegrees(const glm::dquat& a, const glm::dquat& b);
 // reconstruction is arbitrary). Centre errors are in the truth's units.
 struct PoseComparison {
   std::vector<double> rotation_deg;
-  std::vector<double> centre_error;
+  std::vector<double> center_error;
   double median_rotation_deg = 0.0;
-  double median_centre_error = 0.0;
+  double median_center_error = 0.0;
   size_t matched = 0;
 };
 // kAligned compares after the similarity; kAsGiven in the truth's own frame, which is what a

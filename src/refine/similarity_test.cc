@@ -98,8 +98,8 @@ TEST(ComparePoses, ZeroUnderAGaugeChange) {
     const double a = 0.7 * i;
     image.cam_from_world.rotation =
         glm::normalize(glm::dquat(std::cos(a), 0.1, std::sin(a), 0.05 * i));
-    const glm::dvec3 centre(10 * std::cos(a), 10 * std::sin(a), 2.0 + 0.3 * i);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    const glm::dvec3 center(10 * std::cos(a), 10 * std::sin(a), 2.0 + 0.3 * i);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
     truth.images.push_back(image);
   }
   // The same rig in another frame: x' = S x, so cam_from_world' = cam_from_world * S^-1 (up to
@@ -107,14 +107,14 @@ TEST(ComparePoses, ZeroUnderAGaugeChange) {
   const Similarity3d s = KnownSimilarity();
   Reconstruction moved = truth;
   for (Image& image : moved.images) {
-    const glm::dvec3 centre = s * image.CenterInWorld();
+    const glm::dvec3 center = s * image.CenterInWorld();
     image.cam_from_world.rotation = image.cam_from_world.rotation * glm::conjugate(s.rotation);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
   }
   const PoseComparison c = ComparePoses(moved, truth);
   EXPECT_EQ(c.matched, 8u);
   EXPECT_LT(c.median_rotation_deg, 1e-6);
-  EXPECT_LT(c.median_centre_error, 1e-6);
+  EXPECT_LT(c.median_center_error, 1e-6);
 }
 
 TEST(ClosestPointOnTriangle, RegionsOfTheTriangle) {

@@ -156,11 +156,11 @@ SynthRayGrid MakeSynthRayGrid(const Camera& camera) {
 void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
                     const SynthPointOptions& options, Reconstruction* model) {
   VDTM_CHECK(options.stride >= 1 && !model->cameras.empty());
-  const glm::dvec3 centre = 0.5 * (scene.building_min + scene.building_max);
+  const glm::dvec3 center = 0.5 * (scene.building_min + scene.building_max);
   struct View {
     const Camera* camera;
     Rigid3d cam_from_world;
-    glm::dvec3 centre;
+    glm::dvec3 center;
   };
   std::vector<View> views;
   for (const Image& image : model->images) {
@@ -185,7 +185,7 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
         const auto ray_in_cam = view.camera->CamFromImage(pixel);
         if (!ray_in_cam) continue;
         const glm::dvec3 dir = world_from_cam.rotation * *ray_in_cam;
-        const auto surface = shader.Trace({glm::vec3(view.centre), glm::vec3(glm::normalize(dir))});
+        const auto surface = shader.Trace({glm::vec3(view.center), glm::vec3(glm::normalize(dir))});
         if (!surface || IsOccluderMaterial(surface->material) ||
             surface->material == SynthMaterial::kGlass) {
           continue;  // sky, the tree (masked), reflective panes: nothing a matcher keeps
@@ -198,10 +198,10 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
             scene.mesh.vertices[face[1]] - v0, scene.mesh.vertices[face[2]] - v0));
         const double denominator = glm::dot(plane_normal, dir);
         if (std::abs(denominator) < 1e-9 * glm::length(dir)) continue;
-        glm::dvec3 p = view.centre + dir * (glm::dot(plane_normal, v0 - view.centre) / denominator);
+        glm::dvec3 p = view.center + dir * (glm::dot(plane_normal, v0 - view.center) / denominator);
         if (surface->material == SynthMaterial::kGround) p.z = 0.0;
         if (surface->material == SynthMaterial::kGround &&
-            glm::length(glm::dvec2(p - centre)) > options.ground_radius) {
+            glm::length(glm::dvec2(p - center)) > options.ground_radius) {
           continue;
         }
         const glm::dvec3 normal(surface->normal);
@@ -210,7 +210,7 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
         std::vector<glm::dvec2> observations;
         for (size_t j = 0; j < views.size(); ++j) {
           const View& other = views[j];
-          const glm::dvec3 to_camera = other.centre - p;
+          const glm::dvec3 to_camera = other.center - p;
           const double distance = glm::length(to_camera);
           if (glm::dot(normal, to_camera) < options.min_cos * distance) continue;
           const auto xy = other.camera->ImageFromCam(other.cam_from_world * p);
@@ -219,7 +219,7 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
             continue;
           }
           // Unoccluded: nothing between the camera and a point 1 cm short of the surface.
-          const SynthRay sight{glm::vec3(other.centre), glm::vec3(-to_camera)};
+          const SynthRay sight{glm::vec3(other.center), glm::vec3(-to_camera)};
           if (shader.Occludes(sight, static_cast<float>(1.0 - 0.01 / distance))) continue;
           point.track.push_back({model->images[j].image_id, 0});
           observations.push_back(*xy);

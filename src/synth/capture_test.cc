@@ -197,8 +197,8 @@ TEST(RenderSynthView, RenderingAgreesWithTheCameraModel) {
     ASSERT_TRUE(crown.has_value());
     EXPECT_EQ(view.occluder.at(static_cast<int>(crown->x), static_cast<int>(crown->y)), 1.0f);
     // A point just beside the crown's rim (seen from the camera) is not the tree.
-    const glm::dvec3 centre = pose.Inverse().translation;
-    const glm::dvec3 side = glm::normalize(glm::cross(scene.tree_crown_center - centre, glm::dvec3(0, 0, 1)));
+    const glm::dvec3 center = pose.Inverse().translation;
+    const glm::dvec3 side = glm::normalize(glm::cross(scene.tree_crown_center - center, glm::dvec3(0, 0, 1)));
     const auto beside = camera.ImageFromCam(pose * (scene.tree_crown_center + 2.6 * side));
     ASSERT_TRUE(beside.has_value());
     EXPECT_EQ(view.occluder.at(static_cast<int>(beside->x), static_cast<int>(beside->y)), 0.0f);

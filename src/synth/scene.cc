@@ -172,14 +172,14 @@ void AddWall(MeshBuilder& builder, SynthScene& scene, const Wall& wall,
 }
 
 // Windows of width w centred at each s, spanning [t0, t1], recessed by `depth`.
-void AddWindows(std::vector<Opening>* openings, std::initializer_list<double> centres, double w,
+void AddWindows(std::vector<Opening>* openings, std::initializer_list<double> centers, double w,
                 double t0, double t1, double depth) {
-  for (double c : centres) openings->push_back({c - 0.5 * w, c + 0.5 * w, t0, t1, depth, false});
+  for (double c : centers) openings->push_back({c - 0.5 * w, c + 0.5 * w, t0, t1, depth, false});
 }
 
 // An icosphere (Loop-style midpoint subdivision of an icosahedron) with seeded radial jitter:
 // a lumpy crown, cheap to trace, with a silhouette that changes with the viewpoint.
-void AddCrown(MeshBuilder& builder, const glm::dvec3& centre, double radius, int levels) {
+void AddCrown(MeshBuilder& builder, const glm::dvec3& center, double radius, int levels) {
   const double g = (1.0 + std::sqrt(5.0)) / 2.0;
   std::vector<glm::dvec3> v = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0},
                                {0, -1, g}, {0, 1, g}, {0, -1, -g}, {0, 1, -g},
@@ -214,7 +214,7 @@ void AddCrown(MeshBuilder& builder, const glm::dvec3& centre, double radius, int
   for (size_t i = 0; i < v.size(); ++i) {
     const double jitter = 0.85 + 0.3 * SynthUnit(SynthHash(0x7EEull, i));
     // Slightly flattened: crowns are wider than tall.
-    p[i] = centre + radius * jitter * glm::dvec3(v[i].x, v[i].y, 0.8 * v[i].z);
+    p[i] = center + radius * jitter * glm::dvec3(v[i].x, v[i].y, 0.8 * v[i].z);
   }
   for (const auto& t : f) builder.Triangle(p[t[0]], p[t[1]], p[t[2]], SynthMaterial::kFoliage);
 }
@@ -253,8 +253,8 @@ SynthScene BuildSynthScene() {
   // Pilasters on the long façades, a string course between the floors, a two-step cornice.
   const std::vector<std::pair<const Wall*, std::vector<double>>> pilasters = {
       {&front, {0.25, 2.45, 4.5, 7.5, 9.55, 11.75}}, {&back, {0.25, 3.3, 6.0, 8.7, 11.75}}};
-  for (const auto& [wall, centres] : pilasters) {
-    for (double c : centres) {
+  for (const auto& [wall, centers] : pilasters) {
+    for (double c : centers) {
       WallBox(builder, *wall, c - 0.25, c + 0.25, 0.0, 6.85, 0.15, SynthMaterial::kStone);
     }
   }
@@ -286,13 +286,13 @@ SynthScene BuildSynthScene() {
   scene.building_max = {10.15, 4.3, kMainHeight};
   const glm::dvec3 extent = scene.building_max - scene.building_min;
   scene.size = std::hypot(extent.x, extent.y);
-  const glm::dvec3 centre = 0.5 * (scene.building_min + scene.building_max);
+  const glm::dvec3 center = 0.5 * (scene.building_min + scene.building_max);
 
   // Ground: far wider than the camera rings, so its edge stays near the horizon.
   constexpr double kGroundHalf = 120.0;
   const auto ground = [&](MeshBuilder& b, double half) {
-    b.Quad({centre.x - half, centre.y - half, 0}, {centre.x + half, centre.y - half, 0},
-           {centre.x + half, centre.y + half, 0}, {centre.x - half, centre.y + half, 0}, kUp,
+    b.Quad({center.x - half, center.y - half, 0}, {center.x + half, center.y - half, 0},
+           {center.x + half, center.y + half, 0}, {center.x - half, center.y + half, 0}, kUp,
            SynthMaterial::kGround);
   };
   ground(builder, kGroundHalf);

@@ -124,8 +124,8 @@ glm::vec3 AnnexAlbedo(const glm::vec3& p, const glm::vec3& n) {
                         {0.22f, 0.21f, 0.2f}, 43);
 }
 
-glm::vec3 GroundAlbedo(const glm::vec3& p, const glm::vec3& centre) {
-  const float r = glm::length(glm::vec2(p.x - centre.x, p.y - centre.y));
+glm::vec3 GroundAlbedo(const glm::vec3& p, const glm::vec3& center) {
+  const float r = glm::length(glm::vec2(p.x - center.x, p.y - center.y));
   if (r > 17.0f) {
     // Grass: only coarse variation, so distant ground neither aliases nor bloats the PNGs.
     return glm::vec3(0.17f, 0.27f, 0.09f) * (0.7f + 0.6f * Fbm(p * 0.35f, 3, 51));
@@ -188,7 +188,7 @@ SynthShader::SynthShader(const SynthScene& scene)
   sun_direction_ = {std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
                     std::sin(elevation)};
   sun_irradiance_ = {1.25f, 1.18f, 1.08f};
-  building_centre_ = glm::vec3(0.5 * (scene.building_min + scene.building_max));
+  building_center_ = glm::vec3(0.5 * (scene.building_min + scene.building_max));
 }
 
 std::optional<float> SynthShader::GroundHit(const SynthRay& ray) const {
@@ -257,7 +257,7 @@ glm::vec3 SynthShader::Albedo(const SynthSurface& surface) const {
   const glm::vec3& p = surface.point;
   const glm::vec3& n = surface.normal;
   switch (surface.material) {
-    case SynthMaterial::kGround: return GroundAlbedo(p, building_centre_);
+    case SynthMaterial::kGround: return GroundAlbedo(p, building_center_);
     case SynthMaterial::kBrick: return BrickAlbedo(p, n);
     case SynthMaterial::kStone: return StoneAlbedo(p, n);
     case SynthMaterial::kAnnexStone: return AnnexAlbedo(p, n);

@@ -61,7 +61,7 @@ class SynthShader {
   std::vector<glm::vec3> face_normals_;
   glm::vec3 sun_direction_;
   glm::vec3 sun_irradiance_;
-  glm::vec3 building_centre_;
+  glm::vec3 building_center_;
 };
 
 }  // namespace vdtm

@@ -91,10 +91,10 @@ void Perturb(const SynthOptions& options, double scene_size, Reconstruction* mod
     const glm::dvec3 shift(rng.Normal(), rng.Normal(), rng.Normal());
     if (options.pose_noise_deg == 0.0 && options.pose_noise_frac == 0.0) continue;
     axis = glm::length(axis) > 0.0 ? glm::normalize(axis) : glm::dvec3(0.0, 0.0, 1.0);
-    const glm::dvec3 centre = image.CenterInWorld() + options.pose_noise_frac * scene_size * shift;
+    const glm::dvec3 center = image.CenterInWorld() + options.pose_noise_frac * scene_size * shift;
     image.cam_from_world.rotation =
         glm::normalize(glm::angleAxis(angle, axis) * image.cam_from_world.rotation);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
   }
   for (Camera& camera : model->cameras) {
     for (int i : GetCameraModel(camera.model).focal_idxs) {
@@ -156,7 +156,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   for (int k = 0; k < options.num_blue && occluder[order[k]] > 0.0; ++k) blue[order[k]] = true;
 
   // Gains in stops, each set centred (geometric mean 1).
-  const auto centred = [](std::vector<double> stops) {
+  const auto centerd = [](std::vector<double> stops) {
     double mean = 0.0;
     for (double s : stops) mean += s / static_cast<double>(stops.size());
     for (double& s : stops) s -= mean;
@@ -167,7 +167,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   for (size_t i = 0; i < poses.size(); ++i) {
     exposure_stops.push_back(exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation);
   }
-  exposure_stops = centred(exposure_stops);
+  exposure_stops = centerd(exposure_stops);
   std::vector<float> gains;
   for (double s : exposure_stops) gains.push_back(static_cast<float>(std::exp2(s)));
   SynthRng balance_rng(SynthHash(options.seed, kWhiteBalance));
@@ -180,7 +180,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   // Per photo and channel: exposure times white balance.
   std::vector<std::array<float, 3>> channel_gains(poses.size());
   for (int c = 0; c < 3; ++c) {
-    balance_stops[c] = centred(balance_stops[c]);
+    balance_stops[c] = centerd(balance_stops[c]);
     for (size_t i = 0; i < poses.size(); ++i) {
       channel_gains[i][c] = static_cast<float>(std::exp2(exposure_stops[i] + balance_stops[c][i]));
     }

@@ -46,7 +46,7 @@ SynthViewImages RenderSynthView(const SynthShader& shader, const SynthRayGrid& r
   SynthViewImages out{FloatImage(w, h, 3), FloatImage(w, h, 1)};
   const Rigid3d world_from_cam = cam_from_world.Inverse();
   const glm::mat3 rotation(world_from_cam.RotationMatrix());
-  const glm::vec3 centre(world_from_cam.translation);
+  const glm::vec3 center(world_from_cam.translation);
   const float inv_count = 1.0f / static_cast<float>(n * n);
 
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& range) {
@@ -60,7 +60,7 @@ SynthViewImages RenderSynthView(const SynthShader& shader, const SynthRayGrid& r
             const uint64_t hash = SynthHash(pixel_seed, static_cast<uint64_t>(j * n + i));
             const double jx = SynthUnit(hash), jy = SynthUnit(SynthMix64(hash));
             const glm::dvec3 d = rays.At(x + (i + jx) / n, y + (j + jy) / n);
-            const SynthRay ray{centre, glm::normalize(rotation * glm::vec3(d))};
+            const SynthRay ray{center, glm::normalize(rotation * glm::vec3(d))};
             std::optional<SynthSurface> first;
             sum += shader.Radiance(ray, &first);
             if (first && IsOccluderMaterial(first->material)) ++occluded;

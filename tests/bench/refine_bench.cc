@@ -67,15 +67,15 @@ void BM_Refine24Photos1MP(benchmark::State& state) {
   const PoseComparison after = ComparePoses(refined, c.truth);
   state.counters["rot_before_deg"] = before.median_rotation_deg;
   state.counters["rot_after_deg"] = after.median_rotation_deg;
-  state.counters["centre_before"] = before.median_centre_error;
-  state.counters["centre_after"] = after.median_centre_error;
+  state.counters["centre_before"] = before.median_center_error;
+  state.counters["centre_after"] = after.median_center_error;
   // In the truth's own frame, the proxy's (no alignment): what rendering sees.
   const PoseComparison before_as_given = ComparePoses(c.project.model, c.truth, PoseFrame::kAsGiven);
   const PoseComparison as_given = ComparePoses(refined, c.truth, PoseFrame::kAsGiven);
   state.counters["rot_before_unaligned_deg"] = before_as_given.median_rotation_deg;
   state.counters["rot_after_unaligned_deg"] = as_given.median_rotation_deg;
-  state.counters["centre_before_unaligned"] = before_as_given.median_centre_error;
-  state.counters["centre_after_unaligned"] = as_given.median_centre_error;
+  state.counters["centre_before_unaligned"] = before_as_given.median_center_error;
+  state.counters["centre_after_unaligned"] = as_given.median_center_error;
   state.counters["samples"] = static_cast<double>(report.samples);
   state.counters["seconds"] = report.seconds;
 }
