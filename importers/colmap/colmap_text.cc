@@ -10,6 +10,7 @@
 #include <system_error>
 #include <unordered_set>
 
+#include "core/format.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/colmap/colmap_values.h"
 
@@ -128,9 +129,7 @@ class Fields {
       if (byte >= 0x20 && byte < 0x7F) {
         text += c;
       } else {
-        char escaped[8];
-        std::snprintf(escaped, sizeof(escaped), "\\x%02X", byte);
-        text += escaped;
+        text += Format("\\x%02X", byte);
       }
     }
     return text;

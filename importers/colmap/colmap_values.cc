@@ -4,13 +4,13 @@
 #include <filesystem>
 #include <limits>
 
+#include "core/format.h"
+
 namespace vdtm::colmap_detail {
 
 namespace {
 std::string NumberText(double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%g", value);
-  return buffer;
+  return Format("%g", value);
 }
 }  // namespace
 

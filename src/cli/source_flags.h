@@ -11,11 +11,12 @@
 
 #include <CLI/CLI.hpp>
 
-#include "importers/project.h"
+#include "core/format.h"
 #include "core/memory_budget.h"
+#include "importers/project.h"
 #include "render/source_budget.h"
-#include "render_io/project_render.h"
 #include "render/source_store.h"
+#include "render_io/project_render.h"
 
 namespace vdtm::cli {
 
@@ -111,24 +112,18 @@ inline void AddSourceFlags(CLI::App* command, SourceFlags* flags) {
 // One line on how the sources were obtained and held, for a command's summary.
 inline std::string DescribeSources(const PrepareReport& report, const SourceStore::Stats& stats,
                                    const SourceStoreOptions& store_options) {
-  char text[512];
-  std::snprintf(text, sizeof(text),
-                "sources: %zu photos, %zu prepared (%.1f MP) and %zu from the cache %s in %.2f s; "
-                "budget %s, peak resident %s, %zu loads (%.0f ms), %zu evictions",
-                report.names.size(), report.prepared, report.megapixels, report.cache_hits,
-                store_options.cache_dir.string().c_str(), report.seconds,
-                FormatBytes(store_options.budget_bytes).c_str(),
-                FormatBytes(stats.peak_resident_bytes).c_str(), stats.loads, stats.load_ms,
-                stats.evictions);
-  std::string line = text;
+  std::string line =
+      Format("sources: %zu photos, %zu prepared (%.1f MP) and %zu from the cache %s in %.2f s; "
+             "budget %s, peak resident %s, %zu loads (%.0f ms), %zu evictions",
+             report.names.size(), report.prepared, report.megapixels, report.cache_hits,
+             store_options.cache_dir.string(), report.seconds,
+             FormatBytes(store_options.budget_bytes), FormatBytes(stats.peak_resident_bytes),
+             stats.loads, stats.load_ms, stats.evictions);
   if (report.pruned.files > 0) {
-    char pruned[256];
-    std::snprintf(pruned, sizeof(pruned),
-                  "; %zu least recently used entries of other projects (%s) removed to keep "
-                  "--cache-limit %s",
-                  report.pruned.files, FormatBytes(report.pruned.bytes).c_str(),
-                  FormatBytes(store_options.cache_limit_bytes).c_str());
-    line += pruned;
+    line += Format("; %zu least recently used entries of other projects (%s) removed to keep "
+                   "--cache-limit %s",
+                   report.pruned.files, FormatBytes(report.pruned.bytes),
+                   FormatBytes(store_options.cache_limit_bytes));
   }
   return line;
 }

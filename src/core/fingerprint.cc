@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 
 namespace vdtm {
 
@@ -57,9 +58,7 @@ void Fingerprint::AddFileStamp(const std::filesystem::path& path) {
 }
 
 std::string Fingerprint::Hex() const {
-  char text[17];
-  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(hash_));
-  return text;
+  return Format("%016llx", static_cast<unsigned long long>(hash_));
 }
 
 }  // namespace vdtm

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "core/numbers.h"
 #include "core/statistics.h"
 #include "geometry/pinhole.h"
@@ -79,13 +80,11 @@ AutoPath MakeAutoPath(const Reconstruction& model, const BoundingBox& scene_box)
   AutoPath result;
   result.coverage = AnalyzeAngularCoverage(model, scene_box);
   const AngularCoverage& c = result.coverage;
-  char line[256];
   if (c.surrounds) {
     result.path = MakeOrbitPath(model, scene_box);
-    std::snprintf(line, sizeof(line),
-                  "orbit: the cameras surround the subject (largest gap between their azimuths "
-                  "%.0f deg <= %.0f)", c.largest_gap_deg, kMaxOrbitGapDeg);
-    result.description = line;
+    result.description =
+        Format("orbit: the cameras surround the subject (largest gap between their azimuths "
+               "%.0f deg <= %.0f)", c.largest_gap_deg, kMaxOrbitGapDeg);
     return result;
   }
   // Each camera's place along the arc, distance from the axis and height.
@@ -132,12 +131,11 @@ AutoPath MakeAutoPath(const Reconstruction& model, const BoundingBox& scene_box)
   }
   result.path = std::make_unique<ArcPath>(c.look_at, c.up, c.span_begin, span, std::move(samples),
                                           MedianVerticalFov(model));
-  std::snprintf(line, sizeof(line),
-                "arc over the %.0f deg of azimuth the cameras span, there and back (largest gap "
-                "between their azimuths %.0f deg > %.0f: they do not surround the subject), "
-                "%.3g-%.3g from its axis",
-                c.span_deg, c.largest_gap_deg, kMaxOrbitGapDeg, min_radius, max_radius);
-  result.description = line;
+  result.description =
+      Format("arc over the %.0f deg of azimuth the cameras span, there and back (largest gap "
+             "between their azimuths %.0f deg > %.0f: they do not surround the subject), "
+             "%.3g-%.3g from its axis",
+             c.span_deg, c.largest_gap_deg, kMaxOrbitGapDeg, min_radius, max_radius);
   return result;
 }
 

@@ -19,6 +19,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 
 namespace vdtm {
 namespace {
@@ -125,10 +126,8 @@ class File {
 }  // namespace
 
 std::string SourceKey::Hex() const {
-  char text[33];
-  std::snprintf(text, sizeof(text), "%016llx%016llx", static_cast<unsigned long long>(high),
+  return Format("%016llx%016llx", static_cast<unsigned long long>(high),
                 static_cast<unsigned long long>(low));
-  return text;
 }
 
 SourceKeyHasher::SourceKeyHasher() : state_(XXH3_createState()) {

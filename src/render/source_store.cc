@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "core/memory_budget.h"
 
 namespace vdtm {
@@ -141,14 +142,12 @@ SourceStore::Lease SourceStore::Acquire(const std::vector<std::pair<int32_t, int
     unpin();
     size_t shells = 0;
     for (size_t j = 0; j < views_.size(); ++j) shells += views_[j].BytesFrom(views_[j].color_levels());
-    char text[512];
-    std::snprintf(text, sizeof(text),
-                  "one frame needs %s of prepared sources resident at once (%zu photos at the "
-                  "levels it samples) and every photo keeps %s, but --memory-budget leaves %s for "
-                  "sources; raise --memory-budget, or lower -k, --preselect or the frame size",
-                  FormatBytes(total).c_str(), source_levels.size(), FormatBytes(shells).c_str(),
-                  FormatBytes(options_.budget_bytes).c_str());
-    throw std::runtime_error(text);
+    throw std::runtime_error(
+        Format("one frame needs %s of prepared sources resident at once (%zu photos at the "
+               "levels it samples) and every photo keeps %s, but --memory-budget leaves %s for "
+               "sources; raise --memory-budget, or lower -k, --preselect or the frame size",
+               FormatBytes(total), source_levels.size(), FormatBytes(shells),
+               FormatBytes(options_.budget_bytes)));
   }
   const auto start = std::chrono::steady_clock::now();
   for (const auto& [j, level] : source_levels) {

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
@@ -81,9 +82,9 @@ void WriteRenderLayers(const std::filesystem::path& dir, const RenderResult& res
     out << "# index  sRGB colour  photo (row `index` of top_photo_legend.png)\n";
     for (size_t s = 0; s < source_names.size(); ++s) {
       const glm::vec3 c = FalseColour(static_cast<int>(s));
-      char hex[16];
-      std::snprintf(hex, sizeof(hex), "#%02x%02x%02x", static_cast<int>(std::lround(c.r * 255)),
-                    static_cast<int>(std::lround(c.g * 255)), static_cast<int>(std::lround(c.b * 255)));
+      const std::string hex =
+          Format("#%02x%02x%02x", static_cast<int>(std::lround(c.r * 255)),
+                 static_cast<int>(std::lround(c.g * 255)), static_cast<int>(std::lround(c.b * 255)));
       out << s << ' ' << hex << ' ' << source_names[s] << '\n';
     }
   });

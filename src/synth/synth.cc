@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/numbers.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
@@ -62,9 +63,7 @@ namespace {
 enum Stream : uint64_t { kPhotoPixels = 1, kHeldoutPixels, kPoints, kPoseNoise, kExposure, kWhiteBalance };
 
 std::string PhotoName(int index, int count) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), count <= 100 ? "photo_%02d.png" : "photo_%03d.png", index);
-  return buffer;
+  return Format(count <= 100 ? "photo_%02d.png" : "photo_%03d.png", index);
 }
 
 // Fraction of a coarse grid of primary rays that hit the tree: picks the photos to paint blue.
@@ -226,10 +225,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
     Image image;
     image.image_id = static_cast<uint32_t>(k + 1);
     image.camera_id = camera.camera_id;
-    char name[48];
-    std::snprintf(name, sizeof(name), "heldout_%02zu_%s.png", k,
-                  heldout_views[k].on_ring ? "ring" : "free");
-    image.name = name;
+    image.name = Format("heldout_%02zu_%s.png", k, heldout_views[k].on_ring ? "ring" : "free");
     image.cam_from_world = heldout_views[k].cam_from_world;
     const SynthViewImages view = RenderSynthView(
         shader, rays, image.cam_from_world, options.samples,
@@ -263,11 +259,9 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
       const bool in_view = blue[i] || std::find(report.masked_photos.begin(),
                                                 report.masked_photos.end(),
                                                 name) != report.masked_photos.end();
-      char gain[32];
-      std::snprintf(gain, sizeof(gain), "%.6f", gains[i]);
-      char channels[64];
-      std::snprintf(channels, sizeof(channels), " %.6f %.6f %.6f", channel_gains[i][0],
-                    channel_gains[i][1], channel_gains[i][2]);
+      const std::string gain = Format("%.6f", gains[i]);
+      const std::string channels = Format(" %.6f %.6f %.6f", channel_gains[i][0],
+                                          channel_gains[i][1], channel_gains[i][2]);
       out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent")
           << channels << '\n';
     }

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
@@ -81,9 +82,7 @@ std::optional<std::pair<int, int>> ParseShard(const std::string& text) {
 }
 
 std::filesystem::path FramePath(const std::filesystem::path& frames_dir, int frame, int total_frames) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "frame_%0*d.png", Digits(total_frames), frame);
-  return frames_dir / name;
+  return frames_dir / Format("frame_%0*d.png", Digits(total_frames), frame);
 }
 
 std::string FramePattern(const std::filesystem::path& frames_dir, int total_frames) {

@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/image_cv.h"
 #include "core/stopwatch.h"
 #include "importers/image_io.h"
@@ -80,8 +81,7 @@ std::vector<unsigned char> ProxyBytes(const LocalMesh& mesh) {
 }
 
 nlohmann::json PhotoJson(const SourceView& view, const PinholeIntrinsics& k, size_t index) {
-  char stem[16];
-  std::snprintf(stem, sizeof stem, "%03zu", index);
+  const std::string stem = Format("%03zu", index);
   nlohmann::json rotation = nlohmann::json::array();
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) rotation.push_back(view.camera.rotation[c][r]);  // row-major
