@@ -59,16 +59,21 @@ vdtm_module(scene     DIR src/scene     DEPS vdtm_geometry)
 vdtm_module(colmap    DIR importers/colmap DEPS vdtm_scene)
 vdtm_module(meshio    DIR importers/mesh   DEPS vdtm_geometry)
 vdtm_module(importers DIR importers     DEPS vdtm_colmap vdtm_meshio OpenImageIO::OpenImageIO)
-vdtm_module(render    DIR src/render    DEPS vdtm_importers opencv_core opencv_imgproc opencv_calib3d xxhash::xxhash)
+vdtm_module(render    DIR src/render    DEPS vdtm_scene opencv_core opencv_imgproc opencv_calib3d xxhash::xxhash)
+# A project's photos read as render sources, and the diagnostic layers written: render below
+# takes images and writes nothing.
+vdtm_module(render_io DIR src/render_io DEPS vdtm_render vdtm_importers)
 vdtm_module(synth     DIR src/synth     DEPS vdtm_importers)
-vdtm_module(eval      DIR src/eval      DEPS vdtm_render vdtm_synth nlohmann_json::nlohmann_json)
+vdtm_module(eval      DIR src/eval      DEPS vdtm_render_io vdtm_synth nlohmann_json::nlohmann_json)
 vdtm_module(proxy     DIR src/proxy     DEPS vdtm_importers Eigen3::Eigen)
-vdtm_module(simplify  DIR src/simplify  DEPS vdtm_render meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
-vdtm_module(refine    DIR src/refine    DEPS vdtm_render Ceres::ceres)
-vdtm_module(relief    DIR src/relief    DEPS vdtm_simplify)
-vdtm_module(path      DIR src/path      DEPS vdtm_render nlohmann_json::nlohmann_json)
-vdtm_module(video     DIR src/video     DEPS vdtm_path nlohmann_json::nlohmann_json)
-vdtm_module(web       DIR src/web       DEPS vdtm_render nlohmann_json::nlohmann_json)
+vdtm_module(simplify  DIR src/simplify  DEPS vdtm_render vdtm_meshio meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
+vdtm_module(refine    DIR src/refine    DEPS vdtm_render_io Ceres::ceres nlohmann_json::nlohmann_json)
+vdtm_module(relief    DIR src/relief    DEPS vdtm_simplify vdtm_render_io)
+vdtm_module(path      DIR src/path      DEPS vdtm_scene nlohmann_json::nlohmann_json)
+vdtm_module(video     DIR src/video     DEPS vdtm_render_io vdtm_path nlohmann_json::nlohmann_json)
+vdtm_module(web       DIR src/web       DEPS vdtm_render_io nlohmann_json::nlohmann_json)
+# `vdtm info`'s report: statistics over the project and what the stages would make of it.
+vdtm_module(inspect   DIR src/inspect   DEPS vdtm_simplify vdtm_path vdtm_importers nlohmann_json::nlohmann_json)
 # The viewer's HTML/JS/GLSL, embedded into vdtm_web (web/web_assets.h).
 file(GLOB web_site_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/web/site/*)
 string(REPLACE ";" "|" web_site_list "${web_site_files}")
@@ -79,7 +84,7 @@ add_custom_command(
   DEPENDS ${web_site_files} ${CMAKE_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the web viewer" VERBATIM)
 target_sources(vdtm_web PRIVATE ${CMAKE_BINARY_DIR}/generated/web_assets.cc)
-vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
+vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_inspect vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(vdtm src/main.cc)
 target_link_libraries(vdtm PRIVATE vdtm_cli)

@@ -96,7 +96,7 @@ struct RefineOptions {
 };
 
 // One registered image's photo as the project loader decodes it (ProjectPhoto,
-// render/project_render.h): 8-bit sRGB RGB at the camera's size, and its validity (1 byte per
+// render_io/project_render.h): 8-bit sRGB RGB at the camera's size, and its validity (1 byte per
 // pixel, 1 = usable; null or empty for all-valid). Photos may be absent (null) when the
 // photometric term is off. They are read only while the refinement prepares its photometric
 // term (grey pyramids, surface samples); RefineMemoryBytes says what it holds.
@@ -133,8 +133,8 @@ struct RefineCameraChange {
   int point_observations = 0;
   int photometric_observations = 0;
   double rotation_deg = 0.0;           // change of orientation
-  double centre_shift = 0.0;           // change of the centre, model units
-  double centre_shift_fraction = 0.0;  // ... as a fraction of the scene size
+  double center_shift = 0.0;           // change of the centre, model units
+  double center_shift_fraction = 0.0;  // ... as a fraction of the scene size
 };
 
 struct RefineStage {

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/numbers.h"
 #include "importers/colmap/colmap_io.h"
 #include "importers/image_io.h"
@@ -62,9 +63,7 @@ namespace {
 enum Stream : uint64_t { kPhotoPixels = 1, kHeldoutPixels, kPoints, kPoseNoise, kExposure, kWhiteBalance };
 
 std::string PhotoName(int index, int count) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), count <= 100 ? "photo_%02d.png" : "photo_%03d.png", index);
-  return buffer;
+  return Format(count <= 100 ? "photo_%02d.png" : "photo_%03d.png", index);
 }
 
 // Fraction of a coarse grid of primary rays that hit the tree: picks the photos to paint blue.
@@ -91,10 +90,10 @@ void Perturb(const SynthOptions& options, double scene_size, Reconstruction* mod
     const glm::dvec3 shift(rng.Normal(), rng.Normal(), rng.Normal());
     if (options.pose_noise_deg == 0.0 && options.pose_noise_frac == 0.0) continue;
     axis = glm::length(axis) > 0.0 ? glm::normalize(axis) : glm::dvec3(0.0, 0.0, 1.0);
-    const glm::dvec3 centre = image.CenterInWorld() + options.pose_noise_frac * scene_size * shift;
+    const glm::dvec3 center = image.CenterInWorld() + options.pose_noise_frac * scene_size * shift;
     image.cam_from_world.rotation =
         glm::normalize(glm::angleAxis(angle, axis) * image.cam_from_world.rotation);
-    image.cam_from_world.translation = -(image.cam_from_world.rotation * centre);
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * center);
   }
   for (Camera& camera : model->cameras) {
     for (int i : GetCameraModel(camera.model).focal_idxs) {
@@ -156,7 +155,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   for (int k = 0; k < options.num_blue && occluder[order[k]] > 0.0; ++k) blue[order[k]] = true;
 
   // Gains in stops, each set centred (geometric mean 1).
-  const auto centred = [](std::vector<double> stops) {
+  const auto centerd = [](std::vector<double> stops) {
     double mean = 0.0;
     for (double s : stops) mean += s / static_cast<double>(stops.size());
     for (double& s : stops) s -= mean;
@@ -167,7 +166,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   for (size_t i = 0; i < poses.size(); ++i) {
     exposure_stops.push_back(exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation);
   }
-  exposure_stops = centred(exposure_stops);
+  exposure_stops = centerd(exposure_stops);
   std::vector<float> gains;
   for (double s : exposure_stops) gains.push_back(static_cast<float>(std::exp2(s)));
   SynthRng balance_rng(SynthHash(options.seed, kWhiteBalance));
@@ -180,7 +179,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   // Per photo and channel: exposure times white balance.
   std::vector<std::array<float, 3>> channel_gains(poses.size());
   for (int c = 0; c < 3; ++c) {
-    balance_stops[c] = centred(balance_stops[c]);
+    balance_stops[c] = centerd(balance_stops[c]);
     for (size_t i = 0; i < poses.size(); ++i) {
       channel_gains[i][c] = static_cast<float>(std::exp2(exposure_stops[i] + balance_stops[c][i]));
     }
@@ -226,10 +225,7 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
     Image image;
     image.image_id = static_cast<uint32_t>(k + 1);
     image.camera_id = camera.camera_id;
-    char name[48];
-    std::snprintf(name, sizeof(name), "heldout_%02zu_%s.png", k,
-                  heldout_views[k].on_ring ? "ring" : "free");
-    image.name = name;
+    image.name = Format("heldout_%02zu_%s.png", k, heldout_views[k].on_ring ? "ring" : "free");
     image.cam_from_world = heldout_views[k].cam_from_world;
     const SynthViewImages view = RenderSynthView(
         shader, rays, image.cam_from_world, options.samples,
@@ -263,11 +259,9 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
       const bool in_view = blue[i] || std::find(report.masked_photos.begin(),
                                                 report.masked_photos.end(),
                                                 name) != report.masked_photos.end();
-      char gain[32];
-      std::snprintf(gain, sizeof(gain), "%.6f", gains[i]);
-      char channels[64];
-      std::snprintf(channels, sizeof(channels), " %.6f %.6f %.6f", channel_gains[i][0],
-                    channel_gains[i][1], channel_gains[i][2]);
+      const std::string gain = Format("%.6f", gains[i]);
+      const std::string channels = Format(" %.6f %.6f %.6f", channel_gains[i][0],
+                                          channel_gains[i][1], channel_gains[i][2]);
       out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent")
           << channels << '\n';
     }
