@@ -64,6 +64,127 @@ std::string PrimitiveSize(const ProxyPrimitive& p) {
   return Format("%.4g x %.4g", 2 * p.rect.half_size.x, 2 * p.rect.half_size.y);
 }
 
+// The photograph --overlay draws on (--overlay-view, else the model's first), checked before
+// fitting so that a bad photograph never leaves a proxy written and an error; null without
+// --overlay.
+const Image* CheckedOverlayImage(const ProxyCommandOptions& options, const Project& project) {
+  if (options.overlay.empty()) return nullptr;
+  if (project.model.images.empty()) throw InputError(project.paths.sparse_dir.string(), "no registered images to overlay");
+  const Image* overlay_image = options.overlay_view.empty() ? &project.model.images.front()
+                                                            : project.model.FindImageByName(options.overlay_view);
+  if (overlay_image == nullptr) {
+    throw InputError(project.paths.sparse_dir.string(), "no image named '" + options.overlay_view + "' in this model");
+  }
+  const ImageHeader header = ReadImageHeader(project.ImagePath(*overlay_image));
+  const Camera& camera = project.model.CameraOf(*overlay_image);
+  if (header.width != static_cast<int>(camera.width) || header.height != static_cast<int>(camera.height)) {
+    throw InputError(project.ImagePath(*overlay_image).string(), "photograph size differs from its camera's");
+  }
+  return overlay_image;
+}
+
+// What a fit printed: the points it read, the fit, where it wrote.
+struct FitReport {
+  const ProxyInput& input;
+  const ProxyFit& fit;
+  const ProxyOptions& fit_options;
+  double total_weight;
+  const std::filesystem::path& output;
+  const Image* overlay_image;
+};
+
+void PrintFitJson(const ProxyCommandOptions& options, const FitReport& r) {
+  const ProxyInput& input = r.input;
+  const ProxyFit& fit = r.fit;
+  const double total_weight = r.total_weight;
+  const std::filesystem::path& output = r.output;
+  const Image* overlay_image = r.overlay_image;
+  const ProxyScale& s = fit.scale;
+  nlohmann::json out;
+  out["points"] = {{"count", input.points.size()}, {"total_weight", total_weight}};
+  out["scale"] = {{"size", s.size}, {"extent", Vec(s.extent)}, {"spacing", s.spacing},
+                  {"noise", s.noise}, {"camera_up_agreement", s.camera_up_agreement}};
+  out["up"] = {{"direction", Vec(fit.up)}, {"source", fit.up_source}};
+  out["sigma"] = fit.sigma;
+  out["threshold"] = fit.threshold;
+  for (const ProxyPrimitive& c : fit.candidates) out["candidates"].push_back(PrimitiveJson(c));
+  for (size_t k = 0; k < fit.models.size(); ++k) {
+    const ModelScore& m = fit.models[k];
+    std::vector<std::string> names;
+    for (int j : m.members) names.push_back(fit.candidates[j].name);
+    out["models"].push_back({{"family", m.family},
+                             {"primitives", names},
+                             {"parameters", m.parameters},
+                             {"neg2_log_likelihood", m.neg2_log_likelihood},
+                             {"penalty", m.penalty},
+                             {"bic", m.bic},
+                             {"background_share", m.background_share},
+                             {"winner", static_cast<int>(k) == fit.winner}});
+  }
+  out["winner"] = fit.winner >= 0 ? nlohmann::json(ModelLabel(fit.models[fit.winner], fit.candidates)) : nullptr;
+  out["planes"] = 0;
+  for (const ProxyPrimitive& p : fit.primitives) {
+    out["primitives"].push_back(PrimitiveJson(p));
+    out["planes"] = out["planes"].get<int>() + (p.kind == PrimitiveKind::kBox ? 6 : 1);
+  }
+  out["reason"] = fit.reason;
+  out["refusals"] = fit.refusals;
+  out["warnings"] = fit.warnings;
+  out["output"] = fit.winner >= 0 ? nlohmann::json(output.string()) : nullptr;
+  out["mesh"] = {{"vertices", fit.mesh.vertices.size()}, {"triangles", fit.mesh.faces.size()}};
+  out["seconds"] = fit.seconds;
+  for (const auto& [stage, seconds] : fit.stage_seconds) out["stage_seconds"][stage] = seconds;
+  out["overlay"] = overlay_image && fit.winner >= 0 ? nlohmann::json(options.overlay.string()) : nullptr;
+  std::cout << out.dump(2) << "\n";
+}
+
+void PrintFitText(const ProxyCommandOptions& options, const FitReport& r) {
+  const ProxyInput& input = r.input;
+  const ProxyFit& fit = r.fit;
+  const ProxyOptions& fit_options = r.fit_options;
+  const double total_weight = r.total_weight;
+  const std::filesystem::path& output = r.output;
+  const Image* overlay_image = r.overlay_image;
+  const ProxyScale& s = fit.scale;
+  std::printf("points      %zu (total weight %.1f from track lengths and reprojection errors)\n",
+              input.points.size(), total_weight);
+  std::printf("scale       size %.4g, spacing %.3g, local noise %.3g (all from the points)\n", s.size,
+              s.spacing, s.noise);
+  std::printf("up          [%.4f %.4f %.4f] from the %s (cameras' up agreement %.2f)\n", fit.up.x, fit.up.y,
+              fit.up.z, fit.up_source.c_str(), s.camera_up_agreement);
+  std::printf("tolerance   sigma %.4g = max(noise, detail %.3g x size), RANSAC threshold %.4g\n", fit.sigma,
+              fit_options.detail, fit.threshold);
+  std::printf("candidates  %zu\n", fit.candidates.size());
+  std::printf("  %-10s %-6s %7s %9s %9s  %s\n", "name", "kind", "points", "support", "rms", "size / normal");
+  for (const ProxyPrimitive& c : fit.candidates) {
+    std::printf("  %-10s %-6s %7zu %9.1f %9.3g  %s", c.name.c_str(), PrimitiveKindName(c.kind), c.inliers.size(),
+                c.support, c.rms, PrimitiveSize(c).c_str());
+    if (c.kind != PrimitiveKind::kBox)
+      std::printf("  n [%.3f %.3f %.3f]", c.plane.normal.x, c.plane.normal.y, c.plane.normal.z);
+    std::printf("\n");
+  }
+  std::printf("models      BIC = -2 ln L + k ln n (n = %.1f); lower is better\n", total_weight);
+  std::printf("  %-7s %4s %12s %10s %12s %9s  %s\n", "family", "k", "-2 ln L", "k ln n", "BIC", "dBIC", "primitives");
+  const double best = fit.winner >= 0 ? fit.models[fit.winner].bic : 0.0;
+  for (size_t k = 0; k < fit.models.size(); ++k) {
+    const ModelScore& m = fit.models[k];
+    std::printf("%s %-7s %4d %12.1f %10.1f %12.1f %+9.1f  %s\n", static_cast<int>(k) == fit.winner ? "*" : " ",
+                m.family.c_str(), m.parameters, m.neg2_log_likelihood, m.penalty, m.bic, m.bic - best,
+                ModelLabel(m, fit.candidates).c_str());
+  }
+  std::printf("winner      %s\n", fit.reason.c_str());
+  for (const std::string& r : fit.refusals) std::printf("refused     %s\n", r.c_str());
+  for (const std::string& w : fit.warnings) std::printf("warning     %s\n", w.c_str());
+  if (fit.winner >= 0) {
+    std::printf("wrote       %s: %zu vertices, %zu triangles (%.2f s:", output.string().c_str(),
+                fit.mesh.vertices.size(), fit.mesh.faces.size(), fit.seconds);
+    for (const auto& [stage, seconds] : fit.stage_seconds) std::printf(" %s %.3f", stage.c_str(), seconds);
+    std::printf(")\n");
+    if (overlay_image != nullptr)
+      std::printf("overlay     %s over %s\n", options.overlay.string().c_str(), overlay_image->name.c_str());
+  }
+}
+
 int RunProxy(const ProxyCommandOptions& options) {
   ProxyOptions fit_options = options.fit;
   fit_options.allow_box = !options.no_box;
@@ -87,21 +208,7 @@ int RunProxy(const ProxyCommandOptions& options) {
   OutputPolicy outputs = ProjectInputs(inputs);
   outputs.CheckFile(output, "-o");
   if (!options.overlay.empty()) outputs.CheckFile(options.overlay, "--overlay");
-  const Image* overlay_image = nullptr;
-  if (!options.overlay.empty()) {
-    if (project.model.images.empty()) throw InputError(project.paths.sparse_dir.string(), "no registered images to overlay");
-    overlay_image = options.overlay_view.empty() ? &project.model.images.front()
-                                                 : project.model.FindImageByName(options.overlay_view);
-    if (overlay_image == nullptr) {
-      throw InputError(project.paths.sparse_dir.string(), "no image named '" + options.overlay_view + "' in this model");
-    }
-    // Checked before fitting, so a bad photograph never leaves a proxy written and an error.
-    const ImageHeader header = ReadImageHeader(project.ImagePath(*overlay_image));
-    const Camera& camera = project.model.CameraOf(*overlay_image);
-    if (header.width != static_cast<int>(camera.width) || header.height != static_cast<int>(camera.height)) {
-      throw InputError(project.ImagePath(*overlay_image).string(), "photograph size differs from its camera's");
-    }
-  }
+  const Image* overlay_image = CheckedOverlayImage(options, project);
   ProxyInput input = ProxyInputFromReconstruction(project.model);
   input.source = project.paths.sparse_dir.string();
   if (input.points.size() < 10) {
@@ -121,82 +228,11 @@ int RunProxy(const ProxyCommandOptions& options) {
 
   double total_weight = 0.0;
   for (const ProxyPoint& p : input.points) total_weight += p.weight;
-  const ProxyScale& s = fit.scale;
+  const FitReport report{input, fit, fit_options, total_weight, output, overlay_image};
   if (options.json) {
-    nlohmann::json out;
-    out["points"] = {{"count", input.points.size()}, {"total_weight", total_weight}};
-    out["scale"] = {{"size", s.size}, {"extent", Vec(s.extent)}, {"spacing", s.spacing},
-                    {"noise", s.noise}, {"camera_up_agreement", s.camera_up_agreement}};
-    out["up"] = {{"direction", Vec(fit.up)}, {"source", fit.up_source}};
-    out["sigma"] = fit.sigma;
-    out["threshold"] = fit.threshold;
-    for (const ProxyPrimitive& c : fit.candidates) out["candidates"].push_back(PrimitiveJson(c));
-    for (size_t k = 0; k < fit.models.size(); ++k) {
-      const ModelScore& m = fit.models[k];
-      std::vector<std::string> names;
-      for (int j : m.members) names.push_back(fit.candidates[j].name);
-      out["models"].push_back({{"family", m.family},
-                               {"primitives", names},
-                               {"parameters", m.parameters},
-                               {"neg2_log_likelihood", m.neg2_log_likelihood},
-                               {"penalty", m.penalty},
-                               {"bic", m.bic},
-                               {"background_share", m.background_share},
-                               {"winner", static_cast<int>(k) == fit.winner}});
-    }
-    out["winner"] = fit.winner >= 0 ? nlohmann::json(ModelLabel(fit.models[fit.winner], fit.candidates)) : nullptr;
-    out["planes"] = 0;
-    for (const ProxyPrimitive& p : fit.primitives) {
-      out["primitives"].push_back(PrimitiveJson(p));
-      out["planes"] = out["planes"].get<int>() + (p.kind == PrimitiveKind::kBox ? 6 : 1);
-    }
-    out["reason"] = fit.reason;
-    out["refusals"] = fit.refusals;
-    out["warnings"] = fit.warnings;
-    out["output"] = fit.winner >= 0 ? nlohmann::json(output.string()) : nullptr;
-    out["mesh"] = {{"vertices", fit.mesh.vertices.size()}, {"triangles", fit.mesh.faces.size()}};
-    out["seconds"] = fit.seconds;
-    for (const auto& [stage, seconds] : fit.stage_seconds) out["stage_seconds"][stage] = seconds;
-    out["overlay"] = overlay_image && fit.winner >= 0 ? nlohmann::json(options.overlay.string()) : nullptr;
-    std::cout << out.dump(2) << "\n";
+    PrintFitJson(options, report);
   } else {
-    std::printf("points      %zu (total weight %.1f from track lengths and reprojection errors)\n",
-                input.points.size(), total_weight);
-    std::printf("scale       size %.4g, spacing %.3g, local noise %.3g (all from the points)\n", s.size,
-                s.spacing, s.noise);
-    std::printf("up          [%.4f %.4f %.4f] from the %s (cameras' up agreement %.2f)\n", fit.up.x, fit.up.y,
-                fit.up.z, fit.up_source.c_str(), s.camera_up_agreement);
-    std::printf("tolerance   sigma %.4g = max(noise, detail %.3g x size), RANSAC threshold %.4g\n", fit.sigma,
-                fit_options.detail, fit.threshold);
-    std::printf("candidates  %zu\n", fit.candidates.size());
-    std::printf("  %-10s %-6s %7s %9s %9s  %s\n", "name", "kind", "points", "support", "rms", "size / normal");
-    for (const ProxyPrimitive& c : fit.candidates) {
-      std::printf("  %-10s %-6s %7zu %9.1f %9.3g  %s", c.name.c_str(), PrimitiveKindName(c.kind), c.inliers.size(),
-                  c.support, c.rms, PrimitiveSize(c).c_str());
-      if (c.kind != PrimitiveKind::kBox)
-        std::printf("  n [%.3f %.3f %.3f]", c.plane.normal.x, c.plane.normal.y, c.plane.normal.z);
-      std::printf("\n");
-    }
-    std::printf("models      BIC = -2 ln L + k ln n (n = %.1f); lower is better\n", total_weight);
-    std::printf("  %-7s %4s %12s %10s %12s %9s  %s\n", "family", "k", "-2 ln L", "k ln n", "BIC", "dBIC", "primitives");
-    const double best = fit.winner >= 0 ? fit.models[fit.winner].bic : 0.0;
-    for (size_t k = 0; k < fit.models.size(); ++k) {
-      const ModelScore& m = fit.models[k];
-      std::printf("%s %-7s %4d %12.1f %10.1f %12.1f %+9.1f  %s\n", static_cast<int>(k) == fit.winner ? "*" : " ",
-                  m.family.c_str(), m.parameters, m.neg2_log_likelihood, m.penalty, m.bic, m.bic - best,
-                  ModelLabel(m, fit.candidates).c_str());
-    }
-    std::printf("winner      %s\n", fit.reason.c_str());
-    for (const std::string& r : fit.refusals) std::printf("refused     %s\n", r.c_str());
-    for (const std::string& w : fit.warnings) std::printf("warning     %s\n", w.c_str());
-    if (fit.winner >= 0) {
-      std::printf("wrote       %s: %zu vertices, %zu triangles (%.2f s:", output.string().c_str(),
-                  fit.mesh.vertices.size(), fit.mesh.faces.size(), fit.seconds);
-      for (const auto& [stage, seconds] : fit.stage_seconds) std::printf(" %s %.3f", stage.c_str(), seconds);
-      std::printf(")\n");
-      if (overlay_image != nullptr)
-        std::printf("overlay     %s over %s\n", options.overlay.string().c_str(), overlay_image->name.c_str());
-    }
+    PrintFitText(options, report);
   }
   if (fit.winner < 0) {
     std::fprintf(stderr, "vdtm: error: %s: nothing written\n", fit.reason.c_str());

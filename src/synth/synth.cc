@@ -103,12 +103,8 @@ void Perturb(const SynthOptions& options, double scene_size, Reconstruction* mod
   UpdateReprojectionErrors(model);
 }
 
-}  // namespace
-
-SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path& out_dir) {
-  const auto start = std::chrono::steady_clock::now();
-  std::string why;
-  VDTM_CHECK_MSG(options.Validate(&why), why);
+// The output folder: new or empty, with its sub-folders made.
+void MakeCaptureFolders(const fs::path& out_dir) {
   std::error_code ec;
   if (fs::exists(out_dir, ec)) {
     if (!fs::is_directory(out_dir, ec)) throw InputError(out_dir.string(), "exists and is not a folder");
@@ -120,6 +116,152 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
     fs::create_directories(out_dir / sub, ec);
     if (ec) throw InputError((out_dir / sub).string(), "cannot create folder: " + ec.message());
   }
+}
+
+// Per photo: its exposure gain, and its gain per channel (exposure times white balance); each
+// set of stops centred, so each set of gains has geometric mean 1.
+struct PhotoGains {
+  std::vector<float> exposure;
+  std::vector<std::array<float, 3>> channels;
+};
+PhotoGains DrawPhotoGains(const SynthOptions& options, size_t photos) {
+  const auto centered = [](std::vector<double> stops) {
+    double mean = 0.0;
+    for (double s : stops) mean += s / static_cast<double>(stops.size());
+    for (double& s : stops) s -= mean;
+    return stops;
+  };
+  SynthRng exposure_rng(SynthHash(options.seed, kExposure));
+  std::vector<double> exposure_stops;
+  for (size_t i = 0; i < photos; ++i) {
+    exposure_stops.push_back(exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation);
+  }
+  exposure_stops = centered(exposure_stops);
+  PhotoGains gains;
+  for (double s : exposure_stops) gains.exposure.push_back(static_cast<float>(std::exp2(s)));
+  SynthRng balance_rng(SynthHash(options.seed, kWhiteBalance));
+  std::vector<double> balance_stops[3];
+  for (size_t i = 0; i < photos; ++i) {
+    for (std::vector<double>& c : balance_stops) {
+      c.push_back(balance_rng.Uniform(-1.0, 1.0) * options.white_balance_variation);
+    }
+  }
+  gains.channels.resize(photos);
+  for (int c = 0; c < 3; ++c) {
+    balance_stops[c] = centered(balance_stops[c]);
+    for (size_t i = 0; i < photos; ++i) {
+      gains.channels[i][c] = static_cast<float>(std::exp2(exposure_stops[i] + balance_stops[c][i]));
+    }
+  }
+  return gains;
+}
+
+// Which photos get the tree painted blue: those where it covers most (at most num_blue of them,
+// and only where it is in view); the others mask it.
+std::vector<bool> BluePhotos(const SynthOptions& options, const SynthShader& shader,
+                             const SynthRayGrid& rays, const std::vector<Rigid3d>& poses) {
+  std::vector<double> occluder(poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) occluder[i] = OccluderFraction(shader, rays, poses[i]);
+  std::vector<size_t> order(poses.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return occluder[a] > occluder[b]; });
+  std::vector<bool> blue(poses.size(), false);
+  for (int k = 0; k < options.num_blue && occluder[order[k]] > 0.0; ++k) blue[order[k]] = true;
+  return blue;
+}
+
+// Renders and writes every photo (its gains applied, the tree painted blue or masked) and its
+// mask, noting the blue and masked photos in `report`.
+void WritePhotos(const SynthOptions& options, const SynthShader& shader, const SynthRayGrid& rays,
+                 const Reconstruction& truth, const PhotoGains& gains, const std::vector<bool>& blue,
+                 const fs::path& out_dir, SynthReport* report) {
+  for (size_t i = 0; i < truth.images.size(); ++i) {
+    const Image& image = truth.images[i];
+    SynthViewImages view = RenderSynthView(shader, rays, image.cam_from_world, options.samples,
+                                           SynthHash(options.seed, kPhotoPixels, image.image_id));
+    FloatImage photo = view.radiance;
+    for (size_t p = 0; p < photo.data.size(); ++p) photo.data[p] *= gains.channels[i][p % 3];  // RGB
+    FloatImage mask(photo.width, photo.height, 1, 1.0f);
+    bool any_masked = false;
+    for (int y = 0; y < photo.height; ++y) {
+      for (int x = 0; x < photo.width; ++x) {
+        // Any sample on the tree marks the whole pixel: its colour is partly the tree's.
+        if (view.occluder.at(x, y) <= 0.0f) continue;
+        any_masked = true;
+        if (blue[i]) {
+          photo.at(x, y, 0) = 0.0f;
+          photo.at(x, y, 1) = 0.0f;
+          photo.at(x, y, 2) = 1.0f;
+        } else {
+          mask.at(x, y) = 0.0f;
+        }
+      }
+    }
+    WriteImageLinear(out_dir / "images" / image.name, photo);
+    if (blue[i]) {
+      report->blue_photos.push_back(image.name);
+    } else {
+      WriteImageLinear(out_dir / "masks" / (image.name + ".png"), mask);
+      if (any_masked) report->masked_photos.push_back(image.name);
+    }
+  }
+}
+
+// Held-out views: exact poses, no exposure change, the tree left in (it is part of the truth);
+// their images and model under truth/heldout. Returns how many.
+int WriteHeldoutViews(const SynthOptions& options, const SynthScene& scene, const SynthShader& shader,
+                      const SynthRayGrid& rays, const Camera& camera, ColmapFormat format,
+                      const fs::path& out_dir) {
+  Reconstruction heldout;
+  heldout.cameras.push_back(camera);
+  const auto heldout_views = SynthHeldoutPoses(scene, options.num_photos, options.num_heldout, options.arc_deg);
+  for (size_t k = 0; k < heldout_views.size(); ++k) {
+    Image image;
+    image.image_id = static_cast<uint32_t>(k + 1);
+    image.camera_id = camera.camera_id;
+    image.name = Format("heldout_%02zu_%s.png", k, heldout_views[k].on_ring ? "ring" : "free");
+    image.cam_from_world = heldout_views[k].cam_from_world;
+    const SynthViewImages view = RenderSynthView(
+        shader, rays, image.cam_from_world, options.samples,
+        SynthHash(options.seed, kHeldoutPixels, image.image_id));
+    WriteImageLinear(out_dir / "truth/heldout/images" / image.name, view.radiance);
+    heldout.images.push_back(std::move(image));
+  }
+  heldout.RebuildIndex();
+  WriteReconstruction(heldout, out_dir / "truth/heldout/sparse/0", format);
+  return static_cast<int>(heldout.images.size());
+}
+
+// truth/photos.txt: per photo its gains and what the tree is in it.
+void WritePhotoTruth(const Reconstruction& truth, const PhotoGains& gains, const std::vector<bool>& blue,
+                     const SynthReport& report, const fs::path& out_dir) {
+  WriteFileAtomically(out_dir / "truth/photos.txt", [&](std::ostream& out) {
+    out << "# Per photo: NAME EXPOSURE_GAIN TREE GAIN_R GAIN_G GAIN_B, where TREE is 'mask'\n"
+           "# (masks/NAME.png is black on it), 'blue' (painted 0,0,255 in the photo) or 'absent'\n"
+           "# (not in view), and GAIN_c is the linear gain of channel c: exposure times white\n"
+           "# balance. Each set of gains has geometric mean 1 over the photos.\n";
+    for (size_t i = 0; i < truth.images.size(); ++i) {
+      const std::string& name = truth.images[i].name;
+      const bool in_view = blue[i] || std::find(report.masked_photos.begin(),
+                                                report.masked_photos.end(),
+                                                name) != report.masked_photos.end();
+      const std::string gain = Format("%.6f", gains.exposure[i]);
+      const std::string channels = Format(" %.6f %.6f %.6f", gains.channels[i][0],
+                                          gains.channels[i][1], gains.channels[i][2]);
+      out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent")
+          << channels << '\n';
+    }
+  });
+}
+
+}  // namespace
+
+SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path& out_dir) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  VDTM_CHECK_MSG(options.Validate(&why), why);
+  MakeCaptureFolders(out_dir);
 
   const SynthScene scene = BuildSynthScene();
   const SynthShader shader(scene);
@@ -144,97 +286,11 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   point_options.seed = SynthHash(options.seed, kPoints);
   AddSynthPoints(shader, scene, point_options, &truth);
 
-  // The tree is painted blue in the photos where it covers most, masked in the others.
-  std::vector<double> occluder(poses.size());
-  for (size_t i = 0; i < poses.size(); ++i) occluder[i] = OccluderFraction(shader, rays, poses[i]);
-  std::vector<size_t> order(poses.size());
-  std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return occluder[a] > occluder[b]; });
-  std::vector<bool> blue(poses.size(), false);
-  for (int k = 0; k < options.num_blue && occluder[order[k]] > 0.0; ++k) blue[order[k]] = true;
-
-  // Gains in stops, each set centred (geometric mean 1).
-  const auto centerd = [](std::vector<double> stops) {
-    double mean = 0.0;
-    for (double s : stops) mean += s / static_cast<double>(stops.size());
-    for (double& s : stops) s -= mean;
-    return stops;
-  };
-  SynthRng exposure_rng(SynthHash(options.seed, kExposure));
-  std::vector<double> exposure_stops;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    exposure_stops.push_back(exposure_rng.Uniform(-1.0, 1.0) * options.exposure_variation);
-  }
-  exposure_stops = centerd(exposure_stops);
-  std::vector<float> gains;
-  for (double s : exposure_stops) gains.push_back(static_cast<float>(std::exp2(s)));
-  SynthRng balance_rng(SynthHash(options.seed, kWhiteBalance));
-  std::vector<double> balance_stops[3];
-  for (size_t i = 0; i < poses.size(); ++i) {
-    for (std::vector<double>& c : balance_stops) {
-      c.push_back(balance_rng.Uniform(-1.0, 1.0) * options.white_balance_variation);
-    }
-  }
-  // Per photo and channel: exposure times white balance.
-  std::vector<std::array<float, 3>> channel_gains(poses.size());
-  for (int c = 0; c < 3; ++c) {
-    balance_stops[c] = centerd(balance_stops[c]);
-    for (size_t i = 0; i < poses.size(); ++i) {
-      channel_gains[i][c] = static_cast<float>(std::exp2(exposure_stops[i] + balance_stops[c][i]));
-    }
-  }
-
+  const std::vector<bool> blue = BluePhotos(options, shader, rays, poses);
+  const PhotoGains gains = DrawPhotoGains(options, poses.size());
   SynthReport report;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const Image& image = truth.images[i];
-    SynthViewImages view = RenderSynthView(shader, rays, image.cam_from_world, options.samples,
-                                           SynthHash(options.seed, kPhotoPixels, image.image_id));
-    FloatImage photo = view.radiance;
-    for (size_t p = 0; p < photo.data.size(); ++p) photo.data[p] *= channel_gains[i][p % 3];  // RGB
-    FloatImage mask(photo.width, photo.height, 1, 1.0f);
-    bool any_masked = false;
-    for (int y = 0; y < photo.height; ++y) {
-      for (int x = 0; x < photo.width; ++x) {
-        // Any sample on the tree marks the whole pixel: its colour is partly the tree's.
-        if (view.occluder.at(x, y) <= 0.0f) continue;
-        any_masked = true;
-        if (blue[i]) {
-          photo.at(x, y, 0) = 0.0f;
-          photo.at(x, y, 1) = 0.0f;
-          photo.at(x, y, 2) = 1.0f;
-        } else {
-          mask.at(x, y) = 0.0f;
-        }
-      }
-    }
-    WriteImageLinear(out_dir / "images" / image.name, photo);
-    if (blue[i]) {
-      report.blue_photos.push_back(image.name);
-    } else {
-      WriteImageLinear(out_dir / "masks" / (image.name + ".png"), mask);
-      if (any_masked) report.masked_photos.push_back(image.name);
-    }
-  }
-
-  // Held-out views: exact poses, no exposure change, the tree left in (it is part of the truth).
-  Reconstruction heldout;
-  heldout.cameras.push_back(camera);
-  const auto heldout_views = SynthHeldoutPoses(scene, options.num_photos, options.num_heldout, options.arc_deg);
-  for (size_t k = 0; k < heldout_views.size(); ++k) {
-    Image image;
-    image.image_id = static_cast<uint32_t>(k + 1);
-    image.camera_id = camera.camera_id;
-    image.name = Format("heldout_%02zu_%s.png", k, heldout_views[k].on_ring ? "ring" : "free");
-    image.cam_from_world = heldout_views[k].cam_from_world;
-    const SynthViewImages view = RenderSynthView(
-        shader, rays, image.cam_from_world, options.samples,
-        SynthHash(options.seed, kHeldoutPixels, image.image_id));
-    WriteImageLinear(out_dir / "truth/heldout/images" / image.name, view.radiance);
-    heldout.images.push_back(std::move(image));
-  }
-  heldout.RebuildIndex();
-  WriteReconstruction(heldout, out_dir / "truth/heldout/sparse/0", format);
+  WritePhotos(options, shader, rays, truth, gains, blue, out_dir, &report);
+  report.heldout = WriteHeldoutViews(options, scene, shader, rays, camera, format, out_dir);
 
   const bool perturbed = options.pose_noise_deg > 0.0 || options.pose_noise_frac > 0.0 ||
                          options.focal_error != 0.0;
@@ -248,27 +304,9 @@ SynthReport GenerateSyntheticCapture(const SynthOptions& options, const fs::path
   }
   WritePly(out_dir / "proxy.ply", scene.proxy, PlyEncoding::kAscii);
   WritePly(out_dir / "truth/scene.ply", scene.mesh, PlyEncoding::kBinaryLittleEndian);
-
-  WriteFileAtomically(out_dir / "truth/photos.txt", [&](std::ostream& out) {
-    out << "# Per photo: NAME EXPOSURE_GAIN TREE GAIN_R GAIN_G GAIN_B, where TREE is 'mask'\n"
-           "# (masks/NAME.png is black on it), 'blue' (painted 0,0,255 in the photo) or 'absent'\n"
-           "# (not in view), and GAIN_c is the linear gain of channel c: exposure times white\n"
-           "# balance. Each set of gains has geometric mean 1 over the photos.\n";
-    for (size_t i = 0; i < poses.size(); ++i) {
-      const std::string& name = truth.images[i].name;
-      const bool in_view = blue[i] || std::find(report.masked_photos.begin(),
-                                                report.masked_photos.end(),
-                                                name) != report.masked_photos.end();
-      const std::string gain = Format("%.6f", gains[i]);
-      const std::string channels = Format(" %.6f %.6f %.6f", channel_gains[i][0],
-                                          channel_gains[i][1], channel_gains[i][2]);
-      out << name << ' ' << gain << ' ' << (blue[i] ? "blue" : in_view ? "mask" : "absent")
-          << channels << '\n';
-    }
-  });
+  WritePhotoTruth(truth, gains, blue, report, out_dir);
 
   report.photos = static_cast<int>(poses.size());
-  report.heldout = static_cast<int>(heldout.images.size());
   report.points = truth.points3D.size();
   size_t observations = 0;
   for (const Point3D& p : truth.points3D) observations += p.track.size();
