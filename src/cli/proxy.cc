@@ -83,22 +83,9 @@ const Image* CheckedOverlayImage(const ProxyCommandOptions& options, const Proje
   return overlay_image;
 }
 
-// What a fit printed: the points it read, the fit, where it wrote.
-struct FitReport {
-  const ProxyInput& input;
-  const ProxyFit& fit;
-  const ProxyOptions& fit_options;
-  double total_weight;
-  const std::filesystem::path& output;
-  const Image* overlay_image;
-};
-
-void PrintFitJson(const ProxyCommandOptions& options, const FitReport& r) {
-  const ProxyInput& input = r.input;
-  const ProxyFit& fit = r.fit;
-  const double total_weight = r.total_weight;
-  const std::filesystem::path& output = r.output;
-  const Image* overlay_image = r.overlay_image;
+// The fit's report: the points it read (`total_weight` their weights), the fit, where it wrote.
+void PrintFitJson(const ProxyCommandOptions& options, const ProxyInput& input, const ProxyFit& fit,
+                  double total_weight, const std::filesystem::path& output, const Image* overlay_image) {
   const ProxyScale& s = fit.scale;
   nlohmann::json out;
   out["points"] = {{"count", input.points.size()}, {"total_weight", total_weight}};
@@ -138,13 +125,9 @@ void PrintFitJson(const ProxyCommandOptions& options, const FitReport& r) {
   std::cout << out.dump(2) << "\n";
 }
 
-void PrintFitText(const ProxyCommandOptions& options, const FitReport& r) {
-  const ProxyInput& input = r.input;
-  const ProxyFit& fit = r.fit;
-  const ProxyOptions& fit_options = r.fit_options;
-  const double total_weight = r.total_weight;
-  const std::filesystem::path& output = r.output;
-  const Image* overlay_image = r.overlay_image;
+void PrintFitText(const ProxyCommandOptions& options, const ProxyOptions& fit_options,
+                  const ProxyInput& input, const ProxyFit& fit, double total_weight,
+                  const std::filesystem::path& output, const Image* overlay_image) {
   const ProxyScale& s = fit.scale;
   std::printf("points      %zu (total weight %.1f from track lengths and reprojection errors)\n",
               input.points.size(), total_weight);
@@ -228,11 +211,10 @@ int RunProxy(const ProxyCommandOptions& options) {
 
   double total_weight = 0.0;
   for (const ProxyPoint& p : input.points) total_weight += p.weight;
-  const FitReport report{input, fit, fit_options, total_weight, output, overlay_image};
   if (options.json) {
-    PrintFitJson(options, report);
+    PrintFitJson(options, input, fit, total_weight, output, overlay_image);
   } else {
-    PrintFitText(options, report);
+    PrintFitText(options, fit_options, input, fit, total_weight, output, overlay_image);
   }
   if (fit.winner < 0) {
     std::fprintf(stderr, "vdtm: error: %s: nothing written\n", fit.reason.c_str());

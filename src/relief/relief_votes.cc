@@ -71,11 +71,6 @@ void VoteStore::SpillDownTo(size_t bytes) {
 
 void VoteStore::ReadLog(const Log& log, size_t chunk, std::vector<VertexVote>* out) const {
   const size_t first = log.chunk_begin[chunk], count = log.chunk_begin[chunk + 1] - first;
-  if (log.file_offset < 0) {
-    out->assign(log.votes.begin() + static_cast<std::ptrdiff_t>(first),
-                log.votes.begin() + static_cast<std::ptrdiff_t>(first + count));
-    return;
-  }
   out->resize(count);
   char* p = reinterpret_cast<char*>(out->data());
   const size_t size = count * sizeof(VertexVote);
@@ -97,20 +92,34 @@ void VoteStore::ReadChunk(size_t chunk, std::vector<uint32_t>* begin, std::vecto
     total += log.chunk_begin[chunk + 1] - log.chunk_begin[chunk];
   }
   votes->resize(total);
-  // Counting sort by vertex; photos in index order keep each vertex's votes in photo order.
-  std::vector<VertexVote> read;
-  std::vector<std::pair<uint32_t, std::vector<VertexVote>>> per_photo;
+  // Counting sort by vertex; photos in index order keep each vertex's votes in photo order. A
+  // log in memory is read where it is; a spilled one is read back from the file.
+  struct Range {
+    uint32_t photo;
+    const VertexVote* begin;
+    const VertexVote* end;
+  };
+  std::vector<Range> ranges;
+  std::vector<std::vector<VertexVote>> read_back;  // their buffers stay put as it grows
   for (uint32_t photo = 0; photo < logs_.size(); ++photo) {
-    if (logs_[photo].chunk_begin.empty()) continue;
-    ReadLog(logs_[photo], chunk, &read);
-    for (const VertexVote& v : read) ++(*begin)[v.vertex - first_vertex + 1];
-    per_photo.emplace_back(photo, std::move(read));
-    read.clear();
+    const Log& log = logs_[photo];
+    if (log.chunk_begin.empty()) continue;
+    const size_t first = log.chunk_begin[chunk], n = log.chunk_begin[chunk + 1] - first;
+    const VertexVote* at = nullptr;
+    if (log.file_offset < 0) {
+      at = log.votes.data() + first;
+    } else {
+      read_back.emplace_back();
+      ReadLog(log, chunk, &read_back.back());
+      at = read_back.back().data();
+    }
+    for (const VertexVote* v = at; v != at + n; ++v) ++(*begin)[v->vertex - first_vertex + 1];
+    ranges.push_back({photo, at, at + n});
   }
   for (size_t i = 0; i < count; ++i) (*begin)[i + 1] += (*begin)[i];
   std::vector<uint32_t> next(begin->begin(), begin->end() - 1);
-  for (const auto& [photo, read_votes] : per_photo) {
-    for (const VertexVote& v : read_votes) (*votes)[next[v.vertex - first_vertex]++] = PhotoVote{photo, v.s};
+  for (const Range& r : ranges) {
+    for (const VertexVote* v = r.begin; v != r.end; ++v) (*votes)[next[v->vertex - first_vertex]++] = PhotoVote{r.photo, v->s};
   }
 }
 

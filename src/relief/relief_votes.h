@@ -61,6 +61,7 @@ class VoteStore {
     int64_t file_offset = -1;           // bytes into the file once spilled
     double step = 0.0;
   };
+  // A spilled log's votes of chunk `chunk`, read back from the file.
   void ReadLog(const Log& log, size_t chunk, std::vector<VertexVote>* out) const;
 
   size_t vertices_;
