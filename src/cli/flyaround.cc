@@ -30,6 +30,7 @@ struct FlyaroundCommandOptions {
   fs::path frames_dir;
   std::string path = "auto";
   int frames = 360;
+  int preselect_window = kDefaultPhotoSetWindow;
   double fps = 30.0;
   std::string size = "1280x720";
   std::string frames_range;
@@ -61,6 +62,7 @@ nlohmann::json RenderSettings(const FlyaroundCommandOptions& options) {
           {"weights", options.render.weights},
           {"subdivide", r.subdivide},
           {"preselect", options.render.Resolve().PreselectCap()},
+          {"preselect_window", options.preselect_window},
           {"supersample", r.supersample},
           {"exposure", options.render.exposure},
           {"mesh_faces", options.mesh.faces},
@@ -157,6 +159,11 @@ int RunFlyaround(FlyaroundCommandOptions& options) {
     throw InputError("--frames", "expected 1..1000000 frames, got " + std::to_string(options.frames));
   }
   fly.frames = options.frames;
+  if (options.preselect_window < 0 || options.preselect_window > 1000) {
+    throw InputError("--preselect-window", "expected 0..1000 frames each side, got " +
+                                               std::to_string(options.preselect_window));
+  }
+  fly.preselect_window = options.preselect_window;
   EncodeOptions encode;
   encode.fps = options.fps;
   std::string why;
@@ -220,6 +227,10 @@ void RegisterFlyaround(CLI::App& app, Runner* runner) {
                       "name order), or keyframes FILE.json")
       ->capture_default_str();
   command->add_option("--frames", options->frames, "Number of frames")->capture_default_str();
+  command->add_option("--preselect-window", options->preselect_window,
+                      "Frames each side whose preselected photos a frame blends: a photo enters or "
+                      "leaves the video over 2N+1 frames instead of popping (0: each frame its own)")
+      ->capture_default_str();
   command->add_option("--fps", options->fps, "Frames per second of the video")->capture_default_str();
   command->add_option("--size", options->size, "Frame size WxH")->capture_default_str();
   command->add_option("--frames-dir", options->frames_dir,

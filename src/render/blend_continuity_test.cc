@@ -55,18 +55,7 @@ double LargestStepChange(const Renderer& renderer, int steps) {
   for (int s = 0; s <= steps; ++s) {
     const double x = -0.3 + 0.6 * s / steps;
     const RenderResult r = renderer.Render(k, LookAt({x, -2.0, -9}, {x, 0, 0}, {0, -1, 0}));
-    if (s > 0) {
-      for (size_t i = 0; i < r.state.size(); ++i) {
-        if (r.state[i] != PixelState::kColoured || previous.state[i] != PixelState::kColoured) continue;
-        // Away from the wall's outline (a silhouette in every photo).
-        const glm::vec3 p = r.gbuffer.position[i];
-        if (std::abs(p.x) > 3.5f || std::abs(p.y) > 1.5f) continue;
-        for (int c = 0; c < 3; ++c) {
-          const double d = std::abs(r.color.data[4 * i + c] - previous.color.data[4 * i + c]);
-          largest = std::max(largest, d);
-        }
-      }
-    }
+    if (s > 0) largest = std::max(largest, testing::LargestColourChange(r, previous, 3.5f, 1.5f));
     previous = r;
   }
   return largest;

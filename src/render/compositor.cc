@@ -416,7 +416,9 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                   glm::vec4 texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
                   if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
                   if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
-                  chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w)});
+                  // A photo fading in or out of the frame's set (Candidate::presence) holds
+                  // that part of its slot.
+                  chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w) * c.presence});
                   mass += chosen.back().share;
                   if (mode == BlendMode::kViewDependent && mass >= needed) break;
                 }
@@ -432,7 +434,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                 }
                 PixelBlend blend;
                 for (const Sample& sample : chosen) {
-                  float weight = sample.texel.w;
+                  float weight = sample.texel.w * candidates[sample.candidate].presence;
                   if (mode == BlendMode::kViewDependent) {
                     weight *= UlrWeight(sample.penalty, thresh, options.epsilon);
                   } else if (mode == BlendMode::kAverage) {

@@ -34,6 +34,10 @@ struct Candidate {
   // Exposure compensation (exposure.h): every sample's linear RGB is multiplied by this, the
   // inverse of the photo's estimated gain per channel; 1 leaves the photo as it is.
   glm::vec3 correction{1.0f};
+  // The photo's presence in the frame's set (Renderer::Render, video/path_photo_sets.h): its
+  // share of a blend slot and its weight are multiplied by this, so a photo entering or leaving
+  // the set fades; 1 for every photo preselection keeps.
+  float presence = 1.0f;
 };
 
 // The candidate for a frame that samples colour levels >= `first_level` of `view` and tests

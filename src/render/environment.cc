@@ -39,6 +39,7 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
     struct Taken {
       float penalty, share;
       glm::vec4 texel;
+      float presence;  // Candidate::presence
       int32_t source;
       glm::vec3 correction;  // 1 / the photo's exposure gain
     };
@@ -93,7 +94,9 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
         glm::vec4 texel = SampleFiltered(*c.view, c.first_level, e.u, e.v, footprint);
         if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
         if (!(texel.w > 0.0f)) continue;
-        taken.push_back({e.penalty, SlotShare(texel.w), texel, c.source, c.correction});
+        // A photo fading in or out of the frame's set holds that part of its slot
+        // (Candidate::presence, as on the surface).
+        taken.push_back({e.penalty, SlotShare(texel.w) * c.presence, texel, c.presence, c.source, c.correction});
         mass += taken.back().share;
         if (mass >= slots) break;
       }
@@ -103,7 +106,7 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
           taken[0].penalty, SlotThreshold(before, taken.back().penalty, taken.back().share, mass, slots));
       PixelBlend blend;
       for (const Taken& t : taken) {
-        const float weight = t.texel.w * UlrWeight(t.penalty, thresh, options.epsilon);
+        const float weight = t.texel.w * t.presence * UlrWeight(t.penalty, thresh, options.epsilon);
         if (weight > 0.0f) blend.Add(t.texel, weight, t.source, t.correction);
       }
       if (!(blend.total > 0.0f)) continue;

@@ -185,4 +185,20 @@ struct FlatWall {
   }
 };
 
+// The largest change of any colour channel between two renders of the same view size, over the
+// pixels blended in both whose surface point lies within |x| <= half_x, |y| <= half_y (e.g. away
+// from a FlatWall's outline, a silhouette in every photo, where visibility is a per-texel test).
+inline double LargestColourChange(const RenderResult& a, const RenderResult& b, float half_x, float half_y) {
+  double largest = 0.0;
+  for (size_t i = 0; i < a.state.size(); ++i) {
+    if (a.state[i] != PixelState::kColoured || b.state[i] != PixelState::kColoured) continue;
+    const glm::vec3 p = a.gbuffer.position[i];
+    if (std::abs(p.x) > half_x || std::abs(p.y) > half_y) continue;
+    for (int c = 0; c < 3; ++c) {
+      largest = std::max(largest, static_cast<double>(std::abs(a.color.data[4 * i + c] - b.color.data[4 * i + c])));
+    }
+  }
+  return largest;
+}
+
 }  // namespace vdtm::testing

@@ -248,17 +248,19 @@ RenderResult Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d
 }
 
 void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
-                      const std::vector<bool>& enabled, RenderResult* out) const {
+                      const std::vector<bool>& enabled, RenderResult* out,
+                      const std::vector<float>& presence) const {
   VDTM_CHECK(enabled.empty() || enabled.size() == sources().size());
+  VDTM_CHECK(presence.empty() || presence.size() == sources().size());
   const int s = options_.supersample;
   if (s == 1) {
-    RenderAtSize(intrinsics, cam_from_world, enabled, out);
+    RenderAtSize(intrinsics, cam_from_world, enabled, presence, out);
     return;
   }
   // The fine frame's pixel grid subdivides the output's: pixel coordinates scale by s.
   RenderResult fine;
   RenderAtSize(intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world,
-               enabled, &fine);
+               enabled, presence, &fine);
   BoxDownsample(fine, s, out);
   if (!fine.environment.data.empty()) out->environment = BoxDownsampleImage(fine.environment, s);
   out->dropped_for_budget = fine.dropped_for_budget;
@@ -266,12 +268,8 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
             &out->gbuffer);
 }
 
-void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
-                            const std::vector<bool>& enabled, RenderResult* out) const {
-  const ViewCamera virtual_camera = ViewCamera::Make(intrinsics, cam_from_world, frame_);
-
-  // Candidates first test visibility at the coarsest depth level (always resident); those the
-  // frame keeps are then made resident from the finest level it samples, and rebuilt on it.
+std::vector<Candidate> Renderer::CoarseCandidates(const std::vector<bool>& enabled,
+                                                  const glm::vec3& virtual_center) const {
   const std::deque<SourceView>& views = sources();
   std::vector<Candidate> candidates;
   candidates.reserve(views.size());
@@ -283,7 +281,7 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
     size_t nearest = 0;
     float nearest_distance = std::numeric_limits<float>::infinity();
     for (size_t j = 0; j < candidates.size(); ++j) {
-      const float distance = glm::length(candidates[j].center - virtual_camera.center);
+      const float distance = glm::length(candidates[j].center - virtual_center);
       if (distance < nearest_distance) {
         nearest_distance = distance;
         nearest = j;
@@ -291,16 +289,57 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
     }
     candidates = {candidates[nearest]};
   }
+  return candidates;
+}
+
+std::vector<int32_t> Renderer::Preselect(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                                         const std::vector<bool>& enabled) const {
+  VDTM_CHECK(enabled.empty() || enabled.size() == sources().size());
+  const int s = options_.supersample;
+  const ViewCamera virtual_camera = ViewCamera::Make(
+      s == 1 ? intrinsics : intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world, frame_);
+  const std::vector<Candidate> candidates = CoarseCandidates(enabled, virtual_camera.center);
+  std::vector<int32_t> kept;
+  if (options_.blend != BlendMode::kViewDependent) {
+    for (const Candidate& c : candidates) kept.push_back(c.source);
+    return kept;
+  }
+  GBuffer g;
+  Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &g);
+  for (size_t j : PreselectCandidates(candidates, g, virtual_camera.center, options_, options_.PreselectCap())) {
+    kept.push_back(candidates[j].source);
+  }
+  return kept;
+}
+
+void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                            const std::vector<bool>& enabled, const std::vector<float>& presence,
+                            RenderResult* out) const {
+  const ViewCamera virtual_camera = ViewCamera::Make(intrinsics, cam_from_world, frame_);
+
+  // Candidates first test visibility at the coarsest depth level (always resident); those the
+  // frame keeps are then made resident from the finest level it samples, and rebuilt on it.
+  const std::deque<SourceView>& views = sources();
+  std::vector<Candidate> candidates = CoarseCandidates(enabled, virtual_camera.center);
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
-  // The photos the frame keeps, best first (preselection's ranking), and the finest level it
-  // samples of each.
-  std::vector<size_t> ranked(candidates.size());
-  std::iota(ranked.begin(), ranked.end(), size_t{0});
-  if (options_.blend == BlendMode::kViewDependent) {
+  // The photos the frame keeps, best first (preselection's ranking, or the caller's presence),
+  // and the finest level it samples of each.
+  std::vector<size_t> ranked;
+  if (!presence.empty()) {
+    for (size_t j = 0; j < candidates.size(); ++j) {
+      candidates[j].presence = presence[candidates[j].source];
+      if (candidates[j].presence > 0.0f) ranked.push_back(j);
+    }
+    std::stable_sort(ranked.begin(), ranked.end(),
+                     [&](size_t a, size_t b) { return candidates[a].presence > candidates[b].presence; });
+  } else if (options_.blend == BlendMode::kViewDependent) {
     ranked = RankCandidates(candidates, result.gbuffer, virtual_camera.center, options_,
                             options_.PreselectCap());
+  } else {
+    ranked.resize(candidates.size());
+    std::iota(ranked.begin(), ranked.end(), size_t{0});
   }
   {
     std::vector<size_t> keep = ranked;
@@ -349,7 +388,9 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});
   const SourceStore::Lease lease = store_->Acquire(requests);
   for (size_t j = 0; j < candidates.size(); ++j) {
+    const float kept_presence = candidates[j].presence;
     candidates[j] = MakeCandidate(views[candidates[j].source], candidates[j].source, options_, levels[j]);
+    candidates[j].presence = kept_presence;
     if (static_cast<size_t>(candidates[j].source) < exposure_gains_.size()) candidates[j].correction = 1.0f / exposure_gains_[candidates[j].source];
   }
 

@@ -6,7 +6,8 @@
 //                     levels, depth maps; kept by a SourceStore (source_store.h) within a
 //                     memory budget, prepared once into a disk cache (source_cache.h)
 //   per frame         Rasterize the proxy from the virtual camera -> G-buffer;
-//                     PreselectCandidates (preselect.h): the photos the frame may use, capped;
+//                     PreselectCandidates (preselect.h): the photos the frame may use, capped
+//                     (or the caller's, with a presence each: video/path_photo_sets.h);
 //                     FinestLevels (preselect.h): the finest mip level the frame samples of
 //                     each, which the store makes resident for the frame
 //   per face (option) the selection at a few points per seen face (vertex_weights.h), which
@@ -39,6 +40,7 @@
 #include "geometry/camera.h"
 #include "geometry/mesh.h"
 #include "geometry/rigid3.h"
+#include "render/compositor.h"
 #include "render/exposure.h"
 #include "render/rasterizer.h"
 #include "render/render_options.h"
@@ -117,13 +119,27 @@ class Renderer {
   // supersampling: options().supersample = s > 1 renders s times the size into a fresh buffer
   // and box-filters it down (supersample.h); `out`'s G-buffer is then the proxy sampled at the
   // output's pixel centres.
+  // `presence` (one per source, or empty): the frame's photos fixed by the caller instead of by
+  // preselection, each blended with its feather times its presence (Candidate::presence), those
+  // at 0 not at all; so a path can blend between the sets of its keyframes
+  // (video/path_photo_sets.h).
   void Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
-              const std::vector<bool>& enabled, RenderResult* out) const;
+              const std::vector<bool>& enabled, RenderResult* out,
+              const std::vector<float>& presence = {}) const;
+  // The sources preselection keeps for this view (increasing; every enabled one when it keeps
+  // all): the photos Render blends from without `presence`.
+  std::vector<int32_t> Preselect(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
+                                 const std::vector<bool>& enabled = {}) const;
 
  private:
   // One frame at the intrinsics' own size (Render without supersampling).
   void RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
-                    const std::vector<bool>& enabled, RenderResult* out) const;
+                    const std::vector<bool>& enabled, const std::vector<float>& presence,
+                    RenderResult* out) const;
+  // Every enabled source as a candidate testing visibility at its coarsest depth level (only the
+  // nearest one to `virtual_center` for BlendMode::kNearestPhoto).
+  std::vector<Candidate> CoarseCandidates(const std::vector<bool>& enabled,
+                                          const glm::vec3& virtual_center) const;
 
   const UndistortionMap* MapFor(const Camera& camera);
 

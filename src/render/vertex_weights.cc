@@ -278,8 +278,11 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
         std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
     if (!VisibleIn(c, p, u, v, hz, face, tan_incidence)) continue;
     const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
-    const glm::vec4 texel =
+    // A photo fading out of the frame's preselection (Candidate::presence) fades its weight;
+    // it keeps its place in the evaluation points' selection until it is left out.
+    glm::vec4 texel =
         SampleFiltered(*c.view, c.first_level, u, v, SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
+    if (c.presence != 1.0f) texel *= c.presence;
     if (!(texel.w > 0.0f)) continue;
     const float weight = weights[e] * texel.w;
     if (!(weight > 0.0f)) continue;

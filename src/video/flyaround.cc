@@ -49,10 +49,13 @@ void RenderFrames(const Project& project, const CameraPath& path, const Flyaroun
   Background background = options.background;
   if (background.kind == Background::Kind::kTransparent) background.kind = Background::Kind::kBlack;
   const Stopwatch render_stopwatch;
+  PathPhotoSets photo_sets(renderer, path, options.frames, options.width, options.height,
+                           options.preselect_window);
+  RenderResult render;
   for (int frame : todo) {
     const PathPose pose = path.Frame(frame, options.frames);
-    const RenderResult render =
-        renderer.Render(FrameIntrinsics(pose, options.width, options.height), pose.cam_from_world);
+    renderer.Render(FrameIntrinsics(pose, options.width, options.height), pose.cam_from_world, {}, &render,
+                    photo_sets.Presence(frame));
     if (render.dropped_for_budget > 0) {
       ++result->over_budget;
       result->most_dropped = std::max(result->most_dropped, render.dropped_for_budget);

@@ -16,6 +16,7 @@
 #include "core/progress.h"
 #include "importers/project.h"
 #include "path/camera_path.h"
+#include "video/path_photo_sets.h"
 #include "video/path_support.h"
 #include "render/environment.h"
 #include "render_io/project_render.h"
@@ -33,6 +34,8 @@ struct FlyaroundOptions {
   std::filesystem::path frames_dir;
   bool overwrite = false;  // re-render frames that exist, even of other settings
   RenderOptions render;
+  // Frames each side whose preselected photo sets a frame blends (path_photo_sets.h).
+  int preselect_window = kDefaultPhotoSetWindow;
   Background background;
   SourceStoreOptions store;
   // What identifies the path (frame_manifest.h): "auto", "orbit", "photos" or "file:" + its text.
