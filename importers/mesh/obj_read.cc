@@ -44,6 +44,76 @@ std::string_view StripComment(std::string_view line) {
   return hash == std::string_view::npos ? line : line.substr(0, hash);
 }
 
+// A 'v' statement (after its keyword): the vertex, appended to the mesh.
+void ReadVertex(std::string_view rest, const std::string& name, int64_t line_number,
+                TriangleMesh* mesh) {
+  double xyzw[4] = {0.0, 0.0, 0.0, 1.0};
+  int count = 0;
+  for (std::string_view token = NextToken(rest); !token.empty(); token = NextToken(rest)) {
+    double value = 0.0;
+    if (!ParseDouble(token, &value)) {
+      ThrowAtLine(name, line_number, "expected a number after 'v', found '" + std::string(token) + "'");
+    }
+    // x y z [w], or x y z r g b as some scanners write: only x y z matter here.
+    if (count < 4) xyzw[count] = value;
+    ++count;
+  }
+  if (count < 3) {
+    ThrowAtLine(name, line_number,
+                "expected 3 coordinates after 'v', found " + std::to_string(count));
+  }
+  const glm::dvec3 p(xyzw[0], xyzw[1], xyzw[2]);
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+    ThrowAtLine(name, line_number,
+                "vertex " + std::to_string(mesh->vertices.size() + 1) +
+                    " has a non-finite coordinate (expected finite x, y and z)");
+  }
+  mesh->vertices.push_back(p);
+}
+
+// An 'f' statement (after its keyword): its vertex indices, 0-based, into *polygon. Relative
+// indices count back from the vertices defined so far; positive ones may reach any of the
+// file's `total_vertices`.
+void ReadFace(std::string_view rest, const std::string& name, int64_t line_number,
+              uint64_t total_vertices, const TriangleMesh& mesh, std::vector<uint32_t>* polygon) {
+  polygon->clear();
+  for (std::string_view token = NextToken(rest); !token.empty(); token = NextToken(rest)) {
+    // v, v/vt, v//vn or v/vt/vn: only the position index is used.
+    int64_t index = 0;
+    const char* end = token.data() + token.size();
+    const auto [ptr, ec] = std::from_chars(token.data(), end, index);
+    if (ec != std::errc() || (ptr != end && *ptr != '/')) {
+      ThrowAtLine(name, line_number,
+                  "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found '" +
+                      std::string(token) + "'");
+    }
+    const uint64_t defined = mesh.vertices.size();
+    if (index == 0) {
+      ThrowAtLine(name, line_number, "vertex index 0 is invalid (OBJ indices start at 1)");
+    }
+    if (index < 0) {
+      if (static_cast<uint64_t>(-(index + 1)) >= defined) {
+        ThrowAtLine(name, line_number,
+                    "relative vertex index " + std::to_string(index) +
+                        " is out of range (" + std::to_string(defined) +
+                        " vertices defined so far)");
+      }
+      polygon->push_back(static_cast<uint32_t>(static_cast<int64_t>(defined) + index));
+    } else {
+      if (static_cast<uint64_t>(index) > total_vertices) {
+        ThrowAtLine(name, line_number,
+                    "vertex index " + std::to_string(index) + " is out of range (the file has " +
+                        std::to_string(total_vertices) + " vertices)");
+      }
+      polygon->push_back(static_cast<uint32_t>(index - 1));
+    }
+  }
+  if (polygon->size() < 3) {
+    ThrowAtLine(name, line_number,
+                "expected at least 3 vertices after 'f', found " + std::to_string(polygon->size()));
+  }
+}
+
 }  // namespace
 
 TriangleMesh ReadObj(std::istream& in, const std::string& name, MeshReadReport* report) {
@@ -69,67 +139,11 @@ TriangleMesh ReadObj(std::istream& in, const std::string& name, MeshReadReport* 
     const std::string_view keyword = NextToken(rest);
     if (keyword.empty()) return;
     if (keyword == "v") {
-      double xyzw[4] = {0.0, 0.0, 0.0, 1.0};
-      int count = 0;
-      for (std::string_view token = NextToken(rest); !token.empty(); token = NextToken(rest)) {
-        double value = 0.0;
-        if (!ParseDouble(token, &value)) {
-          ThrowAtLine(name, line_number, "expected a number after 'v', found '" + std::string(token) + "'");
-        }
-        // x y z [w], or x y z r g b as some scanners write: only x y z matter here.
-        if (count < 4) xyzw[count] = value;
-        ++count;
-      }
-      if (count < 3) {
-        ThrowAtLine(name, line_number,
-                    "expected 3 coordinates after 'v', found " + std::to_string(count));
-      }
-      const glm::dvec3 p(xyzw[0], xyzw[1], xyzw[2]);
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        ThrowAtLine(name, line_number,
-                    "vertex " + std::to_string(mesh.vertices.size() + 1) +
-                        " has a non-finite coordinate (expected finite x, y and z)");
-      }
-      mesh.vertices.push_back(p);
+      ReadVertex(rest, name, line_number, &mesh);
       return;
     }
     if (keyword == "f") {
-      polygon.clear();
-      for (std::string_view token = NextToken(rest); !token.empty(); token = NextToken(rest)) {
-        // v, v/vt, v//vn or v/vt/vn: only the position index is used.
-        int64_t index = 0;
-        const char* end = token.data() + token.size();
-        const auto [ptr, ec] = std::from_chars(token.data(), end, index);
-        if (ec != std::errc() || (ptr != end && *ptr != '/')) {
-          ThrowAtLine(name, line_number,
-                      "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found '" +
-                          std::string(token) + "'");
-        }
-        const uint64_t defined = mesh.vertices.size();
-        if (index == 0) {
-          ThrowAtLine(name, line_number, "vertex index 0 is invalid (OBJ indices start at 1)");
-        }
-        if (index < 0) {
-          if (static_cast<uint64_t>(-(index + 1)) >= defined) {
-            ThrowAtLine(name, line_number,
-                        "relative vertex index " + std::to_string(index) +
-                            " is out of range (" + std::to_string(defined) +
-                            " vertices defined so far)");
-          }
-          polygon.push_back(static_cast<uint32_t>(static_cast<int64_t>(defined) + index));
-        } else {
-          if (static_cast<uint64_t>(index) > total_vertices) {
-            ThrowAtLine(name, line_number,
-                        "vertex index " + std::to_string(index) + " is out of range (the file has " +
-                            std::to_string(total_vertices) + " vertices)");
-          }
-          polygon.push_back(static_cast<uint32_t>(index - 1));
-        }
-      }
-      if (polygon.size() < 3) {
-        ThrowAtLine(name, line_number,
-                    "expected at least 3 vertices after 'f', found " + std::to_string(polygon.size()));
-      }
+      ReadFace(rest, name, line_number, total_vertices, mesh, &polygon);
       for (size_t k = 1; k + 1 < polygon.size(); ++k) {
         mesh.faces.push_back({polygon[0], polygon[k], polygon[k + 1]});
       }

@@ -49,6 +49,89 @@ PlyType TypeOrThrow(std::string_view type_name, const std::string& name, int64_t
                   "int16, uint16, int32, uint32, float32 or float64)");
 }
 
+// "format <encoding> 1.0": the encoding goes to `header`.
+void ParseFormatLine(const std::vector<std::string_view>& tokens, const std::string& name,
+                     int64_t line_number, PlyHeader* header) {
+  if (tokens.size() != 3) {
+    ThrowAtLine(name, line_number,
+                "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
+  }
+  if (tokens[1] == "ascii") {
+    header->encoding = PlyEncoding::kAscii;
+  } else if (tokens[1] == "binary_little_endian") {
+    header->encoding = PlyEncoding::kBinaryLittleEndian;
+  } else if (tokens[1] == "binary_big_endian") {
+    header->encoding = PlyEncoding::kBinaryBigEndian;
+  } else {
+    ThrowAtLine(name, line_number,
+                "unknown format '" + std::string(tokens[1]) +
+                    "' (expected ascii, binary_little_endian or binary_big_endian)");
+  }
+  if (tokens[2] != "1.0") {
+    ThrowAtLine(name, line_number,
+                "unsupported PLY version '" + std::string(tokens[2]) + "' (expected 1.0)");
+  }
+}
+
+// "element <name> <count>": a new element, after the others.
+void ParseElementLine(const std::vector<std::string_view>& tokens, const std::string& name,
+                      int64_t line_number, PlyHeader* header) {
+  if (tokens.size() != 3) ThrowAtLine(name, line_number, "expected 'element <name> <count>'");
+  PlyElement element;
+  element.name = tokens[1];
+  element.line = line_number;
+  const char* end = tokens[2].data() + tokens[2].size();
+  const auto [ptr, ec] = std::from_chars(tokens[2].data(), end, element.count);
+  if (ec != std::errc() || ptr != end) {
+    ThrowAtLine(name, line_number,
+                "expected a non-negative element count, found '" + std::string(tokens[2]) + "'");
+  }
+  for (const PlyElement& other : header->elements) {
+    if (other.name == element.name) {
+      ThrowAtLine(name, line_number, "duplicate element '" + element.name + "'");
+    }
+  }
+  header->elements.push_back(std::move(element));
+}
+
+// "property <type> <name>" or "property list <count type> <item type> <name>": a property of
+// the latest element.
+void ParsePropertyLine(const std::vector<std::string_view>& tokens, const std::string& name,
+                       int64_t line_number, PlyHeader* header) {
+  if (header->elements.empty()) {
+    ThrowAtLine(name, line_number, "property before any element (expected 'element <name> <count>' first)");
+  }
+  PlyProperty property;
+  property.line = line_number;
+  if (tokens.size() >= 2 && tokens[1] == "list") {
+    if (tokens.size() != 5) {
+      ThrowAtLine(name, line_number, "expected 'property list <count type> <item type> <name>'");
+    }
+    property.is_list = true;
+    property.count_type = TypeOrThrow(tokens[2], name, line_number);
+    if (!IsIntegerType(property.count_type)) {
+      ThrowAtLine(name, line_number,
+                  "list count type must be an integer type, found '" + std::string(tokens[2]) + "'");
+    }
+    property.type = TypeOrThrow(tokens[3], name, line_number);
+    property.type_name = tokens[3];
+    property.name = tokens[4];
+  } else {
+    if (tokens.size() != 3) ThrowAtLine(name, line_number, "expected 'property <type> <name>'");
+    property.type = TypeOrThrow(tokens[1], name, line_number);
+    property.type_name = tokens[1];
+    property.name = tokens[2];
+  }
+  PlyElement& element = header->elements.back();
+  for (const PlyProperty& other : element.properties) {
+    if (other.name == property.name) {
+      ThrowAtLine(name, line_number,
+                  "duplicate property '" + property.name + "' in element '" + element.name + "'");
+    }
+  }
+  element.properties.push_back(std::move(property));
+}
+
 }  // namespace
 
 PlyHeader ParsePlyHeader(std::string_view data, const std::string& name) {
@@ -73,80 +156,16 @@ PlyHeader ParsePlyHeader(std::string_view data, const std::string& name) {
     }
     if (keyword == "format") {
       if (has_format) ThrowAtLine(name, line_number, "duplicate 'format' line");
-      if (tokens.size() != 3) {
-        ThrowAtLine(name, line_number,
-                    "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
-      }
-      if (tokens[1] == "ascii") {
-        header.encoding = PlyEncoding::kAscii;
-      } else if (tokens[1] == "binary_little_endian") {
-        header.encoding = PlyEncoding::kBinaryLittleEndian;
-      } else if (tokens[1] == "binary_big_endian") {
-        header.encoding = PlyEncoding::kBinaryBigEndian;
-      } else {
-        ThrowAtLine(name, line_number,
-                    "unknown format '" + std::string(tokens[1]) +
-                        "' (expected ascii, binary_little_endian or binary_big_endian)");
-      }
-      if (tokens[2] != "1.0") {
-        ThrowAtLine(name, line_number,
-                    "unsupported PLY version '" + std::string(tokens[2]) + "' (expected 1.0)");
-      }
+      ParseFormatLine(tokens, name, line_number, &header);
       has_format = true;
       continue;
     }
     if (keyword == "element") {
-      if (tokens.size() != 3) ThrowAtLine(name, line_number, "expected 'element <name> <count>'");
-      PlyElement element;
-      element.name = tokens[1];
-      element.line = line_number;
-      const char* end = tokens[2].data() + tokens[2].size();
-      const auto [ptr, ec] = std::from_chars(tokens[2].data(), end, element.count);
-      if (ec != std::errc() || ptr != end) {
-        ThrowAtLine(name, line_number,
-                    "expected a non-negative element count, found '" + std::string(tokens[2]) + "'");
-      }
-      for (const PlyElement& other : header.elements) {
-        if (other.name == element.name) {
-          ThrowAtLine(name, line_number, "duplicate element '" + element.name + "'");
-        }
-      }
-      header.elements.push_back(std::move(element));
+      ParseElementLine(tokens, name, line_number, &header);
       continue;
     }
     if (keyword == "property") {
-      if (header.elements.empty()) {
-        ThrowAtLine(name, line_number, "property before any element (expected 'element <name> <count>' first)");
-      }
-      PlyProperty property;
-      property.line = line_number;
-      if (tokens.size() >= 2 && tokens[1] == "list") {
-        if (tokens.size() != 5) {
-          ThrowAtLine(name, line_number, "expected 'property list <count type> <item type> <name>'");
-        }
-        property.is_list = true;
-        property.count_type = TypeOrThrow(tokens[2], name, line_number);
-        if (!IsIntegerType(property.count_type)) {
-          ThrowAtLine(name, line_number,
-                      "list count type must be an integer type, found '" + std::string(tokens[2]) + "'");
-        }
-        property.type = TypeOrThrow(tokens[3], name, line_number);
-        property.type_name = tokens[3];
-        property.name = tokens[4];
-      } else {
-        if (tokens.size() != 3) ThrowAtLine(name, line_number, "expected 'property <type> <name>'");
-        property.type = TypeOrThrow(tokens[1], name, line_number);
-        property.type_name = tokens[1];
-        property.name = tokens[2];
-      }
-      PlyElement& element = header.elements.back();
-      for (const PlyProperty& other : element.properties) {
-        if (other.name == property.name) {
-          ThrowAtLine(name, line_number,
-                      "duplicate property '" + property.name + "' in element '" + element.name + "'");
-        }
-      }
-      element.properties.push_back(std::move(property));
+      ParsePropertyLine(tokens, name, line_number, &header);
       continue;
     }
     ThrowAtLine(name, line_number,

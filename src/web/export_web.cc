@@ -98,6 +98,104 @@ nlohmann::json PhotoJson(const SourceView& view, const PinholeIntrinsics& k, siz
           {"center", {c.x, c.y, c.z}}};
 }
 
+SourceView PrepareWebPhoto(const Project& project, const Image& image, Renderer& renderer) {
+  const ProjectPhoto photo = LoadProjectPhoto(project, image);
+  return renderer.PrepareSource(image.name, project.model.CameraOf(image), image.cam_from_world,
+                                photo.photo, photo.validity);
+}
+
+// The viewer's own files and the proxy, whose bytes count against the budget too.
+// Returns those bytes, with room for scene.json.
+size_t WriteFixedFiles(const fs::path& out_dir, const Renderer& renderer, size_t photos) {
+  fs::create_directories(out_dir / "photos");
+  size_t fixed_bytes = 0;
+  for (const WebAsset& asset : WebAssets()) {
+    WriteBytes(out_dir / asset.name, asset.data, asset.size);
+    fixed_bytes += asset.size;
+  }
+  const std::vector<unsigned char> proxy = ProxyBytes(renderer.mesh());
+  WriteBytes(out_dir / "proxy.bin", proxy.data(), proxy.size());
+  fixed_bytes += proxy.size() + 4096 * photos;  // scene.json
+  return fixed_bytes;
+}
+
+// The photo size: as asked, or the largest whose first photo, times the count, fits.
+int ChoosePhotoSide(const Project& project, Renderer& renderer, const fs::path& out_dir,
+                    const WebExportOptions& options, size_t fixed_bytes) {
+  const std::vector<Image>& images = project.model.images;
+  int native = 0;
+  for (const Image& image : images) {
+    const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
+    native = std::max({native, k.width, k.height});
+  }
+  int side = options.photo_size > 0 ? std::min(options.photo_size, native) : native;
+  if (options.photo_size == 0) {
+    const SourceView first = PrepareWebPhoto(project, images[0], renderer);
+    for (int attempt = 0; attempt < 6; ++attempt) {
+      const EncodedPhoto probe = EncodePhoto(first, side, options.jpeg_quality);
+      const double per_photo = static_cast<double>(probe.color_jpeg.size() + probe.feather_png.size());
+      const double room = static_cast<double>(options.budget_bytes) - static_cast<double>(fixed_bytes);
+      // 10% margin: other photos may compress worse than the first.
+      const double fits = room / (1.1 * per_photo * images.size());
+      if (fits >= 1.0) break;
+      if (side <= kMinPhotoSize || room <= 0.0) {
+        throw InputError(out_dir.string(), "the site cannot fit the size budget even with " +
+                                               std::to_string(kMinPhotoSize) + "-pixel photos");
+      }
+      side = std::max(kMinPhotoSize, static_cast<int>(side * std::sqrt(fits) * 0.98));
+    }
+  }
+  return side;
+}
+
+// Every photo fitted within `side` into photos/; returns their scene.json entries, and the
+// largest exported size in the report.
+std::vector<nlohmann::json> WritePhotos(const Project& project, Renderer& renderer,
+                                        const fs::path& out_dir, const WebExportOptions& options,
+                                        int side, WebExportReport* report_out) {
+  const std::vector<Image>& images = project.model.images;
+  WebExportReport& report = *report_out;
+  std::vector<nlohmann::json> photos(images.size());
+  std::vector<size_t> photo_bytes(images.size(), 0);
+  std::mutex report_mutex;
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+    const SourceView view = PrepareWebPhoto(project, images[i], renderer);
+    const EncodedPhoto encoded = EncodePhoto(view, side, options.jpeg_quality);
+    photos[i] = PhotoJson(view, encoded.intrinsics, i);
+    WriteBytes(out_dir / photos[i]["color"].get<std::string>(), encoded.color_jpeg.data(),
+               encoded.color_jpeg.size());
+    WriteBytes(out_dir / photos[i]["feather"].get<std::string>(), encoded.feather_png.data(),
+               encoded.feather_png.size());
+    photo_bytes[i] = encoded.color_jpeg.size() + encoded.feather_png.size();
+    std::lock_guard<std::mutex> lock(report_mutex);
+    report.photo_width = std::max(report.photo_width, encoded.intrinsics.width);
+    report.photo_height = std::max(report.photo_height, encoded.intrinsics.height);
+  });
+  return photos;
+}
+
+nlohmann::json SceneJson(const Renderer& renderer, const RenderOptions& render,
+                         const std::vector<nlohmann::json>& photos) {
+  const LocalMesh& mesh = renderer.mesh();
+  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  for (const glm::vec3& v : mesh.vertices) {
+    lo = glm::min(lo, v);
+    hi = glm::max(hi, v);
+  }
+  const glm::dvec3 origin = renderer.frame().origin;
+  return {
+      {"format", "vdtm-web 1"},
+      {"origin", {origin.x, origin.y, origin.z}},
+      {"bounds", {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}}},
+      {"blend",
+       {{"k", render.k},
+        {"epsilon", render.epsilon},
+        {"depth_bias_pixels", render.depth_bias_pixels},
+        {"fitness", render.fitness == FitnessMetric::kThesis ? "thesis" : "angle"},
+        {"full_slot_feather", kFullSlotFeather}}},
+      {"photos", photos}};
+}
+
 }  // namespace
 
 bool WebExportOptions::Validate(std::string* why) const {
@@ -122,86 +220,12 @@ WebExportReport ExportWebSite(const Project& project, const fs::path& out_dir,
   if (images.empty()) throw InputError(project.paths.sparse_dir.string(), "no registered photos to export");
 
   Renderer renderer(*project.mesh, options.render);
-  const auto prepare = [&](size_t i) {
-    const Image& image = images[i];
-    const ProjectPhoto photo = LoadProjectPhoto(project, image);
-    return renderer.PrepareSource(image.name, project.model.CameraOf(image), image.cam_from_world,
-                                  photo.photo, photo.validity);
-  };
-
-  // The viewer's own files and the proxy, whose bytes count against the budget too.
-  fs::create_directories(out_dir / "photos");
-  size_t fixed_bytes = 0;
-  for (const WebAsset& asset : WebAssets()) {
-    WriteBytes(out_dir / asset.name, asset.data, asset.size);
-    fixed_bytes += asset.size;
-  }
-  const std::vector<unsigned char> proxy = ProxyBytes(renderer.mesh());
-  WriteBytes(out_dir / "proxy.bin", proxy.data(), proxy.size());
-  fixed_bytes += proxy.size() + 4096 * images.size();  // scene.json
-
-  // The photo size: as asked, or the largest whose first photo, times the count, fits.
-  int native = 0;
-  for (const Image& image : images) {
-    const PinholeIntrinsics k = IdealPinholeOf(project.model.CameraOf(image));
-    native = std::max({native, k.width, k.height});
-  }
-  int side = options.photo_size > 0 ? std::min(options.photo_size, native) : native;
-  if (options.photo_size == 0) {
-    const SourceView first = prepare(0);
-    for (int attempt = 0; attempt < 6; ++attempt) {
-      const EncodedPhoto probe = EncodePhoto(first, side, options.jpeg_quality);
-      const double per_photo = static_cast<double>(probe.color_jpeg.size() + probe.feather_png.size());
-      const double room = static_cast<double>(options.budget_bytes) - static_cast<double>(fixed_bytes);
-      // 10% margin: other photos may compress worse than the first.
-      const double fits = room / (1.1 * per_photo * images.size());
-      if (fits >= 1.0) break;
-      if (side <= kMinPhotoSize || room <= 0.0) {
-        throw InputError(out_dir.string(), "the site cannot fit the size budget even with " +
-                                               std::to_string(kMinPhotoSize) + "-pixel photos");
-      }
-      side = std::max(kMinPhotoSize, static_cast<int>(side * std::sqrt(fits) * 0.98));
-    }
-  }
-
-  std::vector<nlohmann::json> photos(images.size());
-  std::vector<size_t> photo_bytes(images.size(), 0);
+  const size_t fixed_bytes = WriteFixedFiles(out_dir, renderer, images.size());
+  const int side = ChoosePhotoSide(project, renderer, out_dir, options, fixed_bytes);
   WebExportReport report;
-  std::mutex report_mutex;
-  tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
-    const SourceView view = prepare(i);
-    const EncodedPhoto encoded = EncodePhoto(view, side, options.jpeg_quality);
-    photos[i] = PhotoJson(view, encoded.intrinsics, i);
-    WriteBytes(out_dir / photos[i]["color"].get<std::string>(), encoded.color_jpeg.data(),
-               encoded.color_jpeg.size());
-    WriteBytes(out_dir / photos[i]["feather"].get<std::string>(), encoded.feather_png.data(),
-               encoded.feather_png.size());
-    photo_bytes[i] = encoded.color_jpeg.size() + encoded.feather_png.size();
-    std::lock_guard<std::mutex> lock(report_mutex);
-    report.photo_width = std::max(report.photo_width, encoded.intrinsics.width);
-    report.photo_height = std::max(report.photo_height, encoded.intrinsics.height);
-  });
-
-  const LocalMesh& mesh = renderer.mesh();
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const glm::vec3& v : mesh.vertices) {
-    lo = glm::min(lo, v);
-    hi = glm::max(hi, v);
-  }
-  const glm::dvec3 origin = renderer.frame().origin;
-  const RenderOptions& render = options.render;
-  nlohmann::json scene = {
-      {"format", "vdtm-web 1"},
-      {"origin", {origin.x, origin.y, origin.z}},
-      {"bounds", {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}}},
-      {"blend",
-       {{"k", render.k},
-        {"epsilon", render.epsilon},
-        {"depth_bias_pixels", render.depth_bias_pixels},
-        {"fitness", render.fitness == FitnessMetric::kThesis ? "thesis" : "angle"},
-        {"full_slot_feather", kFullSlotFeather}}},
-      {"photos", photos}};
-  const std::string scene_text = scene.dump(1);
+  const std::vector<nlohmann::json> photos =
+      WritePhotos(project, renderer, out_dir, options, side, &report);
+  const std::string scene_text = SceneJson(renderer, options.render, photos).dump(1);
   WriteBytes(out_dir / "scene.json", scene_text.data(), scene_text.size());
 
   report.photos = static_cast<int>(images.size());
