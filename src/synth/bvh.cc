@@ -73,6 +73,106 @@ float HalfArea(const glm::vec3& lo, const glm::vec3& hi) {
   return e.x * e.y + e.y * e.z + e.z * e.x;
 }
 
+constexpr int kBins = 16;
+constexpr float kBig = std::numeric_limits<float>::max();
+
+// The corners of the local triangles, for their bounds.
+struct TriangleCorners {
+  const std::vector<glm::vec3>& v0;
+  const std::vector<glm::vec3>& v1;
+  const std::vector<glm::vec3>& v2;
+
+  glm::vec3 Min(uint32_t tri) const { return glm::min(v0[tri], glm::min(v1[tri], v2[tri])); }
+  glm::vec3 Max(uint32_t tri) const { return glm::max(v0[tri], glm::max(v1[tri], v2[tri])); }
+};
+
+// The bounds of a node's triangles (lo, hi) and of their centroids (clo, chi).
+struct NodeBounds {
+  glm::vec3 lo{kBig}, hi{-kBig}, clo{kBig}, chi{-kBig};
+};
+
+NodeBounds BoundsOf(const std::vector<uint32_t>& order, uint32_t begin, uint32_t end,
+                    const TriangleCorners& corners, const std::vector<glm::vec3>& centroids) {
+  NodeBounds bounds;
+  for (uint32_t i = begin; i < end; ++i) {
+    const uint32_t tri = order[i];
+    bounds.lo = glm::min(bounds.lo, corners.Min(tri));
+    bounds.hi = glm::max(bounds.hi, corners.Max(tri));
+    bounds.clo = glm::min(bounds.clo, centroids[tri]);
+    bounds.chi = glm::max(bounds.chi, centroids[tri]);
+  }
+  return bounds;
+}
+
+// The bin of a centroid along `axis`, of kBins over the centroids' extent.
+int BinOf(const glm::vec3& centroid, int axis, const NodeBounds& bounds, float extent) {
+  return std::min(kBins - 1,
+                  static_cast<int>(kBins * (centroid[axis] - bounds.clo[axis]) / extent));
+}
+
+struct Bins {
+  glm::vec3 lo[kBins], hi[kBins];
+  uint32_t count[kBins] = {};
+};
+
+Bins BinAlong(int axis, const std::vector<uint32_t>& order, uint32_t begin, uint32_t end,
+              const TriangleCorners& corners, const std::vector<glm::vec3>& centroids,
+              const NodeBounds& bounds, float extent) {
+  Bins bins;
+  for (int b = 0; b < kBins; ++b) {
+    bins.lo[b] = glm::vec3(kBig);
+    bins.hi[b] = glm::vec3(-kBig);
+  }
+  for (uint32_t i = begin; i < end; ++i) {
+    const uint32_t tri = order[i];
+    const int b = BinOf(centroids[tri], axis, bounds, extent);
+    ++bins.count[b];
+    bins.lo[b] = glm::min(bins.lo[b], corners.Min(tri));
+    bins.hi[b] = glm::max(bins.hi[b], corners.Max(tri));
+  }
+  return bins;
+}
+
+// The cheapest split so far: triangles in bins below `split` along `axis` go left.
+struct SahSplit {
+  float cost;
+  int axis = -1;
+  int split = 0;
+};
+
+// Every split between the bins along `axis`, priced; the cheaper ones replace *best.
+void SweepBins(const Bins& bins, int axis, const NodeBounds& bounds, SahSplit* best) {
+  // Sweep: right-side areas from the top, then left sides from the bottom.
+  float right_area[kBins];
+  uint32_t right_count[kBins];
+  glm::vec3 rlo(kBig), rhi(-kBig);
+  uint32_t rc = 0;
+  for (int b = kBins - 1; b > 0; --b) {
+    rlo = glm::min(rlo, bins.lo[b]);
+    rhi = glm::max(rhi, bins.hi[b]);
+    rc += bins.count[b];
+    right_area[b] = rc > 0 ? HalfArea(rlo, rhi) : 0.0f;
+    right_count[b] = rc;
+  }
+  glm::vec3 llo(kBig), lhi(-kBig);
+  uint32_t lc = 0;
+  for (int b = 1; b < kBins; ++b) {
+    llo = glm::min(llo, bins.lo[b - 1]);
+    lhi = glm::max(lhi, bins.hi[b - 1]);
+    lc += bins.count[b - 1];
+    if (lc == 0 || right_count[b] == 0) continue;
+    // The constant traversal cost (one box test ~ one triangle) favours fewer levels.
+    const float cost = 1.0f * HalfArea(bounds.lo, bounds.hi) +
+                       static_cast<float>(lc) * HalfArea(llo, lhi) +
+                       static_cast<float>(right_count[b]) * right_area[b];
+    if (cost < best->cost) {
+      best->cost = cost;
+      best->axis = axis;
+      best->split = b;
+    }
+  }
+}
+
 }  // namespace
 
 // Binned surface area heuristic (Wald 2007, "On fast construction of SAH-based bounding volume
@@ -81,17 +181,10 @@ float HalfArea(const glm::vec3& lo, const glm::vec3& hi) {
 uint32_t SynthBvh::Build(uint32_t begin, uint32_t end, const std::vector<glm::vec3>& centroids) {
   const uint32_t index = static_cast<uint32_t>(nodes_.size());
   nodes_.emplace_back();
-  const float big = std::numeric_limits<float>::max();
-  glm::vec3 lo(big), hi(-big), clo(big), chi(-big);
-  for (uint32_t i = begin; i < end; ++i) {
-    const uint32_t tri = order_[i];
-    lo = glm::min(lo, glm::min(v0_[tri], glm::min(v1_[tri], v2_[tri])));
-    hi = glm::max(hi, glm::max(v0_[tri], glm::max(v1_[tri], v2_[tri])));
-    clo = glm::min(clo, centroids[tri]);
-    chi = glm::max(chi, centroids[tri]);
-  }
-  nodes_[index].box_min = lo;
-  nodes_[index].box_max = hi;
+  const TriangleCorners corners{v0_, v1_, v2_};
+  const NodeBounds bounds = BoundsOf(order_, begin, end, corners, centroids);
+  nodes_[index].box_min = bounds.lo;
+  nodes_[index].box_max = bounds.hi;
   const uint32_t count = end - begin;
   const auto make_leaf = [&]() {
     nodes_[index].offset = begin;
@@ -100,66 +193,24 @@ uint32_t SynthBvh::Build(uint32_t begin, uint32_t end, const std::vector<glm::ve
   };
   if (count <= kLeafSize) return make_leaf();
 
-  constexpr int kBins = 16;
-  float best_cost = static_cast<float>(count) * HalfArea(lo, hi);  // cost of a leaf
-  int best_axis = -1, best_split = 0;
+  SahSplit best{static_cast<float>(count) * HalfArea(bounds.lo, bounds.hi)};  // cost of a leaf
   for (int axis = 0; axis < 3; ++axis) {
-    const float extent = chi[axis] - clo[axis];
+    const float extent = bounds.chi[axis] - bounds.clo[axis];
     if (extent <= 0.0f) continue;
-    glm::vec3 bin_lo[kBins], bin_hi[kBins];
-    uint32_t bin_count[kBins] = {};
-    for (int b = 0; b < kBins; ++b) {
-      bin_lo[b] = glm::vec3(big);
-      bin_hi[b] = glm::vec3(-big);
-    }
-    for (uint32_t i = begin; i < end; ++i) {
-      const uint32_t tri = order_[i];
-      const int b = std::min(kBins - 1, static_cast<int>(kBins * (centroids[tri][axis] - clo[axis]) / extent));
-      ++bin_count[b];
-      bin_lo[b] = glm::min(bin_lo[b], glm::min(v0_[tri], glm::min(v1_[tri], v2_[tri])));
-      bin_hi[b] = glm::max(bin_hi[b], glm::max(v0_[tri], glm::max(v1_[tri], v2_[tri])));
-    }
-    // Sweep: right-side areas from the top, then left sides from the bottom.
-    float right_area[kBins];
-    uint32_t right_count[kBins];
-    glm::vec3 rlo(big), rhi(-big);
-    uint32_t rc = 0;
-    for (int b = kBins - 1; b > 0; --b) {
-      rlo = glm::min(rlo, bin_lo[b]);
-      rhi = glm::max(rhi, bin_hi[b]);
-      rc += bin_count[b];
-      right_area[b] = rc > 0 ? HalfArea(rlo, rhi) : 0.0f;
-      right_count[b] = rc;
-    }
-    glm::vec3 llo(big), lhi(-big);
-    uint32_t lc = 0;
-    for (int b = 1; b < kBins; ++b) {
-      llo = glm::min(llo, bin_lo[b - 1]);
-      lhi = glm::max(lhi, bin_hi[b - 1]);
-      lc += bin_count[b - 1];
-      if (lc == 0 || right_count[b] == 0) continue;
-      // The constant traversal cost (one box test ~ one triangle) favours fewer levels.
-      const float cost = 1.0f * HalfArea(lo, hi) + static_cast<float>(lc) * HalfArea(llo, lhi) +
-                         static_cast<float>(right_count[b]) * right_area[b];
-      if (cost < best_cost) {
-        best_cost = cost;
-        best_axis = axis;
-        best_split = b;
-      }
-    }
+    SweepBins(BinAlong(axis, order_, begin, end, corners, centroids, bounds, extent), axis, bounds,
+              &best);
   }
-  if (best_axis < 0) {
+  if (best.axis < 0) {
     if (count <= 4 * kLeafSize) return make_leaf();
     // No split beats a leaf (coincident centroids): fall back to halving the list.
-    best_axis = 0;
+    best.axis = 0;
   }
   uint32_t mid;
-  if (best_axis >= 0 && best_split > 0) {
-    const int axis = best_axis;
-    const float extent = chi[axis] - clo[axis];
+  if (best.axis >= 0 && best.split > 0) {
+    const int axis = best.axis;
+    const float extent = bounds.chi[axis] - bounds.clo[axis];
     const auto in_left = [&](uint32_t tri) {
-      return std::min(kBins - 1, static_cast<int>(kBins * (centroids[tri][axis] - clo[axis]) / extent)) <
-             best_split;
+      return BinOf(centroids[tri], axis, bounds, extent) < best.split;
     };
     mid = static_cast<uint32_t>(
         std::stable_partition(order_.begin() + begin, order_.begin() + end, in_left) -

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <glm/gtc/quaternion.hpp>
 
@@ -153,28 +154,119 @@ SynthRayGrid MakeSynthRayGrid(const Camera& camera) {
   return grid;
 }
 
-void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
-                    const SynthPointOptions& options, Reconstruction* model) {
-  VDTM_CHECK(options.stride >= 1 && !model->cameras.empty());
-  const glm::dvec3 center = 0.5 * (scene.building_min + scene.building_max);
-  struct View {
-    const Camera* camera;
-    Rigid3d cam_from_world;
-    glm::dvec3 center;
-  };
-  std::vector<View> views;
-  for (const Image& image : model->images) {
+namespace {
+
+// A photo of the model as AddSynthPoints casts rays from it and observes points in it.
+struct PointView {
+  const Camera* camera;
+  Rigid3d cam_from_world;
+  glm::dvec3 center;
+};
+
+std::vector<PointView> PointViewsOf(const Reconstruction& model) {
+  std::vector<PointView> views;
+  for (const Image& image : model.images) {
     const Camera* camera = nullptr;
-    for (const Camera& c : model->cameras) {
+    for (const Camera& c : model.cameras) {
       if (c.camera_id == image.camera_id) camera = &c;
     }
     VDTM_CHECK(camera != nullptr);
     views.push_back({camera, image.cam_from_world, image.CenterInWorld()});
   }
+  return views;
+}
+
+struct SurfacePoint {
+  SynthSurface surface;
+  glm::dvec3 p;  // on the true surface, in double precision
+};
+
+// What the ray from `view` through `pixel` meets, where a matcher would keep a point.
+std::optional<SurfacePoint> SurfacePointAt(const SynthShader& shader, const SynthScene& scene,
+                                           const SynthPointOptions& options,
+                                           const glm::dvec3& center, const PointView& view,
+                                           const Rigid3d& world_from_cam, const glm::dvec2& pixel) {
+  const auto ray_in_cam = view.camera->CamFromImage(pixel);
+  if (!ray_in_cam) return std::nullopt;
+  const glm::dvec3 dir = world_from_cam.rotation * *ray_in_cam;
+  const auto surface = shader.Trace({glm::vec3(view.center), glm::vec3(glm::normalize(dir))});
+  if (!surface || IsOccluderMaterial(surface->material) ||
+      surface->material == SynthMaterial::kGlass) {
+    return std::nullopt;  // sky, the tree (masked), reflective panes: nothing a matcher keeps
+  }
+  // The float hit, refined in double on the face's plane, so the point lies on the true
+  // surface to double precision (the ground's points have z = 0 exactly).
+  const auto& face = scene.mesh.faces[surface->face];
+  const glm::dvec3 v0 = scene.mesh.vertices[face[0]];
+  const glm::dvec3 plane_normal = glm::normalize(glm::cross(
+      scene.mesh.vertices[face[1]] - v0, scene.mesh.vertices[face[2]] - v0));
+  const double denominator = glm::dot(plane_normal, dir);
+  if (std::abs(denominator) < 1e-9 * glm::length(dir)) return std::nullopt;
+  glm::dvec3 p = view.center + dir * (glm::dot(plane_normal, v0 - view.center) / denominator);
+  if (surface->material == SynthMaterial::kGround) p.z = 0.0;
+  if (surface->material == SynthMaterial::kGround &&
+      glm::length(glm::dvec2(p - center)) > options.ground_radius) {
+    return std::nullopt;
+  }
+  return SurfacePoint{*surface, p};
+}
+
+// The photos that see the surface point: its track (point2D indices still unset) and its pixel
+// in each of them.
+std::vector<TrackElement> TrackOf(const SynthShader& shader, const SynthPointOptions& options,
+                                  const std::vector<PointView>& views, const Reconstruction& model,
+                                  const SurfacePoint& hit, std::vector<glm::dvec2>* observations) {
+  const glm::dvec3& p = hit.p;
+  const glm::dvec3 normal(hit.surface.normal);
+  std::vector<TrackElement> track;
+  for (size_t j = 0; j < views.size(); ++j) {
+    const PointView& other = views[j];
+    const glm::dvec3 to_camera = other.center - p;
+    const double distance = glm::length(to_camera);
+    if (glm::dot(normal, to_camera) < options.min_cos * distance) continue;
+    const auto xy = other.camera->ImageFromCam(other.cam_from_world * p);
+    if (!xy || xy->x < 1.0 || xy->y < 1.0 || xy->x > other.camera->width - 1.0 ||
+        xy->y > other.camera->height - 1.0) {
+      continue;
+    }
+    // Unoccluded: nothing between the camera and a point 1 cm short of the surface.
+    const SynthRay sight{glm::vec3(other.center), glm::vec3(-to_camera)};
+    if (shader.Occludes(sight, static_cast<float>(1.0 - 0.01 / distance))) continue;
+    track.push_back({model.images[j].image_id, 0});
+    observations->push_back(*xy);
+  }
+  return track;
+}
+
+// The point with its colour, its observations appended to its images' points2D.
+void AddPoint(Point3D point, const glm::vec3& colour, const std::vector<glm::dvec2>& observations,
+              Reconstruction* model) {
+  for (int c = 0; c < 3; ++c) {
+    const float v = std::clamp(LinearToSrgb(colour[c]), 0.0f, 1.0f);
+    point.color[c] = static_cast<uint8_t>(std::lround(v * 255.0f));
+  }
+  for (size_t k = 0; k < point.track.size(); ++k) {
+    Image* image = nullptr;
+    for (Image& im : model->images) {
+      if (im.image_id == point.track[k].image_id) image = &im;
+    }
+    point.track[k].point2D_idx = static_cast<uint32_t>(image->points2D.size());
+    image->points2D.push_back({observations[k], point.point3D_id});
+  }
+  model->points3D.push_back(std::move(point));
+}
+
+}  // namespace
+
+void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
+                    const SynthPointOptions& options, Reconstruction* model) {
+  VDTM_CHECK(options.stride >= 1 && !model->cameras.empty());
+  const glm::dvec3 center = 0.5 * (scene.building_min + scene.building_max);
+  const std::vector<PointView> views = PointViewsOf(*model);
 
   uint64_t next_id = 1;
   for (size_t src = 0; src < views.size(); ++src) {
-    const View& view = views[src];
+    const PointView& view = views[src];
     const int w = static_cast<int>(view.camera->width), h = static_cast<int>(view.camera->height);
     const Rigid3d world_from_cam = view.cam_from_world.Inverse();
     for (int gy = 0; gy < h / options.stride; ++gy) {
@@ -182,65 +274,16 @@ void AddSynthPoints(const SynthShader& shader, const SynthScene& scene,
         const uint64_t hash = SynthHash(options.seed, src, static_cast<uint64_t>(gy) * w + gx);
         const glm::dvec2 pixel((gx + 0.1 + 0.8 * SynthUnit(hash)) * options.stride,
                                (gy + 0.1 + 0.8 * SynthUnit(SynthMix64(hash))) * options.stride);
-        const auto ray_in_cam = view.camera->CamFromImage(pixel);
-        if (!ray_in_cam) continue;
-        const glm::dvec3 dir = world_from_cam.rotation * *ray_in_cam;
-        const auto surface = shader.Trace({glm::vec3(view.center), glm::vec3(glm::normalize(dir))});
-        if (!surface || IsOccluderMaterial(surface->material) ||
-            surface->material == SynthMaterial::kGlass) {
-          continue;  // sky, the tree (masked), reflective panes: nothing a matcher keeps
-        }
-        // The float hit, refined in double on the face's plane, so the point lies on the true
-        // surface to double precision (the ground's points have z = 0 exactly).
-        const auto& face = scene.mesh.faces[surface->face];
-        const glm::dvec3 v0 = scene.mesh.vertices[face[0]];
-        const glm::dvec3 plane_normal = glm::normalize(glm::cross(
-            scene.mesh.vertices[face[1]] - v0, scene.mesh.vertices[face[2]] - v0));
-        const double denominator = glm::dot(plane_normal, dir);
-        if (std::abs(denominator) < 1e-9 * glm::length(dir)) continue;
-        glm::dvec3 p = view.center + dir * (glm::dot(plane_normal, v0 - view.center) / denominator);
-        if (surface->material == SynthMaterial::kGround) p.z = 0.0;
-        if (surface->material == SynthMaterial::kGround &&
-            glm::length(glm::dvec2(p - center)) > options.ground_radius) {
-          continue;
-        }
-        const glm::dvec3 normal(surface->normal);
-
+        const std::optional<SurfacePoint> hit =
+            SurfacePointAt(shader, scene, options, center, view, world_from_cam, pixel);
+        if (!hit) continue;
         Point3D point;
         std::vector<glm::dvec2> observations;
-        for (size_t j = 0; j < views.size(); ++j) {
-          const View& other = views[j];
-          const glm::dvec3 to_camera = other.center - p;
-          const double distance = glm::length(to_camera);
-          if (glm::dot(normal, to_camera) < options.min_cos * distance) continue;
-          const auto xy = other.camera->ImageFromCam(other.cam_from_world * p);
-          if (!xy || xy->x < 1.0 || xy->y < 1.0 || xy->x > other.camera->width - 1.0 ||
-              xy->y > other.camera->height - 1.0) {
-            continue;
-          }
-          // Unoccluded: nothing between the camera and a point 1 cm short of the surface.
-          const SynthRay sight{glm::vec3(other.center), glm::vec3(-to_camera)};
-          if (shader.Occludes(sight, static_cast<float>(1.0 - 0.01 / distance))) continue;
-          point.track.push_back({model->images[j].image_id, 0});
-          observations.push_back(*xy);
-        }
+        point.track = TrackOf(shader, options, views, *model, *hit, &observations);
         if (point.track.size() < 2) continue;
         point.point3D_id = next_id++;
-        point.xyz = p;
-        const glm::vec3 colour = shader.DiffuseRadiance(*surface);
-        for (int c = 0; c < 3; ++c) {
-          const float v = std::clamp(LinearToSrgb(colour[c]), 0.0f, 1.0f);
-          point.color[c] = static_cast<uint8_t>(std::lround(v * 255.0f));
-        }
-        for (size_t k = 0; k < point.track.size(); ++k) {
-          Image* image = nullptr;
-          for (Image& im : model->images) {
-            if (im.image_id == point.track[k].image_id) image = &im;
-          }
-          point.track[k].point2D_idx = static_cast<uint32_t>(image->points2D.size());
-          image->points2D.push_back({observations[k], point.point3D_id});
-        }
-        model->points3D.push_back(std::move(point));
+        point.xyz = hit->p;
+        AddPoint(std::move(point), shader.DiffuseRadiance(hit->surface), observations, model);
       }
     }
   }

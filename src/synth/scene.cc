@@ -219,14 +219,11 @@ void AddCrown(MeshBuilder& builder, const glm::dvec3& center, double radius, int
   for (const auto& t : f) builder.Triangle(p[t[0]], p[t[1]], p[t[2]], SynthMaterial::kFoliage);
 }
 
-}  // namespace
+constexpr double kMainHeight = 7.5;   // of the main block's walls
+constexpr double kAnnexHeight = 4.0;  // of the annex's walls
 
-SynthScene BuildSynthScene() {
-  SynthScene scene;
-  MeshBuilder builder(&scene, &scene.mesh);
-
-  // Main block: x in [-6, 6], y in [-4, 4], z in [0, 7.5]; the front (-y) faces the sun.
-  constexpr double kMainHeight = 7.5;
+// Main block: x in [-6, 6], y in [-4, 4], z in [0, 7.5]; the front (-y) faces the sun.
+void AddMainBlock(MeshBuilder& builder, SynthScene& scene) {
   const Wall front{{-6, -4, 0}, {1, 0, 0}, 12.0, kMainHeight, SynthMaterial::kBrick};
   const Wall back{{6, 4, 0}, {-1, 0, 0}, 12.0, kMainHeight, SynthMaterial::kBrick};
   const Wall left{{-6, 4, 0}, {0, -1, 0}, 8.0, kMainHeight, SynthMaterial::kBrick};
@@ -263,13 +260,14 @@ SynthScene BuildSynthScene() {
   builder.Box({-6.3, -4.3, 7.0}, {6.3, 4.3, 7.35}, SynthMaterial::kStone);
   builder.Quad({-6, -4, kMainHeight}, {6, -4, kMainHeight}, {6, 4, kMainHeight},
                {-6, 4, kMainHeight}, kUp, SynthMaterial::kRoof);
+}
 
-  // Annex: x in [6, 10], y in [-3, 2], z in [0, 4]; its west wall is inside the main block.
-  constexpr double kAnnexHeight = 4.0;
+// Annex: x in [6, 10], y in [-3, 2], z in [0, 4]; its west wall is inside the main block.
+void AddAnnex(MeshBuilder& builder, SynthScene& scene) {
   const Wall annex_front{{6, -3, 0}, {1, 0, 0}, 4.0, kAnnexHeight, SynthMaterial::kAnnexStone};
   const Wall annex_right{{10, -3, 0}, {0, 1, 0}, 5.0, kAnnexHeight, SynthMaterial::kAnnexStone};
   const Wall annex_back{{10, 2, 0}, {-1, 0, 0}, 4.0, kAnnexHeight, SynthMaterial::kAnnexStone};
-  o.clear();
+  std::vector<Opening> o;
   AddWindows(&o, {2.0}, 1.6, 1.0, 2.8, 0.2);
   AddWall(builder, scene, annex_front, o);
   o.clear();
@@ -281,6 +279,32 @@ SynthScene BuildSynthScene() {
   builder.Box({6.0, -3.15, 3.7}, {10.15, 2.15, 3.9}, SynthMaterial::kStone);
   builder.Quad({6, -3, kAnnexHeight}, {10, -3, kAnnexHeight}, {10, 2, kAnnexHeight},
                {6, 2, kAnnexHeight}, kUp, SynthMaterial::kRoof);
+}
+
+// A square of ground `half` either side of `center`.
+void AddGround(MeshBuilder& b, const glm::dvec3& center, double half) {
+  b.Quad({center.x - half, center.y - half, 0}, {center.x + half, center.y - half, 0},
+         {center.x + half, center.y + half, 0}, {center.x - half, center.y + half, 0}, kUp,
+         SynthMaterial::kGround);
+}
+
+// The tree, in front of the sunlit façade, between the front cameras and the door.
+void AddTree(MeshBuilder& builder, SynthScene& scene) {
+  const glm::dvec3 trunk{3.4, -10.5, 0.0};
+  builder.Box(trunk + glm::dvec3(-0.18, -0.18, 0.0), trunk + glm::dvec3(0.18, 0.18, 3.6),
+              SynthMaterial::kTrunk);
+  scene.tree_crown_center = trunk + glm::dvec3(0.0, 0.0, 4.7);
+  scene.tree_crown_radius = 1.8;
+  AddCrown(builder, scene.tree_crown_center, scene.tree_crown_radius, 2);
+}
+
+}  // namespace
+
+SynthScene BuildSynthScene() {
+  SynthScene scene;
+  MeshBuilder builder(&scene, &scene.mesh);
+  AddMainBlock(builder, scene);
+  AddAnnex(builder, scene);
 
   scene.building_min = {-6.3, -4.3, 0.0};
   scene.building_max = {10.15, 4.3, kMainHeight};
@@ -290,20 +314,8 @@ SynthScene BuildSynthScene() {
 
   // Ground: far wider than the camera rings, so its edge stays near the horizon.
   constexpr double kGroundHalf = 120.0;
-  const auto ground = [&](MeshBuilder& b, double half) {
-    b.Quad({center.x - half, center.y - half, 0}, {center.x + half, center.y - half, 0},
-           {center.x + half, center.y + half, 0}, {center.x - half, center.y + half, 0}, kUp,
-           SynthMaterial::kGround);
-  };
-  ground(builder, kGroundHalf);
-
-  // The tree, in front of the sunlit façade, between the front cameras and the door.
-  const glm::dvec3 trunk{3.4, -10.5, 0.0};
-  builder.Box(trunk + glm::dvec3(-0.18, -0.18, 0.0), trunk + glm::dvec3(0.18, 0.18, 3.6),
-              SynthMaterial::kTrunk);
-  scene.tree_crown_center = trunk + glm::dvec3(0.0, 0.0, 4.7);
-  scene.tree_crown_radius = 1.8;
-  AddCrown(builder, scene.tree_crown_center, scene.tree_crown_radius, 2);
+  AddGround(builder, center, kGroundHalf);
+  AddTree(builder, scene);
 
   VDTM_CHECK(scene.face_material.size() == scene.mesh.faces.size());
 
@@ -313,7 +325,7 @@ SynthScene BuildSynthScene() {
   proxy.Box({6, -3, 0}, {10, 2, kAnnexHeight}, SynthMaterial::kAnnexStone, {{-1, 0, 0}});
   // The proxy's ground covers the camera rings and a margin, not the far field: a proxy that
   // reaches the horizon would make its bounding box meaningless as the scene's extent.
-  ground(proxy, 1.6 * scene.size);
+  AddGround(proxy, center, 1.6 * scene.size);
   return scene;
 }
 
