@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <unordered_map>
 
 #include "core/error.h"
@@ -124,93 +125,118 @@ std::vector<uint32_t> LargestConnectedPatch(const std::vector<glm::dvec3>& posit
   return patch;
 }
 
-std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions,
-                                        const std::vector<double>& weights,
-                                        const PlaneDetectionOptions& options) {
-  VDTM_CHECK(positions.size() == weights.size());
-  VDTM_CHECK_MSG(options.threshold > 0.0, "plane detection needs a positive threshold");
-  const double locality = options.locality > 0.0 ? options.locality : 20.0 * options.threshold;
-  const PointGrid grid(positions, locality);
-  Random random(options.seed);
-  std::vector<bool> assigned(positions.size(), false);
-  std::vector<DetectedPlane> planes;
-  std::vector<uint32_t> remaining, sample, neighbours, local;
-  constexpr size_t kScoreSample = 3000;
-  constexpr int kFinalists = 3;
+namespace {
 
-  while (static_cast<int>(planes.size()) < options.max_planes) {
-    remaining.clear();
-    for (uint32_t i = 0; i < positions.size(); ++i)
-      if (!assigned[i] && weights[i] > 0.0) remaining.push_back(i);
-    if (remaining.size() < 3) break;
-    // Hypotheses are scored on a random subset; the finalists on all remaining points.
-    sample.clear();
-    if (remaining.size() <= kScoreSample) {
-      sample = remaining;
-    } else {
-      for (size_t s = 0; s < kScoreSample; ++s) sample.push_back(remaining[random.Below(remaining.size())]);
+constexpr size_t kScoreSample = 3000;
+constexpr int kFinalists = 3;
+
+// The detection's input, as every step reads it.
+struct PlaneInput {
+  const std::vector<glm::dvec3>& positions;
+  const std::vector<double>& weights;
+  const PlaneDetectionOptions& options;
+};
+
+struct Hypothesis {
+  Plane plane;
+  double score = -1.0;
+};
+
+// The plane through a remaining point and two unassigned ones of its neighbourhood (unscored),
+// unless the draw gives no usable triple.
+std::optional<Hypothesis> DrawHypothesis(const PlaneInput& in, const PointGrid& grid,
+                                         const std::vector<bool>& assigned,
+                                         const std::vector<uint32_t>& remaining, Random& random,
+                                         std::vector<uint32_t>* neighbours,
+                                         std::vector<uint32_t>* local) {
+  const std::vector<glm::dvec3>& positions = in.positions;
+  const PlaneDetectionOptions& options = in.options;
+  const uint32_t i0 = remaining[random.Below(remaining.size())];
+  grid.InCells(positions[i0], 1, neighbours);
+  local->clear();
+  for (uint32_t n : *neighbours)
+    if (!assigned[n] && n != i0 && in.weights[n] > 0.0) local->push_back(n);
+  if (local->size() < 2) return std::nullopt;
+  const uint32_t i1 = (*local)[random.Below(local->size())];
+  const uint32_t i2 = (*local)[random.Below(local->size())];
+  if (i1 == i2) return std::nullopt;
+  const glm::dvec3 e1 = positions[i1] - positions[i0], e2 = positions[i2] - positions[i0];
+  const glm::dvec3 cross = glm::cross(e1, e2);
+  const double cross_length = glm::length(cross);
+  // Nearly collinear triples give arbitrary normals.
+  if (cross_length <= 0.1 * glm::length(e1) * glm::length(e2)) return std::nullopt;
+  Hypothesis h;
+  h.plane.normal = cross / cross_length;
+  h.plane.offset = glm::dot(h.plane.normal, positions[i0]);
+  if (!NormalAgrees(options, i0, h.plane.normal) || !NormalAgrees(options, i1, h.plane.normal) ||
+      !NormalAgrees(options, i2, h.plane.normal))
+    return std::nullopt;
+  return h;
+}
+
+// The kFinalists best of options.iterations hypotheses, best first, scored on `sample`
+// (score -1: none).
+std::vector<Hypothesis> BestHypotheses(const PlaneInput& in, const PointGrid& grid,
+                                       const std::vector<bool>& assigned,
+                                       const std::vector<uint32_t>& remaining,
+                                       const std::vector<uint32_t>& sample, Random& random,
+                                       std::vector<uint32_t>* neighbours,
+                                       std::vector<uint32_t>* local) {
+  const PlaneDetectionOptions& options = in.options;
+  std::vector<Hypothesis> best(kFinalists);
+  for (int iteration = 0; iteration < options.iterations; ++iteration) {
+    std::optional<Hypothesis> drawn =
+        DrawHypothesis(in, grid, assigned, remaining, random, neighbours, local);
+    if (!drawn) continue;
+    Hypothesis& h = *drawn;
+    h.score = 0.0;
+    for (uint32_t i : sample)
+      if (std::abs(h.plane.SignedDistance(in.positions[i])) < options.threshold &&
+          NormalAgrees(options, i, h.plane.normal))
+        h.score += in.weights[i];
+    if (h.score > best.back().score) {
+      best.back() = h;
+      std::sort(best.begin(), best.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
     }
-    struct Hypothesis {
-      Plane plane;
-      double score = -1.0;
-    };
-    std::vector<Hypothesis> best(kFinalists);
-    for (int iteration = 0; iteration < options.iterations; ++iteration) {
-      const uint32_t i0 = remaining[random.Below(remaining.size())];
-      grid.InCells(positions[i0], 1, &neighbours);
-      local.clear();
-      for (uint32_t n : neighbours)
-        if (!assigned[n] && n != i0 && weights[n] > 0.0) local.push_back(n);
-      if (local.size() < 2) continue;
-      const uint32_t i1 = local[random.Below(local.size())];
-      const uint32_t i2 = local[random.Below(local.size())];
-      if (i1 == i2) continue;
-      const glm::dvec3 e1 = positions[i1] - positions[i0], e2 = positions[i2] - positions[i0];
-      const glm::dvec3 cross = glm::cross(e1, e2);
-      const double cross_length = glm::length(cross);
-      // Nearly collinear triples give arbitrary normals.
-      if (cross_length <= 0.1 * glm::length(e1) * glm::length(e2)) continue;
-      Hypothesis h;
-      h.plane.normal = cross / cross_length;
-      h.plane.offset = glm::dot(h.plane.normal, positions[i0]);
-      if (!NormalAgrees(options, i0, h.plane.normal) || !NormalAgrees(options, i1, h.plane.normal) ||
-          !NormalAgrees(options, i2, h.plane.normal))
-        continue;
-      h.score = 0.0;
-      for (uint32_t i : sample)
-        if (std::abs(h.plane.SignedDistance(positions[i])) < options.threshold &&
-            NormalAgrees(options, i, h.plane.normal))
-          h.score += weights[i];
-      if (h.score > best.back().score) {
-        best.back() = h;
-        std::sort(best.begin(), best.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
-      }
-    }
-    DetectedPlane winner;
-    winner.support = -1.0;
-    for (Hypothesis& h : best) {
-      if (h.score < 0.0) continue;
-      DetectedPlane candidate;
-      candidate.plane = h.plane;
-      candidate.inliers = RefinePlane(positions, weights, remaining, options, 3,
-                                      &candidate.plane, &candidate.support, &candidate.rms);
-      if (options.connectivity_cell > 0.0 && candidate.inliers.size() >= 3) {
-        const std::vector<uint32_t> patch = LargestConnectedPatch(
-            positions, weights, candidate.inliers, candidate.plane, options.connectivity_cell);
-        if (patch.size() >= 3) {
-          candidate.inliers = RefinePlane(positions, weights, patch, options, 1, &candidate.plane,
-                                          &candidate.support, &candidate.rms);
-        }
-      }
-      if (candidate.support > winner.support) winner = std::move(candidate);
-    }
-    if (winner.support < options.min_support || winner.inliers.size() < 3) break;
-    for (uint32_t i : winner.inliers) assigned[i] = true;
-    planes.push_back(std::move(winner));
   }
-  // Sequential RANSAC lets an early plane keep every point within the threshold, e.g. a strip of
-  // ground along the foot of a wall, which tilts the wall. Give each point to its nearest plane
-  // and refit, twice.
+  return best;
+}
+
+// The finalist with the most support once refined on all remaining points (support -1: none).
+DetectedPlane RefineFinalists(const PlaneInput& in, const std::vector<Hypothesis>& best,
+                              const std::vector<uint32_t>& remaining) {
+  const std::vector<glm::dvec3>& positions = in.positions;
+  const std::vector<double>& weights = in.weights;
+  const PlaneDetectionOptions& options = in.options;
+  DetectedPlane winner;
+  winner.support = -1.0;
+  for (const Hypothesis& h : best) {
+    if (h.score < 0.0) continue;
+    DetectedPlane candidate;
+    candidate.plane = h.plane;
+    candidate.inliers = RefinePlane(positions, weights, remaining, options, 3,
+                                    &candidate.plane, &candidate.support, &candidate.rms);
+    if (options.connectivity_cell > 0.0 && candidate.inliers.size() >= 3) {
+      const std::vector<uint32_t> patch = LargestConnectedPatch(
+          positions, weights, candidate.inliers, candidate.plane, options.connectivity_cell);
+      if (patch.size() >= 3) {
+        candidate.inliers = RefinePlane(positions, weights, patch, options, 1, &candidate.plane,
+                                        &candidate.support, &candidate.rms);
+      }
+    }
+    if (candidate.support > winner.support) winner = std::move(candidate);
+  }
+  return winner;
+}
+
+// Sequential RANSAC lets an early plane keep every point within the threshold, e.g. a strip of
+// ground along the foot of a wall, which tilts the wall. Give each point to its nearest plane
+// and refit, twice.
+void ReassignToNearest(const PlaneInput& in, std::vector<DetectedPlane>* planes_out) {
+  const std::vector<glm::dvec3>& positions = in.positions;
+  const std::vector<double>& weights = in.weights;
+  const PlaneDetectionOptions& options = in.options;
+  std::vector<DetectedPlane>& planes = *planes_out;
   for (int round = 0; round < 2 && planes.size() > 1; ++round) {
     std::vector<std::vector<uint32_t>> members(planes.size());
     for (uint32_t i = 0; i < positions.size(); ++i) {
@@ -237,6 +263,43 @@ std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions
       }
     }
   }
+}
+
+}  // namespace
+
+std::vector<DetectedPlane> DetectPlanes(const std::vector<glm::dvec3>& positions,
+                                        const std::vector<double>& weights,
+                                        const PlaneDetectionOptions& options) {
+  VDTM_CHECK(positions.size() == weights.size());
+  VDTM_CHECK_MSG(options.threshold > 0.0, "plane detection needs a positive threshold");
+  const PlaneInput in{positions, weights, options};
+  const double locality = options.locality > 0.0 ? options.locality : 20.0 * options.threshold;
+  const PointGrid grid(positions, locality);
+  Random random(options.seed);
+  std::vector<bool> assigned(positions.size(), false);
+  std::vector<DetectedPlane> planes;
+  std::vector<uint32_t> remaining, sample, neighbours, local;
+
+  while (static_cast<int>(planes.size()) < options.max_planes) {
+    remaining.clear();
+    for (uint32_t i = 0; i < positions.size(); ++i)
+      if (!assigned[i] && weights[i] > 0.0) remaining.push_back(i);
+    if (remaining.size() < 3) break;
+    // Hypotheses are scored on a random subset; the finalists on all remaining points.
+    sample.clear();
+    if (remaining.size() <= kScoreSample) {
+      sample = remaining;
+    } else {
+      for (size_t s = 0; s < kScoreSample; ++s) sample.push_back(remaining[random.Below(remaining.size())]);
+    }
+    const std::vector<Hypothesis> best =
+        BestHypotheses(in, grid, assigned, remaining, sample, random, &neighbours, &local);
+    DetectedPlane winner = RefineFinalists(in, best, remaining);
+    if (winner.support < options.min_support || winner.inliers.size() < 3) break;
+    for (uint32_t i : winner.inliers) assigned[i] = true;
+    planes.push_back(std::move(winner));
+  }
+  ReassignToNearest(in, &planes);
   std::erase_if(planes, [&](const DetectedPlane& p) { return p.inliers.size() < 3 || p.support < options.min_support; });
   std::stable_sort(planes.begin(), planes.end(),
                    [](const DetectedPlane& a, const DetectedPlane& b) { return a.support > b.support; });

@@ -58,6 +58,98 @@ Nearest NearestOnMesh(const std::vector<glm::dvec3>& vertices,
   return best;
 }
 
+// The points and the mesh, re-centred on the points' centroid.
+struct CentredData {
+  glm::dvec3 center{0.0};
+  std::vector<glm::dvec3> points;    // at most max_points of them, evenly strided
+  std::vector<glm::dvec3> vertices;
+  std::vector<glm::dvec3> normals;   // unit, per face; 0 for a degenerate face
+};
+
+CentredData Centre(const TriangleMesh& mesh, const std::vector<glm::dvec3>& points_in_world,
+                   int max_points) {
+  const size_t stride =
+      std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
+  // Re-centred on the points' centroid, so the rotation acts about the data, not a far origin.
+  CentredData data;
+  glm::dvec3& center = data.center;
+  std::vector<glm::dvec3>& points = data.points;
+  for (size_t i = 0; i < points_in_world.size(); i += stride) points.push_back(points_in_world[i]);
+  for (const glm::dvec3& p : points) center += p;
+  center /= static_cast<double>(points.size());
+  for (glm::dvec3& p : points) p -= center;
+  std::vector<glm::dvec3>& vertices = data.vertices;
+  vertices.resize(mesh.vertices.size());
+  for (size_t i = 0; i < vertices.size(); ++i) vertices[i] = mesh.vertices[i] - center;
+  data.normals.assign(mesh.faces.size(), glm::dvec3(0.0));
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    const glm::dvec3 n =
+        glm::cross(vertices[face[1]] - vertices[face[0]], vertices[face[2]] - vertices[face[0]]);
+    const double length = glm::length(n);
+    if (length > 0.0) data.normals[f] = n / length;
+  }
+  return data;
+}
+
+// Parameters of aligned_from_mesh in the centred frame.
+struct AlignmentParameters {
+  double rotation[4] = {1.0, 0.0, 0.0, 0.0};
+  double translation[3] = {0.0, 0.0, 0.0};
+  double log_scale = 0.0;
+
+  Similarity3d Current() const {
+    Similarity3d s;
+    s.scale = std::exp(log_scale);
+    s.rotation = glm::normalize(glm::dquat(rotation[0], rotation[1], rotation[2], rotation[3]));
+    s.translation = glm::dvec3(translation[0], translation[1], translation[2]);
+    return s;
+  }
+};
+
+// Pairs each point with its nearest point of the moved mesh (*nearest); returns the median
+// distance.
+double Associate(const CentredData& data, const std::vector<std::array<uint32_t, 3>>& faces,
+                 const Similarity3d& aligned_from_mesh, std::vector<Nearest>* nearest_out) {
+  std::vector<Nearest>& nearest = *nearest_out;
+  const std::vector<glm::dvec3>& points = data.points;
+  // Nearest point of the moved mesh = the moved nearest point of the mesh to the point moved
+  // back; distances scale by s.
+  const Similarity3d mesh_from_aligned = aligned_from_mesh.Inverse();
+  tbb::parallel_for(size_t{0}, points.size(), [&](size_t i) {
+    nearest[i] = NearestOnMesh(data.vertices, faces, mesh_from_aligned * points[i]);
+    nearest[i].distance *= aligned_from_mesh.scale;
+  });
+  std::vector<double> d(points.size());
+  for (size_t i = 0; i < points.size(); ++i) d[i] = nearest[i].distance;
+  return Median(d);
+}
+
+// One Ceres solve of the pairs' point-to-plane distances (scaled by 1 / sigma, Cauchy loss).
+void SolvePointToPlane(const CentredData& data, const std::vector<Nearest>& nearest, double sigma,
+                       AlignmentParameters* parameters) {
+  double* rotation = parameters->rotation;
+  double* translation = parameters->translation;
+  ceres::Problem problem;
+  for (size_t i = 0; i < data.points.size(); ++i) {
+    const glm::dvec3& point = data.points[i];
+    const double p[3] = {point.x, point.y, point.z};
+    const double q[3] = {nearest[i].point.x, nearest[i].point.y, nearest[i].point.z};
+    const glm::dvec3& n = data.normals[nearest[i].face];
+    const double nn[3] = {n.x, n.y, n.z};
+    problem.AddResidualBlock(PointToPlaneCost::Create(p, q, nn, sigma),
+                             new ceres::CauchyLoss(1.0), rotation, translation,
+                             &parameters->log_scale);
+  }
+  problem.SetManifold(rotation, new ceres::QuaternionManifold);
+  ceres::Solver::Options options;
+  options.max_num_iterations = 20;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+}
+
 }  // namespace
 
 std::vector<double> PointToMeshDistances(const TriangleMesh& mesh,
@@ -74,78 +166,23 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
                                 const std::vector<glm::dvec3>& points_in_world, int max_points) {
   MeshAlignment result;
   if (mesh.faces.empty() || points_in_world.size() < 10) return result;
-  const size_t stride =
-      std::max<size_t>(1, points_in_world.size() / static_cast<size_t>(std::max(1, max_points)));
-  // Re-centred on the points' centroid, so the rotation acts about the data, not a far origin.
-  glm::dvec3 center(0.0);
-  std::vector<glm::dvec3> points;
-  for (size_t i = 0; i < points_in_world.size(); i += stride) points.push_back(points_in_world[i]);
-  for (const glm::dvec3& p : points) center += p;
-  center /= static_cast<double>(points.size());
-  for (glm::dvec3& p : points) p -= center;
-  std::vector<glm::dvec3> vertices(mesh.vertices.size());
-  for (size_t i = 0; i < vertices.size(); ++i) vertices[i] = mesh.vertices[i] - center;
-  std::vector<glm::dvec3> normals(mesh.faces.size(), glm::dvec3(0.0));
-  for (size_t f = 0; f < mesh.faces.size(); ++f) {
-    const auto& face = mesh.faces[f];
-    const glm::dvec3 n =
-        glm::cross(vertices[face[1]] - vertices[face[0]], vertices[face[2]] - vertices[face[0]]);
-    const double length = glm::length(n);
-    if (length > 0.0) normals[f] = n / length;
-  }
+  const CentredData data = Centre(mesh, points_in_world, max_points);
+  const glm::dvec3 center = data.center;
 
-  // Parameters of aligned_from_mesh in the centred frame.
-  double rotation[4] = {1.0, 0.0, 0.0, 0.0};
-  double translation[3] = {0.0, 0.0, 0.0};
-  double log_scale = 0.0;
-  const auto current = [&]() {
-    Similarity3d s;
-    s.scale = std::exp(log_scale);
-    s.rotation = glm::normalize(glm::dquat(rotation[0], rotation[1], rotation[2], rotation[3]));
-    s.translation = glm::dvec3(translation[0], translation[1], translation[2]);
-    return s;
-  };
-  std::vector<Nearest> nearest(points.size());
-  const auto associate = [&](const Similarity3d& aligned_from_mesh) {
-    // Nearest point of the moved mesh = the moved nearest point of the mesh to the point moved
-    // back; distances scale by s.
-    const Similarity3d mesh_from_aligned = aligned_from_mesh.Inverse();
-    tbb::parallel_for(size_t{0}, points.size(), [&](size_t i) {
-      nearest[i] = NearestOnMesh(vertices, mesh.faces, mesh_from_aligned * points[i]);
-      nearest[i].distance *= aligned_from_mesh.scale;
-    });
-    std::vector<double> d(points.size());
-    for (size_t i = 0; i < points.size(); ++i) d[i] = nearest[i].distance;
-    return Median(d);
-  };
-
-  double median = associate(current());
+  AlignmentParameters parameters;
+  std::vector<Nearest> nearest(data.points.size());
+  double median = Associate(data, mesh.faces, parameters.Current(), &nearest);
   result.median_distance_before = median;
   BoundingBox box = ComputeBoundingBox(mesh);
   box.min -= center;
   box.max -= center;
   const double size = std::max(box.Diagonal(), 1e-300);
   for (int iteration = 0; iteration < 20; ++iteration) {
-    ceres::Problem problem;
     const double sigma = std::max(median, 1e-6 * size);
-    for (size_t i = 0; i < points.size(); ++i) {
-      const double p[3] = {points[i].x, points[i].y, points[i].z};
-      const double q[3] = {nearest[i].point.x, nearest[i].point.y, nearest[i].point.z};
-      const glm::dvec3& n = normals[nearest[i].face];
-      const double nn[3] = {n.x, n.y, n.z};
-      problem.AddResidualBlock(PointToPlaneCost::Create(p, q, nn, sigma),
-                               new ceres::CauchyLoss(1.0), rotation, translation, &log_scale);
-    }
-    problem.SetManifold(rotation, new ceres::QuaternionManifold);
-    ceres::Solver::Options options;
-    options.max_num_iterations = 20;
-    options.linear_solver_type = ceres::DENSE_QR;
-    options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    const Similarity3d before = current();
-    ceres::Solve(options, &problem, &summary);
-    const Similarity3d after = current();
-    median = associate(after);
+    const Similarity3d before = parameters.Current();
+    SolvePointToPlane(data, nearest, sigma, &parameters);
+    const Similarity3d after = parameters.Current();
+    median = Associate(data, mesh.faces, after, &nearest);
     result.iterations = iteration + 1;
     // Stop when the proxy's bounding box moves by less than 1e-6 of its size.
     const double motion = glm::length(after * box.min - before * box.min) +
@@ -154,7 +191,7 @@ MeshAlignment AlignMeshToPoints(const TriangleMesh& mesh,
   }
   result.median_distance_after = median;
   // Back to world: aligned(v) = S(v - centre) + centre.
-  Similarity3d local = current();
+  Similarity3d local = parameters.Current();
   result.aligned_from_mesh = local;
   result.aligned_from_mesh.translation =
       local.translation + center - local.scale * (local.rotation * center);

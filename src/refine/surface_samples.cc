@@ -61,6 +61,78 @@ struct ScoredSample {
   SurfaceSample sample;
 };
 
+// Every photo prepared as a source of the renderer, in model order.
+void AddPreparedPhotos(const Reconstruction& model, const std::vector<const Image8*>& photos,
+                       const std::vector<const std::vector<uint8_t>*>& validity,
+                       Renderer* renderer) {
+  const size_t n = model.images.size();
+  std::vector<SourceView> prepared(n);
+  static const std::vector<uint8_t> kAllValid;
+  // PrepareSource throws nothing (it only checks invariants), so nothing leaves the region.
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
+    const Image& image = model.images[i];
+    VDTM_CHECK(photos[i] != nullptr);
+    prepared[i] = renderer->PrepareSource(image.name, model.CameraOf(image), image.cam_from_world,
+                                          *photos[i], validity[i] ? *validity[i] : kAllValid);
+  });
+  for (SourceView& view : prepared) renderer->AddPreparedSource(std::move(view), std::nullopt);
+}
+
+// Photo i's samples: up to `quota` proxy points it sees, with the other photos that see them.
+std::vector<SurfaceSample> PhotoSamples(size_t i, const Reconstruction& model,
+                                        const Renderer& renderer,
+                                        const std::vector<Candidate>& candidates_of,
+                                        const GreyPyramid* pyramid,
+                                        const SurfaceSampleOptions& options, int quota) {
+  const size_t n = model.images.size();
+  const LocalMesh& local_mesh = renderer.mesh();
+  const LocalFrame& frame = renderer.frame();
+  const SourceView& view = renderer.sources()[i];
+  const Image& image = model.images[i];
+  const Camera& camera = model.CameraOf(image);
+  // About eight grid points per kept sample (about half land on the proxy): the proxy seen
+  // by this photo rasterised at that reduced resolution gives the candidates directly.
+  const PinholeIntrinsics& k = view.camera.intrinsics;
+  const double scale =
+      std::min(1.0, std::sqrt(8.0 * quota / (static_cast<double>(k.width) * k.height)));
+  const PinholeIntrinsics grid_k = k.Resized(std::max(1, static_cast<int>(k.width * scale)),
+                                             std::max(1, static_cast<int>(k.height * scale)));
+  const GBuffer g = Rasterize(local_mesh, ViewCamera::Make(grid_k, image.cam_from_world, frame),
+                              GBufferContents::kFull);
+  std::vector<ScoredSample> candidates;
+  for (size_t t = 0; t < g.face_id.size(); ++t) {
+    if (!g.Covered(t)) continue;
+    const int32_t face = g.face_id[t];
+    const glm::vec3 p = g.position[t];
+    if (!SeenBy(candidates_of[i], local_mesh, p, face, options.min_feather)) continue;
+    const glm::dvec3 world = frame.origin + glm::dvec3(p);
+    const auto own = PixelInside(camera, image, world, options.border_pixels);
+    if (!own) continue;
+    ScoredSample c;
+    c.gradient = pyramid->GradientMagnitude(0, own->x, own->y);
+    if (!(c.gradient > 1e-4)) continue;
+    c.sample.point_in_world = world;
+    c.sample.photos.push_back(static_cast<uint32_t>(i));
+    for (size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      if (!SeenBy(candidates_of[j], local_mesh, p, face, options.min_feather)) continue;
+      const Image& other = model.images[j];
+      if (!PixelInside(model.CameraOf(other), other, world, options.border_pixels)) continue;
+      c.sample.photos.push_back(static_cast<uint32_t>(j));
+    }
+    if (c.sample.photos.size() >= 2) candidates.push_back(std::move(c));
+  }
+  // The most textured ones: the photometric residual's Jacobian scales with the gradient.
+  const size_t keep = std::min(candidates.size(), static_cast<size_t>(quota));
+  std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
+                    candidates.end(), [](const ScoredSample& a, const ScoredSample& b) {
+                      return a.gradient > b.gradient;
+                    });
+  std::vector<SurfaceSample> kept;
+  for (size_t m = 0; m < keep; ++m) kept.push_back(std::move(candidates[m].sample));
+  return kept;
+}
+
 }  // namespace
 
 std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
@@ -75,19 +147,8 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
 
   const RenderOptions render_options;
   Renderer renderer(mesh, render_options);
-  std::vector<SourceView> prepared(n);
-  static const std::vector<uint8_t> kAllValid;
-  // PrepareSource throws nothing (it only checks invariants), so nothing leaves the region.
-  tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-    const Image& image = model.images[i];
-    VDTM_CHECK(photos[i] != nullptr);
-    prepared[i] = renderer.PrepareSource(image.name, model.CameraOf(image), image.cam_from_world,
-                                         *photos[i], validity[i] ? *validity[i] : kAllValid);
-  });
-  for (SourceView& view : prepared) renderer.AddPreparedSource(std::move(view), std::nullopt);
+  AddPreparedPhotos(model, photos, validity, &renderer);
   const auto& views = renderer.sources();
-  const LocalMesh& local_mesh = renderer.mesh();
-  const LocalFrame& frame = renderer.frame();
   std::vector<Candidate> candidates_of;
   for (size_t i = 0; i < n; ++i) {
     candidates_of.push_back(MakeCandidate(views[i], static_cast<int32_t>(i), render_options));
@@ -96,48 +157,7 @@ std::vector<SurfaceSample> SelectSurfaceSamples(const Reconstruction& model,
 
   std::vector<std::vector<SurfaceSample>> per_photo(n);
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {
-    const SourceView& view = views[i];
-    const Image& image = model.images[i];
-    const Camera& camera = model.CameraOf(image);
-    // About eight grid points per kept sample (about half land on the proxy): the proxy seen
-    // by this photo rasterised at that reduced resolution gives the candidates directly.
-    const PinholeIntrinsics& k = view.camera.intrinsics;
-    const double scale =
-        std::min(1.0, std::sqrt(8.0 * quota / (static_cast<double>(k.width) * k.height)));
-    const PinholeIntrinsics grid_k = k.Resized(std::max(1, static_cast<int>(k.width * scale)),
-                                               std::max(1, static_cast<int>(k.height * scale)));
-    const GBuffer g = Rasterize(local_mesh, ViewCamera::Make(grid_k, image.cam_from_world, frame),
-                                GBufferContents::kFull);
-    std::vector<ScoredSample> candidates;
-    for (size_t t = 0; t < g.face_id.size(); ++t) {
-      if (!g.Covered(t)) continue;
-      const int32_t face = g.face_id[t];
-      const glm::vec3 p = g.position[t];
-      if (!SeenBy(candidates_of[i], local_mesh, p, face, options.min_feather)) continue;
-      const glm::dvec3 world = frame.origin + glm::dvec3(p);
-      const auto own = PixelInside(camera, image, world, options.border_pixels);
-      if (!own) continue;
-      ScoredSample c;
-      c.gradient = pyramids[i]->GradientMagnitude(0, own->x, own->y);
-      if (!(c.gradient > 1e-4)) continue;
-      c.sample.point_in_world = world;
-      c.sample.photos.push_back(static_cast<uint32_t>(i));
-      for (size_t j = 0; j < n; ++j) {
-        if (j == i) continue;
-        if (!SeenBy(candidates_of[j], local_mesh, p, face, options.min_feather)) continue;
-        const Image& other = model.images[j];
-        if (!PixelInside(model.CameraOf(other), other, world, options.border_pixels)) continue;
-        c.sample.photos.push_back(static_cast<uint32_t>(j));
-      }
-      if (c.sample.photos.size() >= 2) candidates.push_back(std::move(c));
-    }
-    // The most textured ones: the photometric residual's Jacobian scales with the gradient.
-    const size_t keep = std::min(candidates.size(), static_cast<size_t>(quota));
-    std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
-                      candidates.end(), [](const ScoredSample& a, const ScoredSample& b) {
-                        return a.gradient > b.gradient;
-                      });
-    for (size_t m = 0; m < keep; ++m) per_photo[i].push_back(std::move(candidates[m].sample));
+    per_photo[i] = PhotoSamples(i, model, renderer, candidates_of, pyramids[i], options, quota);
   });
 
   std::vector<SurfaceSample> samples;
