@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -190,17 +191,11 @@ std::vector<double> SolveLogGains(int photos, const std::vector<LogRatio>& pairs
   return a;
 }
 
-ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& options,
-                                  const ExposureOptions& exposure) {
-  std::string why;
-  VDTM_CHECK_MSG(exposure.Validate(&why), why);
-  const Stopwatch stopwatch;
-  const int n = static_cast<int>(store.size());
-  ExposureEstimate estimate;
-  estimate.gains.assign(n, glm::vec3(1.0f));
-  if (n < 2) return estimate;
+namespace {
 
-  // Coarse colour levels of every photo at once, coarser while they do not fit the budget.
+// Coarse colour levels of every photo at once, coarser while they do not fit the budget.
+std::vector<int> CoarseLevels(const SourceStore& store, const ExposureOptions& exposure) {
+  const int n = static_cast<int>(store.size());
   int extra = 0;
   std::vector<int> levels(n);
   for (;; ++extra) {
@@ -214,6 +209,125 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
     }
     if (bytes <= store.SourceBytesAvailable() || coarsest) break;
   }
+  return levels;
+}
+
+// The photos that may see source i's (non-empty) samples, most nearly parallel to it first, at
+// most max_partners.
+std::vector<int> PartnersOf(int i, const std::vector<SurfaceSample>& samples,
+                            const std::vector<Candidate>& coarse,
+                            const std::vector<Frustum>& frusta, const ExposureOptions& exposure) {
+  const int n = static_cast<int>(coarse.size());
+  glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-lo);
+  for (const SurfaceSample& s : samples) {
+    lo = glm::min(lo, s.p);
+    hi = glm::max(hi, s.p);
+  }
+  const glm::vec3 axis_i = glm::normalize(glm::vec3(coarse[i].rows[2]));
+  std::vector<std::pair<float, int>> ranked;
+  for (int j = 0; j < n; ++j) {
+    if (j == i || !BoxMayBeInside(frusta[j], lo, hi)) continue;
+    ranked.push_back({-glm::dot(axis_i, glm::normalize(glm::vec3(coarse[j].rows[2]))), j});
+  }
+  std::sort(ranked.begin(), ranked.end());
+  if (static_cast<int>(ranked.size()) > exposure.max_partners) ranked.resize(exposure.max_partners);
+  std::vector<int> partners;
+  for (const auto& [unused, j] : ranked) partners.push_back(j);
+  return partners;
+}
+
+// What every pass reads: per source its coarse candidate, colour level and samples.
+struct PassInput {
+  const SourceStore& store;
+  const std::vector<int>& levels;
+  const std::vector<Candidate>& coarse;
+  const std::vector<std::vector<SurfaceSample>>& samples;
+  const ExposureOptions& exposure;
+};
+
+struct PairRatio {
+  int j;
+  glm::vec3 ratio;
+  glm::vec3 weight;  // per channel: samples / MAD^2
+};
+
+// Source i's samples as photo j sees them: their log ratios (in r, scratch), the count compared
+// added to *compared, and the pair's measurement when enough of them compare.
+std::optional<PairRatio> MeasurePair(const PassInput& in, int i, int j,
+                                     const std::vector<glm::vec3>& log_gain,
+                                     std::vector<float> (&r)[3], size_t* compared) {
+  const ExposureOptions& exposure = in.exposure;
+  const Candidate& c = in.coarse[j];
+  for (std::vector<float>& channel : r) channel.clear();
+  for (const SurfaceSample& s : in.samples[i]) {
+    const glm::vec4 ph(s.p, 1.0f);
+    const float hz = glm::dot(c.rows[2], ph);
+    if (!(hz > 0.0f)) continue;
+    const float u = glm::dot(c.rows[0], ph) / hz, v = glm::dot(c.rows[1], ph) / hz;
+    if (!(u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height)) continue;
+    const glm::vec3 d = s.p - c.center;
+    const float nd = glm::dot(s.normal, d);
+    if (!(nd * glm::dot(s.normal, s.p - in.coarse[i].center) > 0.0f)) continue;  // same side
+    const float tan_incidence = std::min(
+        kMaxTanIncidence, std::sqrt(std::max(0.0f, glm::dot(d, d) - nd * nd)) / std::abs(nd));
+    if (!VisibleIn(c, s.p, u, v, hz, s.face, tan_incidence)) continue;
+    const glm::vec4 colour = CoarseColour(in.store.view(j), in.levels[j], u, v);
+    if (!Usable(colour, exposure)) continue;
+    const glm::vec3 log_j(std::log(colour.r), std::log(colour.g), std::log(colour.b));
+    if (!InRange(s.log_colour, log_j, log_gain[i], log_gain[j], exposure)) continue;
+    for (int k = 0; k < 3; ++k) r[k].push_back(s.log_colour[k] - log_j[k]);
+  }
+  const int count = static_cast<int>(r[0].size());
+  *compared += count;
+  if (count < exposure.min_pair_samples) return std::nullopt;
+  // The pair's measurement, and its precision: the median's variance is about
+  // (1.4826 MAD)^2 pi / (2 n) for n samples, so a pair whose ratios spread (the proxy
+  // misregistered there, the views far apart) counts less than a tight one of as many.
+  glm::vec3 median, weight;
+  for (int k = 0; k < 3; ++k) {
+    median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
+    for (float& x : r[k]) x = std::abs(x - median[k]);
+    const float mad = std::max(UpperMedianInPlace(r[k].begin(), r[k].end()), exposure.mad_floor);
+    weight[k] = static_cast<float>(count) / (mad * mad);
+  }
+  return PairRatio{j, median, weight};
+}
+
+// The log gains of a pass's pair measurements, per channel; the pass's counts in *estimate.
+void SolvePass(const std::vector<std::vector<PairRatio>>& found,
+               const std::vector<size_t>& compared, const ExposureOptions& exposure,
+               std::vector<glm::vec3>* log_gain, ExposureEstimate* estimate) {
+  const int n = static_cast<int>(found.size());
+  std::vector<LogRatio> channel[3];
+  estimate->pairs = estimate->samples = 0;
+  for (int i = 0; i < n; ++i) {
+    for (const PairRatio& pr : found[i]) {
+      for (int k = 0; k < 3; ++k) {
+        channel[k].push_back({i, pr.j, static_cast<double>(pr.ratio[k]), static_cast<double>(pr.weight[k])});
+      }
+    }
+    estimate->pairs += found[i].size();
+    estimate->samples += compared[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<double> a = SolveLogGains(n, channel[k], exposure);
+    for (int i = 0; i < n; ++i) (*log_gain)[i][k] = static_cast<float>(a[i]);
+  }
+}
+
+}  // namespace
+
+ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& options,
+                                  const ExposureOptions& exposure) {
+  std::string why;
+  VDTM_CHECK_MSG(exposure.Validate(&why), why);
+  const Stopwatch stopwatch;
+  const int n = static_cast<int>(store.size());
+  ExposureEstimate estimate;
+  estimate.gains.assign(n, glm::vec3(1.0f));
+  if (n < 2) return estimate;
+
+  const std::vector<int> levels = CoarseLevels(store, exposure);
   std::vector<std::pair<int32_t, int>> requests;
   for (int j = 0; j < n; ++j) requests.push_back({j, levels[j]});
   const SourceStore::Lease lease = store.Acquire(requests);
@@ -229,87 +343,23 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
   tbb::parallel_for(0, n, [&](int i) {
     samples[i] = SamplesOf(store.view(i), levels[i], exposure);
     if (samples[i].empty()) return;
-    glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-lo);
-    for (const SurfaceSample& s : samples[i]) {
-      lo = glm::min(lo, s.p);
-      hi = glm::max(hi, s.p);
-    }
-    const glm::vec3 axis_i = glm::normalize(glm::vec3(coarse[i].rows[2]));
-    std::vector<std::pair<float, int>> ranked;
-    for (int j = 0; j < n; ++j) {
-      if (j == i || !BoxMayBeInside(frusta[j], lo, hi)) continue;
-      ranked.push_back({-glm::dot(axis_i, glm::normalize(glm::vec3(coarse[j].rows[2]))), j});
-    }
-    std::sort(ranked.begin(), ranked.end());
-    if (static_cast<int>(ranked.size()) > exposure.max_partners) ranked.resize(exposure.max_partners);
-    for (const auto& [unused, j] : ranked) partners[i].push_back(j);
+    partners[i] = PartnersOf(i, samples[i], coarse, frusta, exposure);
   });
 
   // Passes: pair medians with the range test at the previous pass's gains, then the solve.
+  const PassInput in{store, levels, coarse, samples, exposure};
   std::vector<glm::vec3> log_gain(n, glm::vec3(0.0f));
-  struct PairRatio {
-    int j;
-    glm::vec3 ratio;
-    glm::vec3 weight;  // per channel: samples / MAD^2
-  };
   for (int pass = 0; pass < exposure.passes; ++pass) {
     std::vector<std::vector<PairRatio>> found(n);
     std::vector<size_t> compared(n, 0);
     tbb::parallel_for(0, n, [&](int i) {
       std::vector<float> r[3];
       for (int j : partners[i]) {
-        const Candidate& c = coarse[j];
-        for (std::vector<float>& channel : r) channel.clear();
-        for (const SurfaceSample& s : samples[i]) {
-          const glm::vec4 ph(s.p, 1.0f);
-          const float hz = glm::dot(c.rows[2], ph);
-          if (!(hz > 0.0f)) continue;
-          const float u = glm::dot(c.rows[0], ph) / hz, v = glm::dot(c.rows[1], ph) / hz;
-          if (!(u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height)) continue;
-          const glm::vec3 d = s.p - c.center;
-          const float nd = glm::dot(s.normal, d);
-          if (!(nd * glm::dot(s.normal, s.p - coarse[i].center) > 0.0f)) continue;  // same side
-          const float tan_incidence = std::min(
-              kMaxTanIncidence, std::sqrt(std::max(0.0f, glm::dot(d, d) - nd * nd)) / std::abs(nd));
-          if (!VisibleIn(c, s.p, u, v, hz, s.face, tan_incidence)) continue;
-          const glm::vec4 colour = CoarseColour(store.view(j), levels[j], u, v);
-          if (!Usable(colour, exposure)) continue;
-          const glm::vec3 log_j(std::log(colour.r), std::log(colour.g), std::log(colour.b));
-          if (!InRange(s.log_colour, log_j, log_gain[i], log_gain[j], exposure)) continue;
-          for (int k = 0; k < 3; ++k) r[k].push_back(s.log_colour[k] - log_j[k]);
-        }
-        const int count = static_cast<int>(r[0].size());
-        compared[i] += count;
-        if (count < exposure.min_pair_samples) continue;
-        // The pair's measurement, and its precision: the median's variance is about
-        // (1.4826 MAD)^2 pi / (2 n) for n samples, so a pair whose ratios spread (the proxy
-        // misregistered there, the views far apart) counts less than a tight one of as many.
-        glm::vec3 median, weight;
-        for (int k = 0; k < 3; ++k) {
-          median[k] = UpperMedianInPlace(r[k].begin(), r[k].end());
-          for (float& x : r[k]) x = std::abs(x - median[k]);
-          const float mad = std::max(UpperMedianInPlace(r[k].begin(), r[k].end()), exposure.mad_floor);
-          weight[k] = static_cast<float>(count) / (mad * mad);
-        }
-        found[i].push_back({j, median, weight});
+        const std::optional<PairRatio> pair = MeasurePair(in, i, j, log_gain, r, &compared[i]);
+        if (pair) found[i].push_back(*pair);
       }
     });
-
-    std::vector<LogRatio> channel[3];
-    estimate.pairs = estimate.samples = 0;
-    for (int i = 0; i < n; ++i) {
-      for (const PairRatio& pr : found[i]) {
-        for (int k = 0; k < 3; ++k) {
-          channel[k].push_back({i, pr.j, static_cast<double>(pr.ratio[k]), static_cast<double>(pr.weight[k])});
-        }
-      }
-      estimate.pairs += found[i].size();
-      estimate.samples += compared[i];
-    }
-    for (int k = 0; k < 3; ++k) {
-      const std::vector<double> a = SolveLogGains(n, channel[k], exposure);
-      for (int i = 0; i < n; ++i) log_gain[i][k] = static_cast<float>(a[i]);
-    }
+    SolvePass(found, compared, exposure, &log_gain, &estimate);
   }
   for (int i = 0; i < n; ++i) estimate.gains[i] = glm::exp(log_gain[i]);
   estimate.seconds = stopwatch.Seconds();

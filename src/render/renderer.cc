@@ -60,6 +60,84 @@ std::vector<int32_t> RankPhotosPerFace(const LocalMesh& mesh, const std::vector<
   return rank;
 }
 
+// The enabled sources at their coarsest depth level; for the nearest-photo blend only the one
+// nearest the virtual camera.
+std::vector<Candidate> CoarseCandidates(const std::deque<SourceView>& views,
+                                        const std::vector<bool>& enabled,
+                                        const RenderOptions& options, const glm::vec3& eye) {
+  std::vector<Candidate> candidates;
+  candidates.reserve(views.size());
+  for (size_t s = 0; s < views.size(); ++s) {
+    if (!enabled.empty() && !enabled[s]) continue;
+    candidates.push_back(MakeCoarseCandidate(views[s], static_cast<int32_t>(s), options));
+  }
+  if (options.blend == BlendMode::kNearestPhoto && !candidates.empty()) {
+    size_t nearest = 0;
+    float nearest_distance = std::numeric_limits<float>::infinity();
+    for (size_t j = 0; j < candidates.size(); ++j) {
+      const float distance = glm::length(candidates[j].center - eye);
+      if (distance < nearest_distance) {
+        nearest_distance = distance;
+        nearest = j;
+      }
+    }
+    candidates = {candidates[nearest]};
+  }
+  return candidates;
+}
+
+// Only the candidates `ranked` names stay, in their order.
+void KeepRanked(std::vector<size_t>* ranked, std::vector<Candidate>* candidates) {
+  std::vector<size_t> keep = *ranked;
+  std::sort(keep.begin(), keep.end());
+  if (keep.size() < candidates->size()) {
+    std::vector<Candidate> kept;
+    kept.reserve(keep.size());
+    for (size_t j : keep) kept.push_back((*candidates)[j]);
+    // ranked now indexes into the kept list.
+    for (size_t& r : *ranked) r = static_cast<size_t>(std::lower_bound(keep.begin(), keep.end(), r) - keep.begin());
+    *candidates = std::move(kept);
+  }
+}
+
+// Keeps, in their order, the candidates (and their levels) whose sources fit `room`, taken best
+// first by `ranked` and never fewer than `minimum`; returns how many are left out.
+int DropForBudget(const std::deque<SourceView>& views, const std::vector<size_t>& ranked,
+                  size_t room, size_t minimum, std::vector<Candidate>* candidates,
+                  std::vector<int>* levels) {
+  size_t bytes = 0, keep_count = 0;
+  for (size_t r : ranked) {
+    const SourceView& v = views[(*candidates)[r].source];
+    const size_t need = v.BytesFrom((*levels)[r]) - v.BytesFrom(v.color_levels());
+    if (keep_count >= minimum && bytes + need > room) break;
+    bytes += need;
+    ++keep_count;
+  }
+  if (keep_count >= ranked.size()) return 0;
+  std::vector<size_t> keep(ranked.begin(), ranked.begin() + keep_count);
+  std::sort(keep.begin(), keep.end());
+  std::vector<Candidate> kept;
+  std::vector<int> kept_levels;
+  for (size_t j : keep) {
+    kept.push_back((*candidates)[j]);
+    kept_levels.push_back((*levels)[j]);
+  }
+  *candidates = std::move(kept);
+  *levels = std::move(kept_levels);
+  return static_cast<int>(ranked.size() - keep_count);
+}
+
+// Hole filling on the surface pixels no photo saw; the filled ones become opaque.
+void FillSurfaceHoles(const LocalMesh& mesh, const RenderOptions& options, RenderResult* out) {
+  RenderResult& result = *out;
+  FillHoles(result.gbuffer.face_id, &result.color, &result.state,
+            FillDepthLimit(result.color.width, result.color.height, options.fill_limit),
+            mesh.face_region.empty() ? nullptr : &mesh.face_region);
+  for (size_t i = 0; i < result.state.size(); ++i) {
+    if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
+  }
+}
+
 }  // namespace
 
 bool RenderOptions::Validate(std::string* why) const {
@@ -273,24 +351,8 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   // Candidates first test visibility at the coarsest depth level (always resident); those the
   // frame keeps are then made resident from the finest level it samples, and rebuilt on it.
   const std::deque<SourceView>& views = sources();
-  std::vector<Candidate> candidates;
-  candidates.reserve(views.size());
-  for (size_t s = 0; s < views.size(); ++s) {
-    if (!enabled.empty() && !enabled[s]) continue;
-    candidates.push_back(MakeCoarseCandidate(views[s], static_cast<int32_t>(s), options_));
-  }
-  if (options_.blend == BlendMode::kNearestPhoto && !candidates.empty()) {
-    size_t nearest = 0;
-    float nearest_distance = std::numeric_limits<float>::infinity();
-    for (size_t j = 0; j < candidates.size(); ++j) {
-      const float distance = glm::length(candidates[j].center - virtual_camera.center);
-      if (distance < nearest_distance) {
-        nearest_distance = distance;
-        nearest = j;
-      }
-    }
-    candidates = {candidates[nearest]};
-  }
+  std::vector<Candidate> candidates =
+      CoarseCandidates(views, enabled, options_, virtual_camera.center);
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
@@ -302,48 +364,16 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
     ranked = RankCandidates(candidates, result.gbuffer, virtual_camera.center, options_,
                             options_.PreselectCap());
   }
-  {
-    std::vector<size_t> keep = ranked;
-    std::sort(keep.begin(), keep.end());
-    if (keep.size() < candidates.size()) {
-      std::vector<Candidate> kept;
-      kept.reserve(keep.size());
-      for (size_t j : keep) kept.push_back(candidates[j]);
-      // ranked now indexes into the kept list.
-      for (size_t& r : ranked) r = static_cast<size_t>(std::lower_bound(keep.begin(), keep.end(), r) - keep.begin());
-      candidates = std::move(kept);
-    }
-  }
+  KeepRanked(&ranked, &candidates);
   const float virtual_focal = static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy));
   std::vector<int> levels =
       FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal, options_);
   // Within the memory budget: when the kept photos do not fit at their levels, the least useful
   // ones (last in the ranking) are left out, down to k + 1 (fewer would change the blend's
   // weights everywhere); the frame counts them (RenderResult::dropped_for_budget).
-  out->dropped_for_budget = 0;
-  const size_t room = store_->SourceBytesAvailable();
-  size_t bytes = 0, keep_count = 0;
   const size_t minimum = static_cast<size_t>(options_.k + 1);
-  for (size_t r : ranked) {
-    const SourceView& v = views[candidates[r].source];
-    const size_t need = v.BytesFrom(levels[r]) - v.BytesFrom(v.color_levels());
-    if (keep_count >= minimum && bytes + need > room) break;
-    bytes += need;
-    ++keep_count;
-  }
-  if (keep_count < ranked.size()) {
-    out->dropped_for_budget = static_cast<int>(ranked.size() - keep_count);
-    std::vector<size_t> keep(ranked.begin(), ranked.begin() + keep_count);
-    std::sort(keep.begin(), keep.end());
-    std::vector<Candidate> kept;
-    std::vector<int> kept_levels;
-    for (size_t j : keep) {
-      kept.push_back(candidates[j]);
-      kept_levels.push_back(levels[j]);
-    }
-    candidates = std::move(kept);
-    levels = std::move(kept_levels);
-  }
+  out->dropped_for_budget =
+      DropForBudget(views, ranked, store_->SourceBytesAvailable(), minimum, &candidates, &levels);
   std::vector<std::pair<int32_t, int>> requests;
   requests.reserve(candidates.size());
   for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});
@@ -363,14 +393,7 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   }
   Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, virtual_focal, options_, face_rank,
             &result, interpolated ? &*interpolated : nullptr);
-  if (options_.fill_holes) {
-    FillHoles(result.gbuffer.face_id, &result.color, &result.state,
-              FillDepthLimit(result.color.width, result.color.height, options_.fill_limit),
-              mesh_.face_region.empty() ? nullptr : &mesh_.face_region);
-    for (size_t i = 0; i < result.state.size(); ++i) {
-      if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
-    }
-  }
+  if (options_.fill_holes) FillSurfaceHoles(mesh_, options_, &result);
   if (options_.environment) {
     RenderEnvironment(candidates, virtual_camera, mesh_radius_, options_, result.state, &result.environment);
   }

@@ -184,19 +184,19 @@ DepthLevel DownsampleDepth(const DepthLevel& fine) {
   return level;
 }
 
-// Steps 2-5 of the preparation, once level 0 holds the pinhole colour with alpha 255 where the
-// photo is usable (inside the frame, unmasked) and 0 elsewhere.
-void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
-                      const LocalFrame& frame, const SourceViewOptions& options,
-                      SourceView* view_out) {
-  SourceView& view = *view_out;
-  const PinholeIntrinsics& k = view.camera.intrinsics;
-  const int w = k.width, h = k.height;
-  const size_t pixels = static_cast<size_t>(w) * h;
-  TexelLevel& level0 = view.color[0];
+// The usable pixels of level 0 (alpha not 0): `valid` for the distance transform, with one
+// pixel of 0 border (the frame edge), and `usable` per pixel.
+struct ValidPixels {
+  cv::Mat valid;
+  std::vector<uint8_t> usable;
+};
 
-  cv::Mat valid(h + 2, w + 2, CV_8U, cv::Scalar(0));  // one pixel of 0 border: the frame edge
-  std::vector<uint8_t> usable(pixels);
+ValidPixels ValidPixelsOf(const TexelLevel& level0, int w, int h) {
+  ValidPixels out;
+  out.valid = cv::Mat(h + 2, w + 2, CV_8U, cv::Scalar(0));  // one pixel of 0 border: the frame edge
+  out.usable.resize(static_cast<size_t>(w) * h);
+  cv::Mat& valid = out.valid;
+  std::vector<uint8_t>& usable = out.usable;
   ParallelRows(h, [&](int y) {
     uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
     const Rgba8* texel = &level0.texels[static_cast<size_t>(y) * w];
@@ -205,6 +205,122 @@ void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
       usable[static_cast<size_t>(y) * w + x] = valid_row[x];
     }
   });
+  return out;
+}
+
+// The depth map's pixels on a silhouette or a depth jump of the proxy (1), of dw x dh.
+std::vector<uint8_t> DepthEdges(const GBuffer& depth, const LocalMesh& mesh,
+                                const ViewCamera& depth_camera, int dw, int dh) {
+  // Each face's plane n . P = d in the depth camera's frame. A neighbour of another face lies
+  // on a jump only if it is also off the continuation of this pixel's plane: at grazing
+  // incidence the depth of one plane changes by far more than kDepthJump from pixel to pixel,
+  // and the seams between its faces are no occlusion edges.
+  const ViewCamera& dc = depth_camera;
+  const PinholeIntrinsics& dk = dc.intrinsics;
+  std::vector<glm::dvec4> planes(mesh.faces.size());
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const glm::dvec3 n = glm::dmat3(dc.rotation) * glm::dvec3(mesh.face_normals[f]);
+    const glm::dvec3 p0 = glm::dvec3(dc.CamFromLocal(mesh.vertices[mesh.faces[f][0]]));
+    planes[f] = glm::dvec4(n, glm::dot(n, p0));
+  }
+  const auto on_plane_of = [&](int32_t face, int x, int y, float z) {
+    const glm::dvec4& plane = planes[static_cast<size_t>(face)];
+    const glm::dvec3 ray(((x + 0.5) - dk.cx) / dk.fx, ((y + 0.5) - dk.cy) / dk.fy, 1.0);
+    const double z_plane = plane.w / glm::dot(glm::dvec3(plane), ray);
+    return std::abs(z_plane - z) <= kDepthJump * z;
+  };
+  std::vector<uint8_t> edge(static_cast<size_t>(dw) * dh, 0);
+  ParallelRows(dh, [&](int y) {
+    for (int x = 0; x < dw; ++x) {
+      const size_t i = static_cast<size_t>(y) * dw + x;
+      if (depth.face_id[i] == kNoFace) continue;
+      const float z = depth.depth[i];
+      const int nx[4] = {x - 1, x + 1, x, x};
+      const int ny[4] = {y, y, y - 1, y + 1};
+      for (int j = 0; j < 4 && !edge[i]; ++j) {
+        if (nx[j] < 0 || ny[j] < 0 || nx[j] >= dw || ny[j] >= dh) continue;
+        const size_t n = static_cast<size_t>(ny[j]) * dw + nx[j];
+        if (depth.face_id[n] == kNoFace) {
+          edge[i] = 1;
+        } else if (depth.face_id[n] != depth.face_id[i] &&
+                   std::abs(depth.depth[n] - z) > kDepthJump * std::min(z, depth.depth[n]) &&
+                   !on_plane_of(depth.face_id[i], nx[j], ny[j], depth.depth[n])) {
+          edge[i] = 1;  // both sides of a jump see it, each from its own pixel
+        }
+      }
+    }
+  });
+  return edge;
+}
+
+// The depth map's edges (dw x dh) become zeros of `valid` (w x h, bordered).
+void ClearEdges(const std::vector<uint8_t>& edge, int dw, int dh, int w, int h, cv::Mat* valid) {
+  const double sx = static_cast<double>(dw) / w, sy = static_cast<double>(dh) / h;
+  ParallelRows(h, [&](int y) {
+    uint8_t* valid_row = valid->ptr<uint8_t>(y + 1) + 1;
+    const int dy = std::min(dh - 1, static_cast<int>((y + 0.5) * sy));
+    for (int x = 0; x < w; ++x) {
+      const int dx = std::min(dw - 1, static_cast<int>((x + 0.5) * sx));
+      if (edge[static_cast<size_t>(dy) * dw + dx]) valid_row[x] = 0;
+    }
+  });
+}
+
+// The feather from the distance to the nearest pixel that is not `valid`, into level 0's alpha
+// (0 where a pixel is not `usable`); releases `valid`.
+void StoreFeather(const std::vector<uint8_t>& usable, double feather_fraction, int w, int h,
+                  cv::Mat* valid, TexelLevel* level0) {
+  cv::Mat distance;
+  cv::distanceTransform(*valid, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
+  valid->release();
+  const double ramp = std::max(1.0, feather_fraction * std::hypot(w, h));
+  const float inv_ramp = static_cast<float>(1.0 / ramp);
+  ParallelRows(h, [&](int y) {
+    const float* d = distance.ptr<float>(y + 1) + 1;
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
+      const float feather = t * (2.0f - t);
+      level0->texels[i].a = static_cast<uint8_t>(std::lround(feather * 255.0f));
+    }
+  });
+  distance.release();
+}
+
+// The depth map's face ids as the view's depth level 0 (16 bits where the mesh allows), and the
+// coarser levels; empties *depth.
+void StoreDepthLevels(const LocalMesh& mesh, int dw, int dh, GBuffer* depth, SourceView* view) {
+  view->depth.clear();
+  view->face_planes = mesh.face_planes;
+  view->short_face_ids = UsesShortFaceIds(mesh.faces.size());
+  DepthLevel base;
+  base.width = dw;
+  base.height = dh;
+  if (view->short_face_ids) {
+    base.face16.resize(depth->face_id.size());
+    for (size_t i = 0; i < depth->face_id.size(); ++i) {
+      base.face16[i] = depth->face_id[i] == kNoFace ? kNoFace16 : static_cast<uint16_t>(depth->face_id[i]);
+    }
+  } else {
+    base.face32 = std::move(depth->face_id);
+  }
+  *depth = GBuffer();
+  view->depth.push_back(std::move(base));
+  while (std::max(view->depth.back().width, view->depth.back().height) > kPreselectDepthSize) {
+    view->depth.push_back(DownsampleDepth(view->depth.back()));
+  }
+}
+
+// Steps 2-5 of the preparation, once level 0 holds the pinhole colour with alpha 255 where the
+// photo is usable (inside the frame, unmasked) and 0 elsewhere.
+void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
+                      const LocalFrame& frame, const SourceViewOptions& options,
+                      SourceView* view_out) {
+  SourceView& view = *view_out;
+  const PinholeIntrinsics& k = view.camera.intrinsics;
+  const int w = k.width, h = k.height;
+  TexelLevel& level0 = view.color[0];
+  ValidPixels pixels = ValidPixelsOf(level0, w, h);
 
   // 2. Depth map ("shadow map", thesis §6.3.1) with face ids.
   const int dw = std::max(1, static_cast<int>(std::lround(w * options.depth_map_scale)));
@@ -214,54 +330,7 @@ void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
 
   // 3. Silhouettes and depth jumps of the proxy in this photo become zeros of the feather.
   if (options.feather_silhouettes) {
-    // Each face's plane n . P = d in the depth camera's frame. A neighbour of another face lies
-    // on a jump only if it is also off the continuation of this pixel's plane: at grazing
-    // incidence the depth of one plane changes by far more than kDepthJump from pixel to pixel,
-    // and the seams between its faces are no occlusion edges.
-    const ViewCamera& dc = depth_camera;
-    const PinholeIntrinsics& dk = dc.intrinsics;
-    std::vector<glm::dvec4> planes(mesh.faces.size());
-    for (size_t f = 0; f < mesh.faces.size(); ++f) {
-      const glm::dvec3 n = glm::dmat3(dc.rotation) * glm::dvec3(mesh.face_normals[f]);
-      const glm::dvec3 p0 = glm::dvec3(dc.CamFromLocal(mesh.vertices[mesh.faces[f][0]]));
-      planes[f] = glm::dvec4(n, glm::dot(n, p0));
-    }
-    const auto on_plane_of = [&](int32_t face, int x, int y, float z) {
-      const glm::dvec4& plane = planes[static_cast<size_t>(face)];
-      const glm::dvec3 ray(((x + 0.5) - dk.cx) / dk.fx, ((y + 0.5) - dk.cy) / dk.fy, 1.0);
-      const double z_plane = plane.w / glm::dot(glm::dvec3(plane), ray);
-      return std::abs(z_plane - z) <= kDepthJump * z;
-    };
-    std::vector<uint8_t> edge(static_cast<size_t>(dw) * dh, 0);
-    ParallelRows(dh, [&](int y) {
-      for (int x = 0; x < dw; ++x) {
-        const size_t i = static_cast<size_t>(y) * dw + x;
-        if (depth.face_id[i] == kNoFace) continue;
-        const float z = depth.depth[i];
-        const int nx[4] = {x - 1, x + 1, x, x};
-        const int ny[4] = {y, y, y - 1, y + 1};
-        for (int j = 0; j < 4 && !edge[i]; ++j) {
-          if (nx[j] < 0 || ny[j] < 0 || nx[j] >= dw || ny[j] >= dh) continue;
-          const size_t n = static_cast<size_t>(ny[j]) * dw + nx[j];
-          if (depth.face_id[n] == kNoFace) {
-            edge[i] = 1;
-          } else if (depth.face_id[n] != depth.face_id[i] &&
-                     std::abs(depth.depth[n] - z) > kDepthJump * std::min(z, depth.depth[n]) &&
-                     !on_plane_of(depth.face_id[i], nx[j], ny[j], depth.depth[n])) {
-            edge[i] = 1;  // both sides of a jump see it, each from its own pixel
-          }
-        }
-      }
-    });
-    const double sx = static_cast<double>(dw) / w, sy = static_cast<double>(dh) / h;
-    ParallelRows(h, [&](int y) {
-      uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
-      const int dy = std::min(dh - 1, static_cast<int>((y + 0.5) * sy));
-      for (int x = 0; x < w; ++x) {
-        const int dx = std::min(dw - 1, static_cast<int>((x + 0.5) * sx));
-        if (edge[static_cast<size_t>(dy) * dw + dx]) valid_row[x] = 0;
-      }
-    });
+    ClearEdges(DepthEdges(depth, mesh, depth_camera, dw, dh), dw, dh, w, h, &pixels.valid);
   }
 
   // 4. Feather: distance (pixels) to the nearest invalid pixel, frame edge or silhouette, ramped
@@ -271,42 +340,10 @@ void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
   // outline (epipole consistency) while its weight near the outline is small. The feather is
   // stored in alpha, 8 bits; samples premultiply by it (SampleLevel), so neither an occluder's
   // colour nor pure blue leaks into a sample.
-  cv::Mat distance;
-  cv::distanceTransform(valid, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
-  valid.release();
-  const double ramp = std::max(1.0, options.feather_fraction * std::hypot(w, h));
-  const float inv_ramp = static_cast<float>(1.0 / ramp);
-  ParallelRows(h, [&](int y) {
-    const float* d = distance.ptr<float>(y + 1) + 1;
-    for (int x = 0; x < w; ++x) {
-      const size_t i = static_cast<size_t>(y) * w + x;
-      const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
-      const float feather = t * (2.0f - t);
-      level0.texels[i].a = static_cast<uint8_t>(std::lround(feather * 255.0f));
-    }
-  });
-  distance.release();
+  StoreFeather(pixels.usable, options.feather_fraction, w, h, &pixels.valid, &level0);
 
   // Depth levels, down to the size preselection reads.
-  view.depth.clear();
-  view.face_planes = mesh.face_planes;
-  view.short_face_ids = UsesShortFaceIds(mesh.faces.size());
-  DepthLevel base;
-  base.width = dw;
-  base.height = dh;
-  if (view.short_face_ids) {
-    base.face16.resize(depth.face_id.size());
-    for (size_t i = 0; i < depth.face_id.size(); ++i) {
-      base.face16[i] = depth.face_id[i] == kNoFace ? kNoFace16 : static_cast<uint16_t>(depth.face_id[i]);
-    }
-  } else {
-    base.face32 = std::move(depth.face_id);
-  }
-  depth = GBuffer();
-  view.depth.push_back(std::move(base));
-  while (std::max(view.depth.back().width, view.depth.back().height) > kPreselectDepthSize) {
-    view.depth.push_back(DownsampleDepth(view.depth.back()));
-  }
+  StoreDepthLevels(mesh, dw, dh, &depth, &view);
 
   // 5. Mip pyramid of the colour (premultiplied averages stay correct colours).
   if (options.mipmaps) {

@@ -26,6 +26,18 @@ void CheckPhotoSize(const std::filesystem::path& path, int width, int height, co
   }
 }
 
+// The model's images not named in `exclude`, in model order.
+std::vector<const Image*> IncludedImages(const Reconstruction& model,
+                                         const std::vector<std::string>& exclude) {
+  std::vector<const Image*> images;
+  for (const Image& image : model.images) {
+    if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
+      images.push_back(&image);
+    }
+  }
+  return images;
+}
+
 }  // namespace
 
 SourceKey ProjectPhotoContentKey(const Project& project, const Image& image) {
@@ -50,12 +62,7 @@ ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image) {
 
 std::vector<ProjectPhoto> LoadProjectPhotos(const Project& project,
                                             const std::vector<std::string>& exclude) {
-  std::vector<const Image*> images;
-  for (const Image& image : project.model.images) {
-    if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
-      images.push_back(&image);
-    }
-  }
+  const std::vector<const Image*> images = IncludedImages(project.model, exclude);
   std::vector<ProjectPhoto> loaded(images.size());
   std::vector<std::exception_ptr> errors(images.size());
   // Exceptions are caught inside the parallel region and rethrown after it, first one first.
@@ -80,38 +87,95 @@ SourceKey SourceKeyOf(const Renderer& renderer, const SourceKey& content, const 
   return hasher.Finish();
 }
 
-PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
-                                Renderer* renderer) {
-  const Stopwatch stopwatch;
-  const Reconstruction& model = project.model;
-  std::vector<const Image*> images;
-  for (const Image& image : model.images) {
-    if (std::find(exclude.begin(), exclude.end(), image.name) == exclude.end()) {
-      images.push_back(&image);
-    }
-  }
-  PrepareReport report;
-  const bool cached = renderer->store().has_cache();
-  // Photos are prepared a batch at a time, in parallel, and added in model order. The batch is
-  // as large as the budget allows: a photo being prepared costs about kPrepareBytesPerPixel per
-  // pixel (8-bit photo, validity, colour levels, distance transform, depth map; twice the
-  // resampling buffers for a distorted camera).
-  constexpr size_t kPrepareBytesPerPixel = 48;
+namespace {
+
+// Photos are prepared a batch at a time, in parallel, and added in model order. The batch is
+// as large as the budget allows: a photo being prepared costs about kPrepareBytesPerPixel per
+// pixel (8-bit photo, validity, colour levels, distance transform, depth map; twice the
+// resampling buffers for a distorted camera).
+constexpr size_t kPrepareBytesPerPixel = 48;
+
+// The pixels of the largest photo (at least 1).
+size_t LargestPhoto(const Reconstruction& model, const std::vector<const Image*>& images) {
   size_t largest = 1;
   for (const Image* image : images) {
     const Camera& camera = model.CameraOf(*image);
     largest = std::max<size_t>(largest, camera.width * camera.height);
   }
-  const size_t budget = renderer->store().options().budget_bytes;
+  return largest;
+}
+
+// How many photos are prepared at once: one per thread, fewer when the budget is tight.
+size_t BatchSize(size_t budget, size_t largest) {
   size_t batch = std::max<size_t>(1, static_cast<size_t>(tbb::this_task_arena::max_concurrency()));
   if (budget > 0) batch = std::clamp<size_t>(budget / (2 * kPrepareBytesPerPixel * largest), 1, batch);
+  return batch;
+}
 
-  struct Item {
-    SourceView view;
-    std::optional<SourceKey> key;
-    bool hit = false;
-    std::exception_ptr error;
-  };
+struct Item {
+  SourceView view;
+  std::optional<SourceKey> key;
+  bool hit = false;
+  std::exception_ptr error;
+};
+
+// One photo of a batch: read from the cache (a hit) or prepared, and then cached, where the
+// store has a cache. Throws what loading the photo throws.
+void PrepareItem(const Project& project, const Image& image, bool cached, Renderer* renderer,
+                 Item* item_out) {
+  Item& item = *item_out;
+  const Camera& camera = project.model.CameraOf(image);
+  if (cached) {
+    item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image), camera,
+                           image.cam_from_world);
+    item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
+    std::string why;
+    const std::filesystem::path file =
+        SourceCachePath(renderer->store().options().cache_dir, *item.key);
+    if (ReadSourceShell(file, *item.key, &item.view, &why)) {
+      item.hit = true;
+      return;
+    }
+  }
+  const ProjectPhoto loaded = LoadProjectPhoto(project, image);
+  item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world,
+                                      loaded.photo, loaded.validity);
+  if (cached) {
+    WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
+                    *item.key, item.view);
+  }
+}
+
+// A prepared batch into the renderer, in order, counted in the report; its keys to `keys`.
+void AddItems(std::vector<Item>* items, Renderer* renderer, PrepareReport* report,
+              std::vector<SourceKey>* keys) {
+  for (Item& item : *items) {
+    report->names.push_back(item.view.name);
+    if (item.key) keys->push_back(*item.key);
+    if (item.hit) {
+      ++report->cache_hits;
+      renderer->AddCachedShell(std::move(item.view), *item.key);
+    } else {
+      ++report->prepared;
+      report->megapixels += item.view.width() * static_cast<double>(item.view.height()) * 1e-6;
+      renderer->AddPreparedSource(std::move(item.view), item.key);
+    }
+  }
+}
+
+}  // namespace
+
+PrepareReport AddProjectSources(const Project& project, const std::vector<std::string>& exclude,
+                                Renderer* renderer) {
+  const Stopwatch stopwatch;
+  const Reconstruction& model = project.model;
+  const std::vector<const Image*> images = IncludedImages(model, exclude);
+  PrepareReport report;
+  const bool cached = renderer->store().has_cache();
+  const size_t largest = LargestPhoto(model, images);
+  const size_t budget = renderer->store().options().budget_bytes;
+  const size_t batch = BatchSize(budget, largest);
+
   std::vector<SourceKey> keys;
   for (size_t first = 0; first < images.size(); first += batch) {
     const size_t count = std::min(batch, images.size() - first);
@@ -120,49 +184,17 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     std::vector<Item> items(count);
     // Exceptions are caught inside the parallel region and rethrown after it, first one first.
     tbb::parallel_for(size_t{0}, count, [&](size_t b) {
-      Item& item = items[b];
       try {
-        const Image& image = *images[first + b];
-        const Camera& camera = model.CameraOf(image);
-        if (cached) {
-          item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image), camera,
-                                 image.cam_from_world);
-          item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
-          std::string why;
-          const std::filesystem::path file =
-              SourceCachePath(renderer->store().options().cache_dir, *item.key);
-          if (ReadSourceShell(file, *item.key, &item.view, &why)) {
-            item.hit = true;
-            return;
-          }
-        }
-        const ProjectPhoto loaded = LoadProjectPhoto(project, image);
-        item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world,
-                                            loaded.photo, loaded.validity);
-        if (cached) {
-          WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
-                          *item.key, item.view);
-        }
+        PrepareItem(project, *images[first + b], cached, renderer, &items[b]);
       } catch (...) {
-        item.error = std::current_exception();
+        items[b].error = std::current_exception();
       }
     });
     for (const Item& item : items) {
       if (item.error) std::rethrow_exception(item.error);
     }
     ReleaseFreedMemory();  // the batch's scratch leaves the process before the next one
-    for (Item& item : items) {
-      report.names.push_back(item.view.name);
-      if (item.key) keys.push_back(*item.key);
-      if (item.hit) {
-        ++report.cache_hits;
-        renderer->AddCachedShell(std::move(item.view), *item.key);
-      } else {
-        ++report.prepared;
-        report.megapixels += item.view.width() * static_cast<double>(item.view.height()) * 1e-6;
-        renderer->AddPreparedSource(std::move(item.view), item.key);
-      }
-    }
+    AddItems(&items, renderer, &report, &keys);
   }
   report.seconds = stopwatch.Seconds();
   report.exposure = renderer->CompensateExposure(keys);
