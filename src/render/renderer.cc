@@ -60,6 +60,110 @@ std::vector<int32_t> RankPhotosPerFace(const LocalMesh& mesh, const std::vector<
   return rank;
 }
 
+// The enabled sources at their coarsest depth level; for the nearest-photo blend only the one
+// nearest the virtual camera.
+std::vector<Candidate> CoarseCandidates(const std::deque<SourceView>& views,
+                                        const std::vector<bool>& enabled,
+                                        const RenderOptions& options, const glm::vec3& eye) {
+  std::vector<Candidate> candidates;
+  candidates.reserve(views.size());
+  for (size_t s = 0; s < views.size(); ++s) {
+    if (!enabled.empty() && !enabled[s]) continue;
+    candidates.push_back(MakeCoarseCandidate(views[s], static_cast<int32_t>(s), options));
+  }
+  if (options.blend == BlendMode::kNearestPhoto && !candidates.empty()) {
+    size_t nearest = 0;
+    float nearest_distance = std::numeric_limits<float>::infinity();
+    for (size_t j = 0; j < candidates.size(); ++j) {
+      const float distance = glm::length(candidates[j].center - eye);
+      if (distance < nearest_distance) {
+        nearest_distance = distance;
+        nearest = j;
+      }
+    }
+    candidates = {candidates[nearest]};
+  }
+  return candidates;
+}
+
+// The candidates best first by preselection's ranking (preselect.h); all, in order, for the
+// baselines.
+std::vector<size_t> RankedByPreselection(const std::vector<Candidate>& candidates, const GBuffer& g,
+                                         const glm::vec3& eye, const RenderOptions& options) {
+  if (options.blend == BlendMode::kViewDependent) {
+    return RankCandidates(candidates, g, eye, options, options.PreselectCap());
+  }
+  std::vector<size_t> ranked(candidates.size());
+  std::iota(ranked.begin(), ranked.end(), size_t{0});
+  return ranked;
+}
+
+// The candidates the caller's presence (per source) keeps, each given its presence, the most
+// present first (ties in order).
+std::vector<size_t> RankedByPresence(const std::vector<float>& presence, std::vector<Candidate>* candidates) {
+  std::vector<size_t> ranked;
+  for (size_t j = 0; j < candidates->size(); ++j) {
+    Candidate& c = (*candidates)[j];
+    c.presence = presence[c.source];
+    if (c.presence > 0.0f) ranked.push_back(j);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [&](size_t a, size_t b) { return (*candidates)[a].presence > (*candidates)[b].presence; });
+  return ranked;
+}
+
+// Only the candidates `ranked` names stay, in their order.
+void KeepRanked(std::vector<size_t>* ranked, std::vector<Candidate>* candidates) {
+  std::vector<size_t> keep = *ranked;
+  std::sort(keep.begin(), keep.end());
+  if (keep.size() < candidates->size()) {
+    std::vector<Candidate> kept;
+    kept.reserve(keep.size());
+    for (size_t j : keep) kept.push_back((*candidates)[j]);
+    // ranked now indexes into the kept list.
+    for (size_t& r : *ranked) r = static_cast<size_t>(std::lower_bound(keep.begin(), keep.end(), r) - keep.begin());
+    *candidates = std::move(kept);
+  }
+}
+
+// Keeps, in their order, the candidates (and their levels) whose sources fit `room`, taken best
+// first by `ranked` and never fewer than `minimum`; returns how many are left out.
+int DropForBudget(const std::deque<SourceView>& views, const std::vector<size_t>& ranked,
+                  size_t room, size_t minimum, std::vector<Candidate>* candidates,
+                  std::vector<int>* levels) {
+  size_t bytes = 0, keep_count = 0;
+  for (size_t r : ranked) {
+    const SourceView& v = views[(*candidates)[r].source];
+    const size_t need = v.BytesFrom((*levels)[r]) - v.BytesFrom(v.color_levels());
+    if (keep_count >= minimum && bytes + need > room) break;
+    bytes += need;
+    ++keep_count;
+  }
+  if (keep_count >= ranked.size()) return 0;
+  std::vector<size_t> keep(ranked.begin(), ranked.begin() + keep_count);
+  std::sort(keep.begin(), keep.end());
+  std::vector<Candidate> kept;
+  std::vector<int> kept_levels;
+  for (size_t j : keep) {
+    kept.push_back((*candidates)[j]);
+    kept_levels.push_back((*levels)[j]);
+  }
+  *candidates = std::move(kept);
+  *levels = std::move(kept_levels);
+  return static_cast<int>(ranked.size() - keep_count);
+}
+
+// Hole filling on the surface pixels no photo saw; the filled ones become opaque.
+void FillSurfaceHoles(const LocalMesh& mesh, const RenderOptions& options, RenderResult* out) {
+  RenderResult& result = *out;
+  FillHoles(result.gbuffer.face_id, &result.color, &result.state,
+            FillDepthLimit(result.color.width, result.color.height, options.fill_limit),
+            mesh.face_region.empty() ? nullptr : &mesh.face_region);
+  for (size_t i = 0; i < result.state.size(); ++i) {
+    if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
+  }
+}
+
 }  // namespace
 
 bool RenderOptions::Validate(std::string* why) const {
@@ -268,37 +372,13 @@ void Renderer::Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_fr
             &out->gbuffer);
 }
 
-std::vector<Candidate> Renderer::CoarseCandidates(const std::vector<bool>& enabled,
-                                                  const glm::vec3& virtual_center) const {
-  const std::deque<SourceView>& views = sources();
-  std::vector<Candidate> candidates;
-  candidates.reserve(views.size());
-  for (size_t s = 0; s < views.size(); ++s) {
-    if (!enabled.empty() && !enabled[s]) continue;
-    candidates.push_back(MakeCoarseCandidate(views[s], static_cast<int32_t>(s), options_));
-  }
-  if (options_.blend == BlendMode::kNearestPhoto && !candidates.empty()) {
-    size_t nearest = 0;
-    float nearest_distance = std::numeric_limits<float>::infinity();
-    for (size_t j = 0; j < candidates.size(); ++j) {
-      const float distance = glm::length(candidates[j].center - virtual_center);
-      if (distance < nearest_distance) {
-        nearest_distance = distance;
-        nearest = j;
-      }
-    }
-    candidates = {candidates[nearest]};
-  }
-  return candidates;
-}
-
 std::vector<int32_t> Renderer::Preselect(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                                          const std::vector<bool>& enabled) const {
   VDTM_CHECK(enabled.empty() || enabled.size() == sources().size());
   const int s = options_.supersample;
   const ViewCamera virtual_camera = ViewCamera::Make(
       s == 1 ? intrinsics : intrinsics.Resized(intrinsics.width * s, intrinsics.height * s), cam_from_world, frame_);
-  const std::vector<Candidate> candidates = CoarseCandidates(enabled, virtual_camera.center);
+  const std::vector<Candidate> candidates = CoarseCandidates(sources(), enabled, options_, virtual_camera.center);
   std::vector<int32_t> kept;
   if (options_.blend != BlendMode::kViewDependent) {
     for (const Candidate& c : candidates) kept.push_back(c.source);
@@ -320,69 +400,26 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   // Candidates first test visibility at the coarsest depth level (always resident); those the
   // frame keeps are then made resident from the finest level it samples, and rebuilt on it.
   const std::deque<SourceView>& views = sources();
-  std::vector<Candidate> candidates = CoarseCandidates(enabled, virtual_camera.center);
+  std::vector<Candidate> candidates =
+      CoarseCandidates(views, enabled, options_, virtual_camera.center);
 
   RenderResult& result = *out;
   Rasterize(mesh_, virtual_camera, GBufferContents::kFull, &result.gbuffer);
   // The photos the frame keeps, best first (preselection's ranking, or the caller's presence),
   // and the finest level it samples of each.
-  std::vector<size_t> ranked;
-  if (!presence.empty()) {
-    for (size_t j = 0; j < candidates.size(); ++j) {
-      candidates[j].presence = presence[candidates[j].source];
-      if (candidates[j].presence > 0.0f) ranked.push_back(j);
-    }
-    std::stable_sort(ranked.begin(), ranked.end(),
-                     [&](size_t a, size_t b) { return candidates[a].presence > candidates[b].presence; });
-  } else if (options_.blend == BlendMode::kViewDependent) {
-    ranked = RankCandidates(candidates, result.gbuffer, virtual_camera.center, options_,
-                            options_.PreselectCap());
-  } else {
-    ranked.resize(candidates.size());
-    std::iota(ranked.begin(), ranked.end(), size_t{0});
-  }
-  {
-    std::vector<size_t> keep = ranked;
-    std::sort(keep.begin(), keep.end());
-    if (keep.size() < candidates.size()) {
-      std::vector<Candidate> kept;
-      kept.reserve(keep.size());
-      for (size_t j : keep) kept.push_back(candidates[j]);
-      // ranked now indexes into the kept list.
-      for (size_t& r : ranked) r = static_cast<size_t>(std::lower_bound(keep.begin(), keep.end(), r) - keep.begin());
-      candidates = std::move(kept);
-    }
-  }
+  std::vector<size_t> ranked =
+      presence.empty() ? RankedByPreselection(candidates, result.gbuffer, virtual_camera.center, options_)
+                       : RankedByPresence(presence, &candidates);
+  KeepRanked(&ranked, &candidates);
   const float virtual_focal = static_cast<float>(std::sqrt(intrinsics.fx * intrinsics.fy));
   std::vector<int> levels =
       FinestLevels(candidates, result.gbuffer, virtual_camera.center, virtual_focal, options_);
   // Within the memory budget: when the kept photos do not fit at their levels, the least useful
   // ones (last in the ranking) are left out, down to k + 1 (fewer would change the blend's
   // weights everywhere); the frame counts them (RenderResult::dropped_for_budget).
-  out->dropped_for_budget = 0;
-  const size_t room = store_->SourceBytesAvailable();
-  size_t bytes = 0, keep_count = 0;
   const size_t minimum = static_cast<size_t>(options_.k + 1);
-  for (size_t r : ranked) {
-    const SourceView& v = views[candidates[r].source];
-    const size_t need = v.BytesFrom(levels[r]) - v.BytesFrom(v.color_levels());
-    if (keep_count >= minimum && bytes + need > room) break;
-    bytes += need;
-    ++keep_count;
-  }
-  if (keep_count < ranked.size()) {
-    out->dropped_for_budget = static_cast<int>(ranked.size() - keep_count);
-    std::vector<size_t> keep(ranked.begin(), ranked.begin() + keep_count);
-    std::sort(keep.begin(), keep.end());
-    std::vector<Candidate> kept;
-    std::vector<int> kept_levels;
-    for (size_t j : keep) {
-      kept.push_back(candidates[j]);
-      kept_levels.push_back(levels[j]);
-    }
-    candidates = std::move(kept);
-    levels = std::move(kept_levels);
-  }
+  out->dropped_for_budget =
+      DropForBudget(views, ranked, store_->SourceBytesAvailable(), minimum, &candidates, &levels);
   std::vector<std::pair<int32_t, int>> requests;
   requests.reserve(candidates.size());
   for (size_t j = 0; j < candidates.size(); ++j) requests.push_back({candidates[j].source, levels[j]});
@@ -404,14 +441,7 @@ void Renderer::RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& 
   }
   Composite(candidates, mesh_, result.gbuffer, virtual_camera.center, virtual_focal, options_, face_rank,
             &result, interpolated ? &*interpolated : nullptr);
-  if (options_.fill_holes) {
-    FillHoles(result.gbuffer.face_id, &result.color, &result.state,
-              FillDepthLimit(result.color.width, result.color.height, options_.fill_limit),
-              mesh_.face_region.empty() ? nullptr : &mesh_.face_region);
-    for (size_t i = 0; i < result.state.size(); ++i) {
-      if (result.state[i] == PixelState::kFilled) result.color.data[4 * i + 3] = 1.0f;
-    }
-  }
+  if (options_.fill_holes) FillSurfaceHoles(mesh_, options_, &result);
   if (options_.environment) {
     RenderEnvironment(candidates, virtual_camera, mesh_radius_, options_, result.state, &result.environment);
   }

@@ -136,10 +136,6 @@ class Renderer {
   void RenderAtSize(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
                     const std::vector<bool>& enabled, const std::vector<float>& presence,
                     RenderResult* out) const;
-  // Every enabled source as a candidate testing visibility at its coarsest depth level (only the
-  // nearest one to `virtual_center` for BlendMode::kNearestPhoto).
-  std::vector<Candidate> CoarseCandidates(const std::vector<bool>& enabled,
-                                          const glm::vec3& virtual_center) const;
 
   const UndistortionMap* MapFor(const Camera& camera);
 
