@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "render/fitness.h"
 #include "render/hole_fill.h"
+#include "render/pull_push.h"
 
 namespace vdtm {
 
@@ -118,23 +119,16 @@ void RenderEnvironment(const std::vector<Candidate>& candidates, const ViewCamer
       rgba[3] = 1.0f;
     }
   });
-  // Directions no photo saw but next to ones they did (just above a roofline that the lower
-  // photos see higher in the sky, seams between photos' frames): the sky and far scenery are
-  // smooth, so small gaps fill from around them by the surface's hole filling, up to
-  // kEnvironmentFillLimit of the diagonal; wider ones stay empty.
-  std::vector<PixelState> env_state(state.size(), PixelState::kEmpty);
-  bool any_gap = false;
+  // Directions no photo saw but next to ones they did (the sky behind a roofline, which every
+  // photo sees the building in front of; seams between photos' frames): the sky and far scenery
+  // are smooth, so gaps fill smoothly from around them (pull-push: growing them ring by ring
+  // drew streaks across the sky), up to kEnvironmentFillLimit of the diagonal; wider ones stay
+  // empty. Only the environment's own pixels fill: the surface's are none of its business.
+  PullPushFill(out, FillDepthLimit(k.width, k.height, kEnvironmentFillLimit));
   for (size_t i = 0; i < state.size(); ++i) {
-    if (state[i] != PixelState::kEmpty && state[i] != PixelState::kHole) continue;
-    const bool seen = out->data[4 * i + 3] > 0.0f;
-    env_state[i] = seen ? PixelState::kColoured : PixelState::kHole;
-    any_gap |= !seen;
-  }
-  if (!any_gap) return;
-  const std::vector<int32_t> one_face(state.size(), 0);
-  FillHoles(one_face, out, &env_state, FillDepthLimit(k.width, k.height, kEnvironmentFillLimit));
-  for (size_t i = 0; i < env_state.size(); ++i) {
-    if (env_state[i] == PixelState::kFilled) out->data[4 * i + 3] = 1.0f;
+    if (state[i] != PixelState::kEmpty && state[i] != PixelState::kHole) {
+      for (int c = 0; c < 4; ++c) out->data[4 * i + c] = 0.0f;
+    }
   }
 }
 

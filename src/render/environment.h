@@ -12,7 +12,7 @@
 // towards X serves instead. Its fitness is the angle
 // between its ray to X and the view's, D = 1 - cos; the k+1 are counted by slot share and
 // weighted by ULR's falloff as on the surface (fitness.h), so the background is continuous
-// across photo edges too. Small gaps that no photo saw fill from their surroundings.
+// across photo edges too. Gaps that no photo saw fill smoothly from their surroundings.
 #pragma once
 
 #include <vector>
@@ -25,7 +25,7 @@
 namespace vdtm {
 
 inline constexpr float kEnvironmentRadius = 8.0f;
-// Gaps in the environment no photo saw are filled from around them (hole_fill.h) when no deeper
+// Gaps in the environment no photo saw are filled from around them (pull_push.h) when no deeper
 // than this fraction of the frame diagonal.
 inline constexpr double kEnvironmentFillLimit = 0.15;
 
