@@ -120,9 +120,9 @@ class Renderer {
   // and box-filters it down (supersample.h); `out`'s G-buffer is then the proxy sampled at the
   // output's pixel centres.
   // `presence` (one per source, or empty): the frame's photos fixed by the caller instead of by
-  // preselection, each blended with its feather times its presence (Candidate::presence), those
-  // at 0 not at all; so a path can blend between the sets of its keyframes
-  // (video/path_photo_sets.h).
+  // preselection, each holding its presence's share of a blend slot and weighted by it
+  // (Candidate::presence), those at 0 not at all; so a path can fade photos in and out of its
+  // frames' sets (video/path_photo_sets.h).
   void Render(const PinholeIntrinsics& intrinsics, const Rigid3d& cam_from_world,
               const std::vector<bool>& enabled, RenderResult* out,
               const std::vector<float>& presence = {}) const;
