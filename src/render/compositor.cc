@@ -246,21 +246,32 @@ bool OnSeenFace(const Candidate& c, int32_t seen, const glm::vec3& p, float z,
   return std::abs(seen_z - z) <= tolerance;
 }
 
-void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
-               const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
-               const RenderOptions& options,
-               const std::vector<int32_t>& face_rank, RenderResult* out,
-               const InterpolatedWeights* interpolated) {
-  const int w = g.width, h = g.height;
-  out->ClearLayers(w, h);
-  const int n = static_cast<int>(candidates.size());
-  const int k = std::max(1, options.k);
-  const BlendMode mode = options.blend;
-  std::vector<Frustum> frusta;
-  for (const Candidate& c : candidates) frusta.push_back(FrustumOf(c));
+namespace {
 
-  // Which side of each face each candidate sees, against the virtual camera's side: a planar
-  // face is seen from one side by all its pixels, so this per-pixel test is per face.
+// One pixel's blend into `out`'s colour, state and layers (a hole where it has no weight).
+inline void WritePixel(size_t i, const PixelBlend& blend, RenderResult* out) {
+  float* rgba = &out->color.data[4 * i];
+  if (blend.total > 0.0f) {
+    const glm::vec3 colour = blend.sum / blend.total;
+    rgba[0] = colour.r;
+    rgba[1] = colour.g;
+    rgba[2] = colour.b;
+    rgba[3] = 1.0f;
+    out->state[i] = PixelState::kColoured;
+  } else {
+    out->state[i] = PixelState::kHole;
+  }
+  out->total_weight[i] = blend.total;
+  out->top_source[i] = blend.top;
+  out->contributors[i] = blend.count;
+}
+
+// Which side of each face each candidate sees, against the virtual camera's side: a planar
+// face is seen from one side by all its pixels, so this per-pixel test is per face.
+// Faces x candidates, 1 where the candidate sees the virtual camera's side.
+std::vector<uint8_t> SameSides(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
+                               const glm::vec3& virtual_center) {
+  const int n = static_cast<int>(candidates.size());
   const int faces = static_cast<int>(mesh.faces.size());
   std::vector<uint8_t> same_side(static_cast<size_t>(faces) * n, 0);
   for (int f = 0; f < faces; ++f) {
@@ -272,180 +283,254 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
       same_side[static_cast<size_t>(f) * n + j] = side_v * side_r > 0.0f;
     }
   }
+  return same_side;
+}
 
-  const auto write = [out](size_t i, const PixelBlend& blend) {
-    float* rgba = &out->color.data[4 * i];
-    if (blend.total > 0.0f) {
-      const glm::vec3 colour = blend.sum / blend.total;
-      rgba[0] = colour.r;
-      rgba[1] = colour.g;
-      rgba[2] = colour.b;
-      rgba[3] = 1.0f;
-      out->state[i] = PixelState::kColoured;
-    } else {
-      out->state[i] = PixelState::kHole;
+// What every tile of one frame's blend reads: Composite's inputs and its per-frame tables, by
+// reference, so that each task holds a copy (one load less per use in the per-pixel loop).
+struct CompositeFrame {
+  const std::vector<Candidate>& candidates;
+  const LocalMesh& mesh;
+  const GBuffer& g;
+  const glm::vec3& virtual_center;
+  const RenderOptions& options;
+  const std::vector<int32_t>& face_rank;
+  const InterpolatedWeights* interpolated;
+  const std::vector<Frustum>& frusta;     // per candidate
+  const std::vector<uint8_t>& same_side;  // SameSides
+  int n, k;
+  BlendMode mode;
+  float inv_focal;
+};
+
+// One task's scratch, reused by its tiles and their pixels.
+struct TileScratch {
+  explicit TileScratch(int n) : probes(n), tile(n) { chosen.reserve(n); }
+  std::vector<Probe> probes;  // one pixel's, by penalty
+  TileCandidates tile;
+  std::vector<int32_t> tile_faces;
+  std::vector<Sample> chosen;  // one pixel's running selection
+};
+
+// The tile [x0, x1) x [y0, y1) into `s->tile`: false when it shows no surface.
+inline bool CullTile(const CompositeFrame& frame, int x0, int y0, int x1, int y1, TileScratch* s) {
+  const GBuffer& g = frame.g;
+  const int n = frame.n;
+  TileCandidates& tile = s->tile;
+  std::vector<int32_t>& tile_faces = s->tile_faces;
+  // The tile's surface: bounding box and faces; then the candidates that may see any
+  // of it (exact culls only: frame and side).
+  glm::vec3 lo(kInf), hi(-kInf);
+  tile_faces.clear();
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const size_t i = g.Index(x, y);
+      const int32_t f = g.face_id[i];
+      if (f == kNoFace) continue;
+      lo = glm::min(lo, g.position[i]);
+      hi = glm::max(hi, g.position[i]);
+      if (std::find(tile_faces.begin(), tile_faces.end(), f) == tile_faces.end()) {
+        tile_faces.push_back(f);
+      }
     }
-    out->total_weight[i] = blend.total;
-    out->top_source[i] = blend.top;
-    out->contributors[i] = blend.count;
-  };
+  }
+  if (tile_faces.empty()) return false;
+  tile.count = 0;
+  for (int j = 0; j < n; ++j) {
+    bool any_side = false;
+    for (int32_t f : tile_faces) any_side |= frame.same_side[static_cast<size_t>(f) * n + j] != 0;
+    if (any_side && BoxMayBeInside(frame.frusta[j], lo, hi)) tile.Set(tile.count++, j, frame.candidates[j]);
+  }
+  tile.Pad();
+  return true;
+}
+
+// One covered pixel's surface point, as the steps of its blend read it.
+struct SurfacePixel {
+  int32_t face;
+  glm::vec3 p, normal, virtual_ray;
+  float cos_v;
+  float pixel_footprint;  // z_v / f_v
+};
+
+// Step 1 of a pixel's blend: its candidates that pass into `s->probes`, by penalty; returns
+// how many. `rank_row`: the face's ranks (kBestPerFace), else null.
+inline int ProbeCandidates(const CompositeFrame& frame, const SurfacePixel& px,
+                           const int32_t* rank_row, TileScratch* s) {
+  const RenderOptions& options = frame.options;
+  TileCandidates& tile = s->tile;
+  std::vector<Probe>& probes = s->probes;
+  // 1. Project into every kept candidate; reject cheaply (side, frame); score.
+  // Survivors go into a dense list, sorted by penalty (insertion: a handful).
+  ProbeAll(tile, px.p, px.normal, px.virtual_ray, options.fitness == FitnessMetric::kThesis);
+  int valid = 0;
+  for (int q = 0; q < tile.count; ++q) {
+    if (tile.penalty[q] == kInf) continue;
+    const int32_t j = tile.index[q];
+    Probe pr;
+    pr.q = q;
+    if (rank_row != nullptr) {
+      pr.penalty = static_cast<float>(rank_row[j]);
+    } else if (options.fitness != FitnessMetric::kThesis) {
+      const glm::vec3 d = px.p - frame.candidates[j].center;
+      pr.penalty = FitnessPenalty(options.fitness, d, px.virtual_ray, px.normal);
+    } else {
+      pr.penalty = tile.penalty[q];
+    }
+    // Insertion keeps ties in candidate order (stable): deterministic.
+    int at = valid++;
+    while (at > 0 && probes[at - 1].penalty > pr.penalty) {
+      probes[at] = probes[at - 1];
+      --at;
+    }
+    probes[at] = pr;
+  }
+  return valid;
+}
+
+// Step 2 of a pixel's blend: its selection from the `valid` probes into `s->chosen`; returns
+// the selection's mass (the sum of its slot shares). `needed`: k + 1.
+inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, int valid,
+                           float needed, const float* lut, TileScratch* s) {
+  const BlendMode mode = frame.mode;
+  const TileCandidates& tile = s->tile;
+  std::vector<Sample>& chosen = s->chosen;
+  // 2. Walk candidates by increasing penalty D, keep the visible ones whose
+  // feather (frame edge, mask, silhouette) is not 0, until their slot shares
+  // (SlotShare, fitness.h) add up to k+1: the k to blend and the threshold of
+  // ULR's falloff, each photo counted by its feather. A masked photo counts for nothing and leaves its slot to the
+  // next; one fading out at the edge of its support fades out of the count, so
+  // the threshold, hence every weight, is continuous across every such edge.
+  chosen.clear();
+  const int wanted = mode == BlendMode::kAverage ? frame.n : 1;  // the baselines
+  float mass = 0.0f;
+  for (int q = 0; q < valid; ++q) {
+    if (mode != BlendMode::kViewDependent && static_cast<int>(chosen.size()) == wanted) break;
+    const Probe& pr = s->probes[q];
+    const int t = pr.q;
+    const int32_t j = tile.index[t];
+    const Candidate& c = frame.candidates[j];
+    const float inv_z = 1.0f / tile.hz[t];
+    const float u = tile.hx[t] * inv_z, v = tile.hy[t] * inv_z, z = tile.hz[t];
+    const float d2 = tile.d2[t], n_dot_d = tile.n_dot_d[t];
+    // Visible: the depth map's face, or (rarely) on that face's plane.
+    const int32_t seen = SeenFaceAt(c, u, v);
+    if (seen != px.face) {
+      if (seen == kNoFace) continue;
+      const float tan_incidence =
+          std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
+      if (!OnSeenFace(c, seen, px.p, z, tan_incidence)) continue;
+    }
+    // Source pixels per output pixel: the surface patch one output pixel
+    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
+    const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
+    const float footprint = SourceFootprint(px.pixel_footprint, c.focal, z, cos_r, px.cos_v);
+    // The frame's own edge: the feather's outermost texels are not 0 (a photo
+    // reproduces itself to its border), so it is ramped to 0 over the last half
+    // pixel, where bilinear sampling clamps: continuous at the frame edge too.
+    const float edge = std::min({u, c.width - u, v, c.height - v});
+    glm::vec4 texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
+    if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
+    if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
+    // A photo fading in or out of the frame's set (Candidate::presence) holds
+    // that part of its slot.
+    chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w) * c.presence});
+    mass += chosen.back().share;
+    if (mode == BlendMode::kViewDependent && mass >= needed) break;
+  }
+  return mass;
+}
+
+// Step 3 of a pixel's blend: the blend of its selection `chosen` (of that `mass`).
+inline PixelBlend WeighSamples(const CompositeFrame& frame, const std::vector<Sample>& chosen,
+                               float mass, float needed) {
+  const BlendMode mode = frame.mode;
+  const std::vector<Candidate>& candidates = frame.candidates;
+  // 3. Weights: ULR falloff x feather (or the baselines' flat weights), with the
+  // threshold where the slot shares reach k+1 (SlotThreshold).
+  float thresh = kInf;
+  if (mode == BlendMode::kViewDependent && !chosen.empty()) {
+    const Sample& last = chosen.back();
+    const float before = chosen.size() >= 2 ? chosen[chosen.size() - 2].penalty : 0.0f;
+    thresh = UlrThreshold(chosen[0].penalty,
+                          SlotThreshold(before, last.penalty, last.share, mass, needed));
+  }
+  PixelBlend blend;
+  for (const Sample& sample : chosen) {
+    float weight = sample.texel.w * candidates[sample.candidate].presence;
+    if (mode == BlendMode::kViewDependent) {
+      weight *= UlrWeight(sample.penalty, thresh, frame.options.epsilon);
+    } else if (mode == BlendMode::kAverage) {
+      weight = 1.0f;
+    }
+    if (!(weight > 0.0f)) continue;
+    blend.Add(sample.texel, weight, candidates[sample.candidate].source,
+              candidates[sample.candidate].correction);
+  }
+  return blend;
+}
+
+// The blend of pixel `i` into `out`, if the G-buffer covers it (the tile's candidates in
+// `s->tile`).
+inline void CompositePixel(const CompositeFrame& frame, size_t i, const float* lut,
+                           TileScratch* s, RenderResult* out) {
+  const GBuffer& g = frame.g;
+  const int32_t face = g.face_id[i];
+  if (face == kNoFace) return;
+  SurfacePixel px;
+  px.face = face;
+  px.p = g.position[i];
+  px.normal = g.normal[i];
+  px.virtual_ray = glm::normalize(px.p - frame.virtual_center);
+  px.cos_v = std::max(std::abs(glm::dot(px.normal, px.virtual_ray)), 1e-3f);
+  px.pixel_footprint = g.depth[i] * frame.inv_focal;  // z_v / f_v
+  if (frame.interpolated != nullptr) {
+    PixelBlend blend;
+    if (frame.interpolated->Blend(frame.candidates, frame.mesh, face, px.p, px.normal, px.cos_v,
+                                  px.pixel_footprint, &blend)) {
+      WritePixel(i, blend, out);
+      return;
+    }
+  }
+  const int32_t* rank_row = frame.mode == BlendMode::kBestPerFace
+                                ? &frame.face_rank[static_cast<size_t>(face) * frame.n]
+                                : nullptr;
+  const int valid = ProbeCandidates(frame, px, rank_row, s);
+  const float needed = static_cast<float>(frame.k + 1);
+  const float mass = ChooseSamples(frame, px, valid, needed, lut, s);
+  WritePixel(i, WeighSamples(frame, s->chosen, mass, needed), out);
+}
+
+}  // namespace
+
+void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
+               const GBuffer& g, const glm::vec3& virtual_center, float virtual_focal,
+               const RenderOptions& options,
+               const std::vector<int32_t>& face_rank, RenderResult* out,
+               const InterpolatedWeights* interpolated) {
+  const int w = g.width, h = g.height;
+  out->ClearLayers(w, h);
+  const int n = static_cast<int>(candidates.size());
+  std::vector<Frustum> frusta;
+  for (const Candidate& c : candidates) frusta.push_back(FrustumOf(c));
+  const std::vector<uint8_t> same_side = SameSides(candidates, mesh, virtual_center);
+  const CompositeFrame frame{candidates, mesh, g, virtual_center, options, face_rank,
+                             interpolated, frusta, same_side, n, std::max(1, options.k),
+                             options.blend, 1.0f / virtual_focal};
 
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
-  const float inv_focal = 1.0f / virtual_focal;
   tbb::parallel_for(
       tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4),
-      [&](const tbb::blocked_range2d<int>& range) {
-        std::vector<Probe> probes(n);
+      [&, frame](const tbb::blocked_range2d<int>& range) {
         const float* lut = SrgbDecodeTable();
-        TileCandidates tile(n);
-        std::vector<int32_t> tile_faces;
-        std::vector<Sample> chosen;
-        chosen.reserve(n);
+        TileScratch scratch(n);
         for (int ty = range.rows().begin(); ty != range.rows().end(); ++ty) {
           for (int tx = range.cols().begin(); tx != range.cols().end(); ++tx) {
             const int x0 = tx * kTile, y0 = ty * kTile;
             const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
-            // The tile's surface: bounding box and faces; then the candidates that may see any
-            // of it (exact culls only: frame and side).
-            glm::vec3 lo(kInf), hi(-kInf);
-            tile_faces.clear();
+            if (!CullTile(frame, x0, y0, x1, y1, &scratch)) continue;
             for (int y = y0; y < y1; ++y) {
-              for (int x = x0; x < x1; ++x) {
-                const size_t i = g.Index(x, y);
-                const int32_t f = g.face_id[i];
-                if (f == kNoFace) continue;
-                lo = glm::min(lo, g.position[i]);
-                hi = glm::max(hi, g.position[i]);
-                if (std::find(tile_faces.begin(), tile_faces.end(), f) == tile_faces.end()) {
-                  tile_faces.push_back(f);
-                }
-              }
-            }
-            if (tile_faces.empty()) continue;
-            tile.count = 0;
-            for (int j = 0; j < n; ++j) {
-              bool any_side = false;
-              for (int32_t f : tile_faces) any_side |= same_side[static_cast<size_t>(f) * n + j] != 0;
-              if (any_side && BoxMayBeInside(frusta[j], lo, hi)) tile.Set(tile.count++, j, candidates[j]);
-            }
-            tile.Pad();
-
-            for (int y = y0; y < y1; ++y) {
-              for (int x = x0; x < x1; ++x) {
-                const size_t i = g.Index(x, y);
-                const int32_t face = g.face_id[i];
-                if (face == kNoFace) continue;
-                const glm::vec3 p = g.position[i];
-                const glm::vec3 normal = g.normal[i];
-                const glm::vec3 virtual_ray = glm::normalize(p - virtual_center);
-                const float cos_v = std::max(std::abs(glm::dot(normal, virtual_ray)), 1e-3f);
-                const float pixel_footprint = g.depth[i] * inv_focal;  // z_v / f_v
-                if (interpolated != nullptr) {
-                  PixelBlend blend;
-                  if (interpolated->Blend(candidates, mesh, face, p, normal, cos_v,
-                                          pixel_footprint, &blend)) {
-                    write(i, blend);
-                    continue;
-                  }
-                }
-                const int32_t* rank_row = mode == BlendMode::kBestPerFace
-                                              ? &face_rank[static_cast<size_t>(face) * n]
-                                              : nullptr;
-
-                // 1. Project into every kept candidate; reject cheaply (side, frame); score.
-                // Survivors go into a dense list, sorted by penalty (insertion: a handful).
-                ProbeAll(tile, p, normal, virtual_ray, options.fitness == FitnessMetric::kThesis);
-                int valid = 0;
-                for (int q = 0; q < tile.count; ++q) {
-                  if (tile.penalty[q] == kInf) continue;
-                  const int32_t j = tile.index[q];
-                  Probe pr;
-                  pr.q = q;
-                  if (rank_row != nullptr) {
-                    pr.penalty = static_cast<float>(rank_row[j]);
-                  } else if (options.fitness != FitnessMetric::kThesis) {
-                    const glm::vec3 d = p - candidates[j].center;
-                    pr.penalty = FitnessPenalty(options.fitness, d, virtual_ray, normal);
-                  } else {
-                    pr.penalty = tile.penalty[q];
-                  }
-                  // Insertion keeps ties in candidate order (stable): deterministic.
-                  int at = valid++;
-                  while (at > 0 && probes[at - 1].penalty > pr.penalty) {
-                    probes[at] = probes[at - 1];
-                    --at;
-                  }
-                  probes[at] = pr;
-                }
-
-                // 2. Walk candidates by increasing penalty D, keep the visible ones whose
-                // feather (frame edge, mask, silhouette) is not 0, until their slot shares
-                // (SlotShare, fitness.h) add up to k+1: the k to blend and the threshold of
-                // ULR's falloff, each photo counted by its feather. A masked photo counts for nothing and leaves its slot to the
-                // next; one fading out at the edge of its support fades out of the count, so
-                // the threshold, hence every weight, is continuous across every such edge.
-                chosen.clear();
-                const int wanted = mode == BlendMode::kAverage ? n : 1;  // the baselines
-                const float needed = static_cast<float>(k + 1);
-                float mass = 0.0f;
-                for (int q = 0; q < valid; ++q) {
-                  if (mode != BlendMode::kViewDependent && static_cast<int>(chosen.size()) == wanted) break;
-                  const Probe& pr = probes[q];
-                  const int t = pr.q;
-                  const int32_t j = tile.index[t];
-                  const Candidate& c = candidates[j];
-                  const float inv_z = 1.0f / tile.hz[t];
-                  const float u = tile.hx[t] * inv_z, v = tile.hy[t] * inv_z, z = tile.hz[t];
-                  const float d2 = tile.d2[t], n_dot_d = tile.n_dot_d[t];
-                  // Visible: the depth map's face, or (rarely) on that face's plane.
-                  const int32_t seen = SeenFaceAt(c, u, v);
-                  if (seen != face) {
-                    if (seen == kNoFace) continue;
-                    const float tan_incidence =
-                        std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-                    if (!OnSeenFace(c, seen, p, z, tan_incidence)) continue;
-                  }
-                  // Source pixels per output pixel: the surface patch one output pixel
-                  // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
-                  const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
-                  const float footprint = SourceFootprint(pixel_footprint, c.focal, z, cos_r, cos_v);
-                  // The frame's own edge: the feather's outermost texels are not 0 (a photo
-                  // reproduces itself to its border), so it is ramped to 0 over the last half
-                  // pixel, where bilinear sampling clamps: continuous at the frame edge too.
-                  const float edge = std::min({u, c.width - u, v, c.height - v});
-                  glm::vec4 texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
-                  if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
-                  if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
-                  // A photo fading in or out of the frame's set (Candidate::presence) holds
-                  // that part of its slot.
-                  chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w) * c.presence});
-                  mass += chosen.back().share;
-                  if (mode == BlendMode::kViewDependent && mass >= needed) break;
-                }
-
-                // 3. Weights: ULR falloff x feather (or the baselines' flat weights), with the
-                // threshold where the slot shares reach k+1 (SlotThreshold).
-                float thresh = kInf;
-                if (mode == BlendMode::kViewDependent && !chosen.empty()) {
-                  const Sample& last = chosen.back();
-                  const float before = chosen.size() >= 2 ? chosen[chosen.size() - 2].penalty : 0.0f;
-                  thresh = UlrThreshold(chosen[0].penalty,
-                                        SlotThreshold(before, last.penalty, last.share, mass, needed));
-                }
-                PixelBlend blend;
-                for (const Sample& sample : chosen) {
-                  float weight = sample.texel.w * candidates[sample.candidate].presence;
-                  if (mode == BlendMode::kViewDependent) {
-                    weight *= UlrWeight(sample.penalty, thresh, options.epsilon);
-                  } else if (mode == BlendMode::kAverage) {
-                    weight = 1.0f;
-                  }
-                  if (!(weight > 0.0f)) continue;
-                  blend.Add(sample.texel, weight, candidates[sample.candidate].source,
-                            candidates[sample.candidate].correction);
-                }
-                write(i, blend);
-              }
+              for (int x = x0; x < x1; ++x) CompositePixel(frame, g.Index(x, y), lut, &scratch, out);
             }
           }
         }
