@@ -55,6 +55,72 @@ bool VisibleNear(const Candidate& c, const glm::vec3& p, float u, float v, float
   return false;
 }
 
+// The sub-triangle of the lattice of `face` (subdivided `n` times per edge) that holds p: its
+// corners (pa[c], pb[c]) and p's barycentric coordinates `lambda` in it. False for a
+// degenerate face.
+bool LatticeTriangle(const LocalMesh& mesh, int32_t face, const glm::vec3& p, int n, int pa[3],
+                     int pb[3], float lambda[3]) {
+  // Barycentric coordinates of p in the face, then the sub-triangle of the lattice holding it.
+  const auto& tri = mesh.faces[face];
+  const glm::vec3 v0 = mesh.vertices[tri[0]];
+  const glm::vec3 e1 = mesh.vertices[tri[1]] - v0, e2 = mesh.vertices[tri[2]] - v0,
+                  q = p - v0;
+  const float d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+  const float d20 = glm::dot(q, e1), d21 = glm::dot(q, e2);
+  const float denom = d00 * d11 - d01 * d01;
+  if (!(denom > 0.0f)) return false;
+  float beta = std::clamp((d11 * d20 - d01 * d21) / denom, 0.0f, 1.0f);
+  float gamma = std::clamp((d00 * d21 - d01 * d20) / denom, 0.0f, 1.0f);
+  if (beta + gamma > 1.0f) {
+    const float s = 1.0f / (beta + gamma);
+    beta *= s;
+    gamma *= s;
+  }
+  const float sa = beta * n, sb = gamma * n;
+  int a0 = std::min(n - 1, static_cast<int>(sa));
+  int b0 = std::min(n - 1, static_cast<int>(sb));
+  if (a0 + b0 > n - 1) {  // on the far edge, rounding: step back into the last row
+    if (a0 > 0) --a0; else --b0;
+  }
+  const float ra = sa - a0, rb = sb - b0;
+  if (ra + rb <= 1.0f || a0 + b0 == n - 1) {  // the last row has no upper triangles
+    pa[0] = a0; pb[0] = b0; lambda[0] = std::max(0.0f, 1.0f - ra - rb);
+    pa[1] = a0 + 1; pb[1] = b0; lambda[1] = ra;
+    pa[2] = a0; pb[2] = b0 + 1; lambda[2] = rb;
+  } else {
+    pa[0] = a0 + 1; pb[0] = b0 + 1; lambda[0] = ra + rb - 1.0f;
+    pa[1] = a0; pb[1] = b0 + 1; lambda[1] = 1.0f - ra;
+    pa[2] = a0 + 1; pb[2] = b0; lambda[2] = 1.0f - rb;
+  }
+  return true;
+}
+
+// Of the m > k photos in `ids` and `weights`, keeps those of the k largest weights in the first
+// k entries, each less the (k+1)-th's; returns k.
+int KeepLargest(int k, int m, int32_t* ids, float* weights) {
+  // At most k photos per pixel, as in the exact mode: the k largest interpolated weights less
+  // the (k+1)-th, so that a photo enters or leaves the k with weight 0 (continuous, as ULR's
+  // threshold). Ties go to the lower candidate index: deterministic.
+  int order[3 * 64];
+  for (int e = 0; e < m; ++e) order[e] = e;
+  std::partial_sort(order, order + k + 1, order + m, [&](int a, int b) {
+    return weights[a] > weights[b] || (weights[a] == weights[b] && ids[a] < ids[b]);
+  });
+  const float thresh = weights[order[k]];
+  int32_t kept_ids[64];
+  float kept_weights[64];
+  for (int r = 0; r < k; ++r) {
+    kept_ids[r] = ids[order[r]];
+    kept_weights[r] = weights[order[r]] - thresh;
+  }
+  m = k;
+  for (int r = 0; r < m; ++r) {
+    ids[r] = kept_ids[r];
+    weights[r] = kept_weights[r];
+  }
+  return m;
+}
+
 }  // namespace
 
 void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3& p,
@@ -181,39 +247,8 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     corner[0] = At(face, 0);
     if (corner[0] == nullptr) return false;
   } else {
-    // Barycentric coordinates of p in the face, then the sub-triangle of the lattice holding it.
-    const auto& tri = mesh.faces[face];
-    const glm::vec3 v0 = mesh.vertices[tri[0]];
-    const glm::vec3 e1 = mesh.vertices[tri[1]] - v0, e2 = mesh.vertices[tri[2]] - v0,
-                    q = p - v0;
-    const float d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
-    const float d20 = glm::dot(q, e1), d21 = glm::dot(q, e2);
-    const float denom = d00 * d11 - d01 * d01;
-    if (!(denom > 0.0f)) return false;
-    float beta = std::clamp((d11 * d20 - d01 * d21) / denom, 0.0f, 1.0f);
-    float gamma = std::clamp((d00 * d21 - d01 * d20) / denom, 0.0f, 1.0f);
-    if (beta + gamma > 1.0f) {
-      const float s = 1.0f / (beta + gamma);
-      beta *= s;
-      gamma *= s;
-    }
-    const float sa = beta * n_, sb = gamma * n_;
-    int a0 = std::min(n_ - 1, static_cast<int>(sa));
-    int b0 = std::min(n_ - 1, static_cast<int>(sb));
-    if (a0 + b0 > n_ - 1) {  // on the far edge, rounding: step back into the last row
-      if (a0 > 0) --a0; else --b0;
-    }
-    const float ra = sa - a0, rb = sb - b0;
     int pa[3], pb[3];
-    if (ra + rb <= 1.0f || a0 + b0 == n_ - 1) {  // the last row has no upper triangles
-      pa[0] = a0; pb[0] = b0; lambda[0] = std::max(0.0f, 1.0f - ra - rb);
-      pa[1] = a0 + 1; pb[1] = b0; lambda[1] = ra;
-      pa[2] = a0; pb[2] = b0 + 1; lambda[2] = rb;
-    } else {
-      pa[0] = a0 + 1; pb[0] = b0 + 1; lambda[0] = ra + rb - 1.0f;
-      pa[1] = a0; pb[1] = b0 + 1; lambda[1] = 1.0f - ra;
-      pa[2] = a0 + 1; pb[2] = b0; lambda[2] = 1.0f - rb;
-    }
+    if (!LatticeTriangle(mesh, face, p, n_, pa, pb, lambda)) return false;
     for (int c = 0; c < 3; ++c) {
       corner[c] = At(face, LatticeIndex(pa[c], pb[c], n_));
       if (corner[c] == nullptr) return false;
@@ -239,29 +274,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
       }
     }
   }
-
-  if (m > k_) {
-    // At most k photos per pixel, as in the exact mode: the k largest interpolated weights less
-    // the (k+1)-th, so that a photo enters or leaves the k with weight 0 (continuous, as ULR's
-    // threshold). Ties go to the lower candidate index: deterministic.
-    int order[3 * 64];
-    for (int e = 0; e < m; ++e) order[e] = e;
-    std::partial_sort(order, order + k_ + 1, order + m, [&](int a, int b) {
-      return weights[a] > weights[b] || (weights[a] == weights[b] && ids[a] < ids[b]);
-    });
-    const float thresh = weights[order[k_]];
-    int32_t kept_ids[64];
-    float kept_weights[64];
-    for (int r = 0; r < k_; ++r) {
-      kept_ids[r] = ids[order[r]];
-      kept_weights[r] = weights[order[r]] - thresh;
-    }
-    m = k_;
-    for (int r = 0; r < m; ++r) {
-      ids[r] = kept_ids[r];
-      weights[r] = kept_weights[r];
-    }
-  }
+  if (m > k_) m = KeepLargest(k_, m, ids, weights);
 
   PixelBlend blend;
   for (int e = 0; e < m; ++e) {
