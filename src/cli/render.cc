@@ -36,6 +36,35 @@ struct RenderCommandOptions {
   MeshFlags mesh;
 };
 
+// The frame to -o over its background, and its layers to --layers if asked.
+void WriteRenderOutputs(const RenderCommandOptions& options, const RenderOptions& render_options,
+                        const ViewRender& frame, const std::vector<std::string>& names) {
+  // With a background the image is opaque (RGB); transparent keeps the alpha of the coverage.
+  WriteImageLinear(options.output,
+                   OverBackground(frame.rgba, options.flags.ResolveBackground(), frame.environment));
+  if (!options.layers_dir.empty()) {
+    WriteRenderLayers(options.layers_dir, frame.result, names, render_options.k);
+  }
+}
+
+// The command's summary line: the frame, its coverage and the times (`stopwatch`: the total).
+void PrintRenderSummary(const std::filesystem::path& output, int width, int height,
+                        size_t photos, const RenderResult& result, double load_seconds,
+                        double render_seconds, const Stopwatch& stopwatch) {
+  size_t covered = 0, holes = 0, filled = 0;
+  for (PixelState s : result.state) {
+    covered += s != PixelState::kEmpty;
+    holes += s == PixelState::kHole;
+    filled += s == PixelState::kFilled;
+  }
+  std::printf("%s: %dx%d from %zu photos; proxy covers %.1f%% of the frame, %.2f%% filled, "
+              "%.2f%% left empty; sources %.2f s, frame %.3f s, total %.2f s\n",
+              output.string().c_str(), width, height, photos,
+              100.0 * covered / result.state.size(),
+              covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
+              load_seconds, render_seconds, stopwatch.Seconds());
+}
+
 int RunRender(RenderCommandOptions& options) {
   const Stopwatch stopwatch;
   const RenderOptions render_options = options.flags.Resolve();
@@ -90,24 +119,9 @@ int RunRender(RenderCommandOptions& options) {
   const ViewRender frame = RenderCameraView(renderer, camera, view->cam_from_world, width, height);
   const double render_seconds = render_stopwatch.Seconds();
 
-  // With a background the image is opaque (RGB); transparent keeps the alpha of the coverage.
-  WriteImageLinear(options.output,
-                   OverBackground(frame.rgba, options.flags.ResolveBackground(), frame.environment));
-  if (!options.layers_dir.empty()) {
-    WriteRenderLayers(options.layers_dir, frame.result, names, render_options.k);
-  }
-  size_t covered = 0, holes = 0, filled = 0;
-  for (PixelState s : frame.result.state) {
-    covered += s != PixelState::kEmpty;
-    holes += s == PixelState::kHole;
-    filled += s == PixelState::kFilled;
-  }
-  std::printf("%s: %dx%d from %zu photos; proxy covers %.1f%% of the frame, %.2f%% filled, "
-              "%.2f%% left empty; sources %.2f s, frame %.3f s, total %.2f s\n",
-              options.output.string().c_str(), width, height, names.size(),
-              100.0 * covered / frame.result.state.size(),
-              covered ? 100.0 * filled / covered : 0.0, covered ? 100.0 * holes / covered : 0.0,
-              load_seconds, render_seconds, stopwatch.Seconds());
+  WriteRenderOutputs(options, render_options, frame, names);
+  PrintRenderSummary(options.output, width, height, names.size(), frame.result, load_seconds,
+                     render_seconds, stopwatch);
   std::printf("%s\n", DescribeSources(prepared, renderer.store()).c_str());
   PrintProxyDetail(project, detail);
   if (frame.result.dropped_for_budget > 0) {
