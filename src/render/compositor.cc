@@ -20,8 +20,6 @@ namespace vdtm {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-// tan(incidence) is clamped: beyond ~87 degrees the bias would swallow any occluder.
-constexpr float kMaxTanIncidence = 20.0f;
 constexpr int kTile = 16;
 
 // A candidate that passed the frame and side tests at one pixel: its penalty and its slot in
@@ -157,96 +155,6 @@ void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const g
   }
 #endif
 }
-
-}  // namespace
-
-Frustum FrustumOf(const Candidate& c) {
-  Frustum f;
-  f.planes[0] = c.rows[0];
-  f.planes[1] = c.rows[1];
-  f.planes[2] = c.width * c.rows[2] - c.rows[0];
-  f.planes[3] = c.height * c.rows[2] - c.rows[1];
-  f.planes[4] = c.rows[2];
-  return f;
-}
-
-bool BoxMayBeInside(const Frustum& f, const glm::vec3& lo, const glm::vec3& hi) {
-  for (const glm::vec4& plane : f.planes) {
-    float best = plane.w;
-    for (int a = 0; a < 3; ++a) best += plane[a] * (plane[a] > 0.0f ? hi[a] : lo[a]);
-    if (best < 0.0f) return false;
-  }
-  return true;
-}
-
-namespace {
-
-void SetDepthLevel(const SourceView& view, int level, const RenderOptions& options, Candidate* c) {
-  const DepthLevel& d = view.depth[level];
-  VDTM_CHECK_MSG(d.resident(), "depth level " + std::to_string(level) + " of " + view.name +
-                                   " is not resident");
-  VDTM_CHECK(view.face_planes != nullptr);
-  c->depth_face16 = d.data16();
-  c->depth_face32 = d.data32();
-  c->face_planes = view.face_planes->data();
-  c->depth_w = d.width;
-  c->depth_h = d.height;
-  c->depth_sx = static_cast<float>(d.width) / view.width();
-  c->depth_sy = static_cast<float>(d.height) / view.height();
-  const PinholeIntrinsics& k = view.camera.intrinsics;
-  const double focal = std::min(k.fx * d.width / k.width, k.fy * d.height / k.height);
-  c->bias_per_depth = static_cast<float>(options.depth_bias_pixels / focal);
-}
-
-}  // namespace
-
-Candidate MakeCoarseCandidate(const SourceView& view, int32_t source, const RenderOptions& options) {
-  Candidate c;
-  c.view = &view;
-  c.source = source;
-  for (int i = 0; i < 3; ++i) c.rows[i] = view.camera.projection_rows[i];
-  c.center = view.camera.center;
-  c.width = static_cast<float>(view.width());
-  c.height = static_cast<float>(view.height());
-  c.focal = static_cast<float>(std::sqrt(view.camera.intrinsics.fx * view.camera.intrinsics.fy));
-  c.first_level = view.color_levels();  // samples nothing
-  SetDepthLevel(view, view.depth_levels() - 1, options, &c);
-  return c;
-}
-
-Candidate MakeCandidate(const SourceView& view, int32_t source, const RenderOptions& options,
-                        int first_level) {
-  VDTM_CHECK(first_level >= 0 && first_level < view.color_levels());
-  VDTM_CHECK_MSG(first_level >= view.first_resident,
-                 "colour level " + std::to_string(first_level) + " of " + view.name +
-                     " is not resident");
-  Candidate c = MakeCoarseCandidate(view, source, options);
-  c.first_level = first_level;
-  SetDepthLevel(view, view.DepthLevelFor(first_level), options, &c);
-  return c;
-}
-
-Candidate WithCoarsestDepth(const Candidate& c, const RenderOptions& options) {
-  Candidate coarse = c;
-  SetDepthLevel(*c.view, c.view->depth_levels() - 1, options, &coarse);
-  return coarse;
-}
-
-bool OnSeenFace(const Candidate& c, int32_t seen, const glm::vec3& p, float z,
-                float tan_incidence) {
-  // The ray c + t (p - c) meets the seen face's plane n . q = w at t = (w - n . c) / n . (p - c),
-  // at camera depth t z.
-  const glm::vec4 plane = c.face_planes[seen];
-  const glm::vec3 n(plane);
-  const float denominator = glm::dot(n, p - c.center);
-  if (denominator == 0.0f) return false;
-  const float seen_z = z * (plane.w - glm::dot(n, c.center)) / denominator;
-  const float tolerance =
-      z * c.bias_per_depth * (1.0f + std::min(tan_incidence, kMaxTanIncidence));
-  return std::abs(seen_z - z) <= tolerance;
-}
-
-namespace {
 
 // One pixel's blend into `out`'s colour, state and layers (a hole where it has no weight).
 inline void WritePixel(size_t i, const PixelBlend& blend, RenderResult* out) {

@@ -21,8 +21,6 @@
 namespace vdtm {
 namespace {
 
-constexpr float kMaxTanIncidence = 20.0f;
-
 // The finest colour level of `view` whose longer side is at most `size`.
 int CoarseLevel(const SourceView& view, int size) {
   for (int l = 0; l < view.color_levels(); ++l) {
