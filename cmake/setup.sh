@@ -7,7 +7,7 @@ packages=(
   clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev libceres-dev libeigen3-dev
-  libopenimageio-dev openimageio-tools
+  libopenimageio-dev openimageio-tools libimath-dev
   libglm-dev libcli11-dev nlohmann-json3-dev libtbb-dev libxxhash-dev libmeshoptimizer-dev libfmt-dev
   colmap sqlite3 ffmpeg parallel bc gnuplot-nox chromium
   slurm-wlm munge iproute2

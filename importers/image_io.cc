@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include <Imath/half.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/parallel_for.h>
@@ -79,40 +80,45 @@ std::vector<T> ReadPixels(OIIO::ImageInput& input, const std::filesystem::path& 
 ImageHeader ReadImageHeader(const std::filesystem::path& path) {
   auto input = OpenInput(path);
   const OIIO::ImageSpec& spec = input->spec();
-  return ImageHeader{spec.width, spec.height, spec.nchannels};
+  const bool wide = spec.format.basetype != OIIO::TypeDesc::UINT8 &&
+                    spec.format.basetype != OIIO::TypeDesc::INT8;
+  return ImageHeader{spec.width, spec.height, spec.nchannels, wide};
 }
 
-FloatImage ReadImageLinear(const std::filesystem::path& path) {
-  auto input = OpenInput(path);
-  const OIIO::ImageSpec& spec = input->spec();
+namespace {
+
+// The first subimage of `input` in linear light: put(o, value) for each of its pixels' three
+// channels (o = 3 * pixel + channel; grey, 1-2 channels, expanded to RGB; alpha and further
+// channels dropped). Integer formats are sRGB-decoded, float ones taken as they are.
+template <class Put>
+void DecodeLinearRgb(OIIO::ImageInput& input, const std::filesystem::path& path, Put&& put) {
+  const OIIO::ImageSpec& spec = input.spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
     throw InputError(path.string(), "image has no pixels");
   }
-  // Grey (1-2 channels) is expanded to RGB; alpha and further channels are dropped.
   const int source_channels = spec.nchannels >= 3 ? 3 : 1;
-  FloatImage image(spec.width, spec.height, 3);
   const size_t count = static_cast<size_t>(spec.width) * spec.height;
   const auto store = [&](auto&& value_of) {
     tbb::parallel_for(size_t{0}, count, size_t{4096}, [&](size_t begin) {
       const size_t end = std::min(count, begin + 4096);
       for (size_t i = begin; i < end; ++i) {
         for (int c = 0; c < 3; ++c) {
-          image.data[i * 3 + c] = value_of(i * source_channels + (source_channels == 3 ? c : 0));
+          put(i * 3 + c, value_of(i * source_channels + (source_channels == 3 ? c : 0)));
         }
       }
     });
   };
   const OIIO::TypeDesc format = spec.format;
   if (format == OIIO::TypeDesc::UINT8) {
-    const auto pixels = ReadPixels<uint8_t>(*input, path, OIIO::TypeDesc::UINT8, source_channels);
+    const auto pixels = ReadPixels<uint8_t>(input, path, OIIO::TypeDesc::UINT8, source_channels);
     const auto& table = Srgb8Table();
     store([&](size_t i) { return table[pixels[i]]; });
   } else if (format == OIIO::TypeDesc::UINT16) {
-    const auto pixels = ReadPixels<uint16_t>(*input, path, OIIO::TypeDesc::UINT16, source_channels);
+    const auto pixels = ReadPixels<uint16_t>(input, path, OIIO::TypeDesc::UINT16, source_channels);
     const auto& table = Srgb16Table();
     store([&](size_t i) { return table[pixels[i]]; });
   } else {
-    const auto pixels = ReadPixels<float>(*input, path, OIIO::TypeDesc::FLOAT, source_channels);
+    const auto pixels = ReadPixels<float>(input, path, OIIO::TypeDesc::FLOAT, source_channels);
     const bool is_float = format.basetype == OIIO::TypeDesc::FLOAT ||
                           format.basetype == OIIO::TypeDesc::HALF ||
                           format.basetype == OIIO::TypeDesc::DOUBLE;
@@ -122,6 +128,26 @@ FloatImage ReadImageLinear(const std::filesystem::path& path) {
       store([&](size_t i) { return SrgbToLinear(pixels[i]); });
     }
   }
+}
+
+}  // namespace
+
+FloatImage ReadImageLinear(const std::filesystem::path& path) {
+  auto input = OpenInput(path);
+  const OIIO::ImageSpec& spec = input->spec();
+  FloatImage image(std::max(0, spec.width), std::max(0, spec.height), 3);
+  DecodeLinearRgb(*input, path, [&](size_t o, float value) { image.data[o] = value; });
+  return image;
+}
+
+HalfImage ReadImageHalfLinear(const std::filesystem::path& path) {
+  auto input = OpenInput(path);
+  const OIIO::ImageSpec& spec = input->spec();
+  HalfImage image(std::max(0, spec.width), std::max(0, spec.height), 3);
+  DecodeLinearRgb(*input, path, [&](size_t o, float value) {
+    // A half float holds [0, 65504]: negative and NaN values (no light) become 0.
+    image.data[o] = imath_float_to_half(value > 0.0f ? std::min(value, 65504.0f) : 0.0f);
+  });
   return image;
 }
 

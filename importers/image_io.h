@@ -15,6 +15,7 @@ struct ImageHeader {
   int width = 0;
   int height = 0;
   int channels = 0;
+  bool wide = false;  // more than 8 bits per channel (16-bit, float): ReadImageHalfLinear keeps them
 };
 
 // Throws InputError naming the file when it is missing or not a readable image.
@@ -27,6 +28,11 @@ FloatImage ReadImageLinear(const std::filesystem::path& path);
 // rounded to 8 bits, float formats (linear) encoded. Photos are kept so for rendering
 // (render/source_view.h): 3 bytes per pixel where ReadImageLinear takes 12.
 Image8 ReadImageSrgb8(const std::filesystem::path& path);
+
+// RGB in linear light as half floats (grey expanded, alpha dropped), 6 bytes per pixel: what a
+// photo of more than 8 bits (ImageHeader::wide) is rendered from, its low bits and (float
+// formats) values above 1 kept; negative values become 0.
+HalfImage ReadImageHalfLinear(const std::filesystem::path& path);
 
 // Raw channel values in [0, 1] without colour conversion (first channel only), for masks.
 FloatImage ReadImageRaw1(const std::filesystem::path& path);

@@ -59,6 +59,7 @@ nlohmann::json RenderSettings(const FlyaroundCommandOptions& options) {
           {"fill_limit", r.fill_limit},
           {"background", options.render.background},
           {"mipmaps", !options.render.no_mipmaps},
+          {"source_precision", options.render.source_precision},
           {"weights", options.render.weights},
           {"subdivide", r.subdivide},
           {"preselect", options.render.Resolve().PreselectCap()},

@@ -23,6 +23,7 @@ struct RenderFlags {
   std::string weights = "pixel";
   std::string preselect = "auto";
   std::string exposure = "on";
+  std::string source_precision = "auto";
   // What lies behind the proxy (environment.h); the command sets its default before AddRenderFlags.
   std::string background = "transparent";
 
@@ -51,6 +52,15 @@ struct RenderFlags {
     }
     options.exposure = exposure == "on";
     options.source.mipmaps = !no_mipmaps;
+    if (source_precision == "auto") {
+      options.source.precision = SourceViewOptions::Precision::kAuto;
+    } else if (source_precision == "8") {
+      options.source.precision = SourceViewOptions::Precision::k8;
+    } else if (source_precision == "16") {
+      options.source.precision = SourceViewOptions::Precision::k16;
+    } else {
+      throw InputError("--source-precision", "expected auto, 8 or 16, got '" + source_precision + "'");
+    }
     options.environment = ResolveBackground().kind == Background::Kind::kEnvironment;
     const auto weight_mode = kWeights.find(weights);
     if (weight_mode == kWeights.end()) {
@@ -121,6 +131,11 @@ inline void AddRenderFlags(CLI::App* command, RenderFlags* flags) {
       ->capture_default_str();
   command->add_flag("--no-mipmaps", flags->no_mipmaps,
                     "Sample photos bilinearly at full resolution even where they are minified");
+  command->add_option("--source-precision", flags->source_precision,
+                      "How photos are kept for rendering: auto (8-bit sRGB for 8-bit photos, half "
+                      "floats for 16-bit and float ones: EXR, 16-bit PNG/TIFF), 8 (always 8-bit: "
+                      "half the memory), 16 (always half floats)")
+      ->capture_default_str();
   command->add_option("--weights", flags->weights,
                       "Where the view-dependent weights are evaluated: pixel (exact), vertex (face "
                       "corners, interpolated), face (one set per face), subdivided (an N x N "

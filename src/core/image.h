@@ -43,6 +43,20 @@ struct Image8 {
   bool empty() const { return data.empty(); }
 };
 
+// Linear RGB as IEEE half floats (their bits), interleaved, row-major, row 0 at the top: a photo
+// of more than 8 bits (16-bit files, EXR) in 6 bytes per pixel where FloatImage takes 12, its
+// low bits and values above 1 kept.
+struct HalfImage {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::vector<uint16_t> data;
+
+  HalfImage() = default;
+  HalfImage(int w, int h, int c) : width(w), height(h), channels(c), data(static_cast<size_t>(w) * h * c, 0) {}
+  bool empty() const { return data.empty(); }
+};
+
 // sRGB transfer functions (IEC 61966-2-1).
 float SrgbToLinear(float v);
 float LinearToSrgb(float v);
@@ -50,6 +64,11 @@ float LinearToSrgb(float v);
 // An 8-bit texel: sRGB-encoded colour and a linear alpha (straight, not premultiplied).
 struct Rgba8 {
   uint8_t r = 0, g = 0, b = 0, a = 0;
+};
+
+// A wide texel: linear colour and a linear alpha (straight), as IEEE half floats (their bits).
+struct RgbaHalf {
+  uint16_t r = 0, g = 0, b = 0, a = 0;
 };
 
 // The linear value of each 8-bit sRGB code, exactly SrgbToLinear(code / 255).

@@ -166,10 +166,10 @@ EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size, s
   return set;
 }
 
-std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project) {
+std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project, SourcePrecision precision) {
   auto sources = std::make_unique<ProjectSources>();
   sources->project = &project;
-  sources->photos = LoadProjectPhotos(project, {});
+  sources->photos = LoadProjectPhotos(project, {}, precision);
   for (const ProjectPhoto& p : sources->photos) sources->names.push_back(p.image->name);
   return sources;
 }
@@ -186,8 +186,7 @@ PreparedRenderer PrepareRenderer(const TriangleMesh& mesh, const RenderOptions& 
   // PrepareSource aborts only on broken invariants; nothing throws out of the region.
   tbb::parallel_for(size_t{0}, n, [&](size_t i) {
     const ProjectPhoto& p = sources.photos[i];
-    views[i] = renderer.PrepareSource(p.image->name, sources.project->model.CameraOf(*p.image),
-                                      p.image->cam_from_world, p.photo, p.validity);
+    views[i] = PrepareProjectPhoto(renderer, *sources.project, p);
   });
   for (size_t i = 0; i < n; ++i) {
     const ProjectPhoto& p = sources.photos[i];

@@ -73,14 +73,15 @@ EvalViewSet LoadHeldOutViews(const std::filesystem::path& model_dir,
 EvalViewSet LoadLeaveOneOutViews(const Project& project, const EvalSize& size,
                                  size_t max_views = 0);
 
-// The photographs of a project loaded once (8-bit sRGB, validity, content keys), to prepare
-// renderers of several option sets from.
+// The photographs of a project loaded once (8-bit sRGB or, per `precision`, half floats;
+// validity, content keys), to prepare renderers of several option sets from.
 struct ProjectSources {
   const Project* project = nullptr;
   std::vector<std::string> names;
   std::vector<ProjectPhoto> photos;
 };
-std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project);
+std::unique_ptr<ProjectSources> LoadProjectSources(const Project& project,
+                                                   SourcePrecision precision = SourcePrecision::kAuto);
 
 struct PreparedRenderer {
   std::unique_ptr<Renderer> renderer;

@@ -6,6 +6,7 @@
 
 #include "core/format.h"
 #include "core/memory_budget.h"
+#include "importers/image_io.h"
 #include "importers/mesh/point_cloud.h"
 #include "render/coverage.h"
 #include "render/source_view.h"
@@ -95,9 +96,21 @@ ProjectInfo ComputeProjectInfo(const Project& project, const ProjectInfoOptions&
   info.cache = MeasureCache(options.cache_dir);
   info.cache_limit = options.cache_limit;
   for (const Camera& camera : model.cameras) {
-    const double per_pixel = SourceBytesPerPixel(project.mesh ? project.mesh->faces.size() : 0);
+    // The camera's photos are as wide as its first one (--source-precision auto): half floats
+    // for 16-bit and float files; a photo that cannot be read counts as 8-bit here.
+    TexelFormat format = TexelFormat::kSrgb8;
+    for (const Image& image : model.images) {
+      if (image.camera_id != camera.camera_id) continue;
+      try {
+        if (ReadImageHeader(project.ImagePath(image)).wide) format = TexelFormat::kHalf;
+      } catch (const InputError&) {
+      }
+      break;
+    }
+    const double per_pixel = SourceBytesPerPixel(project.mesh ? project.mesh->faces.size() : 0, format);
     info.largest_source = std::max(info.largest_source,
                                    static_cast<size_t>(per_pixel * camera.width * camera.height));
+    info.wide_sources |= format == TexelFormat::kHalf;
   }
 
   // The default fly-around's choice (flyaround frames the mesh; without one, the scene).
@@ -121,7 +134,8 @@ nlohmann::json ProjectInfoJson(const Project& project, const ProjectInfo& info) 
   }
   out["memory"] = {{"budget_bytes", info.memory_budget},
                    {"physical_bytes", info.physical_memory},
-                   {"largest_source_bytes", info.largest_source}};
+                   {"largest_source_bytes", info.largest_source},
+                   {"wide_sources", info.wide_sources}};
   out["cache"] = {{"dir", info.cache_dir.string()}, {"files", info.cache.files},
                   {"bytes", info.cache.bytes}, {"limit_bytes", info.cache_limit}};
   out["usable"] = info.problems.empty();
@@ -244,10 +258,13 @@ void WriteProjectInfoText(const Project& project, const ProjectInfo& info, std::
                  info.auto_path->coverage.span_deg, info.auto_path->coverage.largest_gap_deg);
     std::fprintf(out, "          --path auto: %s\n", info.auto_path->description.c_str());
   }
-  std::fprintf(out, "memory    budget %s (%s; machine %s), a whole prepared source up to %s\n",
+  std::fprintf(out, "memory    budget %s (%s; machine %s), a whole prepared source up to %s%s\n",
                FormatBytes(info.memory_budget).c_str(),
                info.memory_budget_given ? "--memory-budget" : "default, half the machine's",
-               FormatBytes(info.physical_memory).c_str(), FormatBytes(info.largest_source).c_str());
+               FormatBytes(info.physical_memory).c_str(), FormatBytes(info.largest_source).c_str(),
+               info.wide_sources ? " (photos of more than 8 bits kept as half floats; "
+                                   "--source-precision 8 halves their colour)"
+                                 : "");
   std::fprintf(out, "cache     %s: %zu prepared sources, %s (limit %s)\n",
                info.cache_dir.string().c_str(), info.cache.files,
                FormatBytes(info.cache.bytes).c_str(),

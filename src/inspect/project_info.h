@@ -46,6 +46,7 @@ struct ProjectInfo {
   bool memory_budget_given = false;
   uint64_t physical_memory = 0;
   size_t largest_source = 0;  // bytes of the largest whole prepared source
+  bool wide_sources = false;  // some camera's photos have more than 8 bits (kept as half floats)
   std::filesystem::path cache_dir;
   CacheUsage cache;
   size_t cache_limit = 0;

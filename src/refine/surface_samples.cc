@@ -35,7 +35,12 @@ bool SeenBy(const Candidate& candidate, const LocalMesh& mesh, const glm::vec3& 
   if (!(u >= 0.0 && v >= 0.0 && u < k.width && v < k.height)) return false;
   const int px = std::min(k.width - 1, static_cast<int>(u));
   const int py = std::min(k.height - 1, static_cast<int>(v));
-  if (view.color[0].data()[static_cast<size_t>(py) * k.width + px].a < min_feather * 255.0f) return false;
+  const TexelLevel& level0 = view.color[0];
+  const size_t i = static_cast<size_t>(py) * k.width + px;
+  const bool faint = level0.format == TexelFormat::kHalf
+                         ? imath_half_to_float(level0.data_wide()[i].a) < min_feather
+                         : level0.data()[i].a < min_feather * 255.0f;
+  if (faint) return false;
   const glm::vec3 d = p - view.camera.center;
   const float cos_incidence =
       std::abs(glm::dot(mesh.face_normals[static_cast<size_t>(face)], d)) / glm::length(d);

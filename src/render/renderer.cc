@@ -239,6 +239,7 @@ void Renderer::AddToKey(const Camera& camera, const Rigid3d& cam_from_world,
   key->AddValue(o.feather_silhouettes);
   key->AddValue(o.depth_map_scale);
   key->AddValue(o.mipmaps);
+  // o.precision: the storage it resolves to is in the content key (ProjectPhotoContentKey).
   key->AddValue(kPreselectDepthSize);
 }
 
@@ -264,6 +265,14 @@ void Renderer::AddCachedShell(SourceView shell, const SourceKey& key) {
 
 SourceView Renderer::PrepareSource(const std::string& name, const Camera& camera,
                                    const Rigid3d& cam_from_world, const Image8& photo,
+                                   const std::vector<uint8_t>& validity) {
+  const UndistortionMap* map = MapFor(camera);
+  return PrepareSourceView(name, camera, cam_from_world, photo, validity, map, mesh_, frame_,
+                           options_.source);
+}
+
+SourceView Renderer::PrepareSource(const std::string& name, const Camera& camera,
+                                   const Rigid3d& cam_from_world, const HalfImage& photo,
                                    const std::vector<uint8_t>& validity) {
   const UndistortionMap* map = MapFor(camera);
   return PrepareSourceView(name, camera, cam_from_world, photo, validity, map, mesh_, frame_,

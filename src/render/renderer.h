@@ -92,6 +92,10 @@ class Renderer {
   SourceView PrepareSource(const std::string& name, const Camera& camera,
                            const Rigid3d& cam_from_world, const Image8& photo,
                            const std::vector<uint8_t>& validity);
+  // Prepares a photo of more than 8 bits decoded as linear half floats (TexelFormat::kHalf).
+  SourceView PrepareSource(const std::string& name, const Camera& camera,
+                           const Rigid3d& cam_from_world, const HalfImage& photo,
+                           const std::vector<uint8_t>& validity);
   // Adds a prepared source as number sources().size(); with a key, the store caches it.
   void AddPreparedSource(SourceView view, const std::optional<SourceKey>& key);
   // The shell of a source (name and camera set, no levels), for ReadSourceShell.

@@ -65,7 +65,8 @@ class LevelVerifier {
 };
 
 constexpr char kMagic[8] = {'V', 'D', 'T', 'M', 'S', 'R', 'C', '1'};
-constexpr uint32_t kVersion = 1;
+// 2: colour levels in either TexelFormat (the header's texel_bytes).
+constexpr uint32_t kVersion = 2;
 
 struct LevelEntry {
   int32_t width = 0, height = 0;
@@ -74,13 +75,17 @@ struct LevelEntry {
 
 struct Header {
   char magic[8];
-  uint32_t version, color_levels, depth_levels, face_id_bytes;
+  uint32_t version, color_levels, depth_levels;
+  uint16_t face_id_bytes, texel_bytes;  // texel_bytes: TexelBytes of the colour's TexelFormat
   uint64_t key_high, key_low;
 };
 static_assert(sizeof(Header) == 40, "packed header");
 static_assert(sizeof(LevelEntry) == 24, "packed level entry");
 
-size_t ColorBytes(int w, int h) { return sizeof(Rgba8) * static_cast<size_t>(w) * h; }
+size_t ColorBytes(int w, int h, uint32_t texel_bytes) { return texel_bytes * static_cast<size_t>(w) * h; }
+TexelFormat FormatOf(uint32_t texel_bytes) {
+  return texel_bytes == TexelBytes(TexelFormat::kHalf) ? TexelFormat::kHalf : TexelFormat::kSrgb8;
+}
 size_t DepthBytes(int w, int h, uint32_t id_bytes) { return id_bytes * static_cast<size_t>(w) * h; }
 
 uint64_t Checksum(const void* a, size_t a_bytes, const void* b = nullptr, size_t b_bytes = 0) {
@@ -181,14 +186,16 @@ void WriteSourceFile(const std::filesystem::path& path, const SourceKey& key, co
   header.color_levels = static_cast<uint32_t>(c);
   header.depth_levels = static_cast<uint32_t>(d);
   header.face_id_bytes = view.short_face_ids ? 2 : 4;
+  header.texel_bytes = static_cast<uint16_t>(TexelBytes(view.color[0].format));
   header.key_high = key.high;
   header.key_low = key.low;
   std::vector<LevelEntry> entries(c + d);
   uint64_t offset = sizeof(Header) + sizeof(LevelEntry) * entries.size();
   for (int l = 0; l < c; ++l) {
     const TexelLevel& t = view.color[l];
-    entries[l] = {t.width, t.height, offset, Checksum(t.data(), ColorBytes(t.width, t.height))};
-    offset += ColorBytes(t.width, t.height);
+    VDTM_CHECK(t.format == view.color[0].format);
+    entries[l] = {t.width, t.height, offset, Checksum(t.bytes(), t.byte_count())};
+    offset += t.byte_count();
   }
   const auto ids = [&](const DepthLevel& z) -> const void* {
     return view.short_face_ids ? static_cast<const void*>(z.data16()) : z.data32();
@@ -204,8 +211,7 @@ void WriteSourceFile(const std::filesystem::path& path, const SourceKey& key, co
     out.write(reinterpret_cast<const char*>(entries.data()),
               static_cast<std::streamsize>(sizeof(LevelEntry) * entries.size()));
     for (const TexelLevel& t : view.color) {
-      out.write(reinterpret_cast<const char*>(t.data()),
-                static_cast<std::streamsize>(ColorBytes(t.width, t.height)));
+      out.write(static_cast<const char*>(t.bytes()), static_cast<std::streamsize>(t.byte_count()));
     }
     for (const DepthLevel& z : view.depth) {
       out.write(static_cast<const char*>(ids(z)),
@@ -235,7 +241,9 @@ bool ReadTable(const File& file, const SourceKey& key, Header* header, std::vect
     return false;
   }
   if (header->color_levels < 1 || header->color_levels > 32 || header->depth_levels < 1 ||
-      header->depth_levels > 32 || (header->face_id_bytes != 2 && header->face_id_bytes != 4)) {
+      header->depth_levels > 32 || (header->face_id_bytes != 2 && header->face_id_bytes != 4) ||
+      (header->texel_bytes != TexelBytes(TexelFormat::kSrgb8) &&
+       header->texel_bytes != TexelBytes(TexelFormat::kHalf))) {
     *why = "bad level count";
     return false;
   }
@@ -253,7 +261,7 @@ bool ReadTable(const File& file, const SourceKey& key, Header* header, std::vect
       return false;
     }
     const uint64_t bytes =
-        color ? ColorBytes(e.width, e.height) : DepthBytes(e.width, e.height, header->face_id_bytes);
+        color ? ColorBytes(e.width, e.height, header->texel_bytes) : DepthBytes(e.width, e.height, header->face_id_bytes);
     if (e.offset > size || bytes > size - e.offset) {
       *why = "truncated (level " + std::to_string(i) + " ends past the file's " +
              std::to_string(size) + " bytes)";
@@ -307,6 +315,7 @@ bool ReadSourceShell(const std::filesystem::path& path, const SourceKey& key, So
   for (int l = 0; l < c; ++l) {
     view->color[l].width = entries[l].width;
     view->color[l].height = entries[l].height;
+    view->color[l].format = FormatOf(header.texel_bytes);
   }
   for (int l = 0; l < d; ++l) {
     view->depth[l].width = entries[c + l].width;
@@ -363,14 +372,22 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
   if (level < view->first_resident) {
     const int last = view->first_resident - 1;
     const uint64_t begin = entries[level].offset;
-    const char* bytes = map_range(begin, entries[last].offset + ColorBytes(entries[last].width, entries[last].height));
+    const uint32_t texel_bytes = header.texel_bytes;
+    const char* bytes = map_range(
+        begin, entries[last].offset + ColorBytes(entries[last].width, entries[last].height, texel_bytes));
     for (int l = level; l <= last; ++l) {
       const LevelEntry& e = entries[l];
       TexelLevel& t = view->color[l];
-      t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
+      if (FormatOf(texel_bytes) != t.format) throw InputError(path.string(), "changed since it was opened");
+      if (t.format == TexelFormat::kHalf) {
+        t.mapped_wide = reinterpret_cast<const RgbaHalf*>(bytes + (e.offset - begin));
+      } else {
+        t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
+      }
       if (verifier.NeedsHash(l)) {
-        if (Checksum(t.mapped, ColorBytes(e.width, e.height)) != e.checksum) {
+        if (Checksum(t.bytes(), ColorBytes(e.width, e.height, texel_bytes)) != e.checksum) {
           t.mapped = nullptr;
+          t.mapped_wide = nullptr;
           throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
                                               " (a damaged cache entry: delete it to prepare again)");
         }

@@ -30,7 +30,7 @@ void SourceStore::Release(size_t j) {
   SourceView& view = views_[j];
   // A source prepared in this process owns its levels (heap memory, not a mapping of its file):
   // freed, they stay in the allocator's arenas until trimmed (MakeRoom does).
-  for (const TexelLevel& level : view.color) freed_heap_ |= !level.texels.empty();
+  for (const TexelLevel& level : view.color) freed_heap_ |= level.on_heap();
   for (TexelLevel& level : view.color) level.Release();
   for (int l = 0; l + 1 < view.depth_levels(); ++l) view.depth[l].Release();
   // The coarsest depth level was read, not mapped: the mappings go.

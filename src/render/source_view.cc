@@ -80,7 +80,7 @@ FileMapping::~FileMapping() {
 size_t SourceView::BytesFrom(int level) const {
   size_t bytes = 0;
   for (int l = level; l < color_levels(); ++l) {
-    bytes += sizeof(Rgba8) * static_cast<size_t>(color[l].width) * color[l].height;
+    bytes += color[l].byte_count();
   }
   const size_t id_bytes = short_face_ids ? sizeof(uint16_t) : sizeof(int32_t);
   for (int l = DepthLevelFor(level); l < depth_levels(); ++l) {
@@ -102,60 +102,94 @@ const uint16_t* LinearU16Table() {
   return table.data();
 }
 
-// Resamples a photo given as linear 16-bit RGB + validity (CV_16UC4, validity 65535 or 0) onto
-// the pinhole grid: colour in 8-bit sRGB, alpha 255 where every tap blended was usable.
-void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, TexelLevel* level0) {
+// Resamples a photo given as linear 16-bit RGB + validity (CV_16UC4, validity 65535 or 0; the
+// colour is linear / `scale`) onto the pinhole grid, in level 0's format: colour in 8-bit sRGB
+// or half floats, alpha 1 where every tap blended was usable.
+void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, float scale, TexelLevel* level0) {
   const int w = map.pinhole.width, h = map.pinhole.height;
   const cv::Mat map_x = MatView(map.map_x, w, h);
   const cv::Mat map_y = MatView(map.map_y, w, h);
   cv::Mat dst;
   cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  const bool wide = level0->format == TexelFormat::kHalf;
   ParallelRows(h, [&](int y) {
     const uint16_t* in = dst.ptr<uint16_t>(y);
-    Rgba8* out = &level0->texels[static_cast<size_t>(y) * w];
+    const size_t row = static_cast<size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
       const uint16_t* q = in + 4 * x;
       constexpr float kInv = 1.0f / 65535.0f;
-      out[x] = {EncodeSrgb8(q[0] * kInv), EncodeSrgb8(q[1] * kInv), EncodeSrgb8(q[2] * kInv),
-                static_cast<uint8_t>(q[3] >= 65470 ? 255 : 0)};
+      const bool usable = q[3] >= 65470;
+      if (wide) {
+        const float s = scale * kInv;
+        level0->wide[row + x] = {imath_float_to_half(q[0] * s), imath_float_to_half(q[1] * s),
+                                 imath_float_to_half(q[2] * s), imath_float_to_half(usable ? 1.0f : 0.0f)};
+      } else {
+        level0->texels[row + x] = {EncodeSrgb8(q[0] * kInv), EncodeSrgb8(q[1] * kInv),
+                                   EncodeSrgb8(q[2] * kInv), static_cast<uint8_t>(usable ? 255 : 0)};
+      }
     }
   });
 }
 
-// The next coarser colour level: premultiplied 2x2 means in linear light, re-encoded.
+// A texel's linear colour and its alpha in the format's units (0..255 for 8 bits, 0..1 for half
+// floats), and back from a mean alpha in those units.
+inline glm::vec4 Decode(const Rgba8& t, const float* lut) {
+  return glm::vec4(lut[t.r], lut[t.g], lut[t.b], static_cast<float>(t.a));
+}
+inline glm::vec4 Decode(const RgbaHalf& t, const float* /*lut*/) {
+  return glm::vec4(imath_half_to_float(t.r), imath_half_to_float(t.g), imath_half_to_float(t.b),
+                   imath_half_to_float(t.a));
+}
+inline void Encode(const glm::vec3& linear, float alpha, Rgba8* t) {
+  *t = {EncodeSrgb8(linear.r), EncodeSrgb8(linear.g), EncodeSrgb8(linear.b),
+        static_cast<uint8_t>(std::lround(alpha))};
+}
+inline void Encode(const glm::vec3& linear, float alpha, RgbaHalf* t) {
+  *t = {imath_float_to_half(linear.r), imath_float_to_half(linear.g), imath_float_to_half(linear.b),
+        imath_float_to_half(alpha)};
+}
+
+// The 2x2 means of `fine` (fw x fh) into `coarse` (cw x ch): premultiplied in linear light,
+// re-encoded.
+template <class Texel>
+void DownsampleTexels(const std::vector<Texel>& fine, int fw, int fh, int cw, int ch,
+                      std::vector<Texel>* coarse) {
+  coarse->resize(static_cast<size_t>(cw) * ch);
+  const float* lut = SrgbDecodeTable();
+  ParallelRows(ch, [&](int y) {
+    const int y0 = std::min(2 * y, fh - 1), y1 = std::min(2 * y + 1, fh - 1);
+    for (int x = 0; x < cw; ++x) {
+      const int x0 = std::min(2 * x, fw - 1), x1 = std::min(2 * x + 1, fw - 1);
+      const Texel* taps[4] = {&fine[static_cast<size_t>(y0) * fw + x0], &fine[static_cast<size_t>(y0) * fw + x1],
+                              &fine[static_cast<size_t>(y1) * fw + x0], &fine[static_cast<size_t>(y1) * fw + x1]};
+      glm::vec3 sum(0.0f);
+      float a = 0.0f;
+      for (const Texel* t : taps) {
+        const glm::vec4 d = Decode(*t, lut);
+        sum += glm::vec3(d) * d.a;
+        a += d.a;
+      }
+      Texel& out = (*coarse)[static_cast<size_t>(y) * cw + x];
+      if (a > 0.0f) {
+        Encode(sum * (1.0f / a), a * 0.25f, &out);
+      } else {
+        out = Texel{};
+      }
+    }
+  });
+}
+
+// The next coarser colour level, in the same format.
 TexelLevel Downsample(const TexelLevel& fine) {
   TexelLevel level;
   level.width = (fine.width + 1) / 2;
   level.height = (fine.height + 1) / 2;
-  level.texels.resize(static_cast<size_t>(level.width) * level.height);
-  const float* lut = SrgbDecodeTable();
-  const int pw = fine.width, ph = fine.height;
-  ParallelRows(level.height, [&](int y) {
-    const int y0 = std::min(2 * y, ph - 1), y1 = std::min(2 * y + 1, ph - 1);
-    for (int x = 0; x < level.width; ++x) {
-      const int x0 = std::min(2 * x, pw - 1), x1 = std::min(2 * x + 1, pw - 1);
-      const Rgba8* taps[4] = {&fine.texels[static_cast<size_t>(y0) * pw + x0],
-                              &fine.texels[static_cast<size_t>(y0) * pw + x1],
-                              &fine.texels[static_cast<size_t>(y1) * pw + x0],
-                              &fine.texels[static_cast<size_t>(y1) * pw + x1]};
-      float r = 0.0f, g = 0.0f, b = 0.0f, a = 0.0f;
-      for (const Rgba8* t : taps) {
-        const float ta = static_cast<float>(t->a);
-        r += lut[t->r] * ta;
-        g += lut[t->g] * ta;
-        b += lut[t->b] * ta;
-        a += ta;
-      }
-      Rgba8& out = level.texels[static_cast<size_t>(y) * level.width + x];
-      if (a > 0.0f) {
-        const float inv = 1.0f / a;
-        out = {EncodeSrgb8(r * inv), EncodeSrgb8(g * inv), EncodeSrgb8(b * inv),
-               static_cast<uint8_t>(std::lround(a * 0.25f))};
-      } else {
-        out = {0, 0, 0, 0};
-      }
-    }
-  });
+  level.format = fine.format;
+  if (fine.format == TexelFormat::kHalf) {
+    DownsampleTexels(fine.wide, fine.width, fine.height, level.width, level.height, &level.wide);
+  } else {
+    DownsampleTexels(fine.texels, fine.width, fine.height, level.width, level.height, &level.texels);
+  }
   return level;
 }
 
@@ -199,9 +233,11 @@ ValidPixels ValidPixelsOf(const TexelLevel& level0, int w, int h) {
   std::vector<uint8_t>& usable = out.usable;
   ParallelRows(h, [&](int y) {
     uint8_t* valid_row = valid.ptr<uint8_t>(y + 1) + 1;
-    const Rgba8* texel = &level0.texels[static_cast<size_t>(y) * w];
+    const size_t row = static_cast<size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
-      valid_row[x] = texel[x].a != 0 ? 1 : 0;
+      const bool alpha = level0.format == TexelFormat::kHalf ? level0.wide[row + x].a != 0
+                                                             : level0.texels[row + x].a != 0;
+      valid_row[x] = alpha ? 1 : 0;
       usable[static_cast<size_t>(y) * w + x] = valid_row[x];
     }
   });
@@ -281,7 +317,11 @@ void StoreFeather(const std::vector<uint8_t>& usable, double feather_fraction, i
       const size_t i = static_cast<size_t>(y) * w + x;
       const float t = usable[i] ? std::min(1.0f, (d[x] + 0.5f) * inv_ramp) : 0.0f;
       const float feather = t * (2.0f - t);
-      level0->texels[i].a = static_cast<uint8_t>(std::lround(feather * 255.0f));
+      if (level0->format == TexelFormat::kHalf) {
+        level0->wide[i].a = imath_float_to_half(feather);
+      } else {
+        level0->texels[i].a = static_cast<uint8_t>(std::lround(feather * 255.0f));
+      }
     }
   });
   distance.release();
@@ -355,7 +395,8 @@ void FinishSourceView(const Rigid3d& cam_from_world, const LocalMesh& mesh,
 }
 
 SourceView StartSourceView(const std::string& name, const Camera& camera,
-                           const Rigid3d& cam_from_world, const LocalFrame& frame) {
+                           const Rigid3d& cam_from_world, const LocalFrame& frame,
+                           TexelFormat format) {
   SourceView view;
   view.name = name;
   const PinholeIntrinsics k = IdealPinholeOf(camera);
@@ -363,8 +404,78 @@ SourceView StartSourceView(const std::string& name, const Camera& camera,
   view.color.resize(1);
   view.color[0].width = k.width;
   view.color[0].height = k.height;
-  view.color[0].texels.resize(static_cast<size_t>(k.width) * k.height);
+  view.color[0].format = format;
+  if (format == TexelFormat::kHalf) {
+    view.color[0].wide.resize(static_cast<size_t>(k.width) * k.height);
+  } else {
+    view.color[0].texels.resize(static_cast<size_t>(k.width) * k.height);
+  }
   return view;
+}
+
+}  // namespace
+
+namespace {
+
+// A linear value as a half float, clamped to what one holds ([0, 65504]; NaN to 0).
+inline uint16_t ToHalf(float v) {
+  return imath_float_to_half(v > 0.0f ? std::min(v, 65504.0f) : 0.0f);
+}
+
+// Level 0 of `view` (its format chosen, the pinhole's size) from a photo of pw x ph given by
+// `linear_at(x, y)` (linear RGB) and `usable_at(x, y)`; through `undistortion` when it is not
+// null. Resampling goes through linear 16-bit integers (cv::remap), the colour divided by
+// `scale` (>= the photo's largest value for half floats, so values above 1 survive).
+template <class LinearAt, class UsableAt>
+void FillLevel0(const LinearAt& linear_at, const UsableAt& usable_at, int pw, int ph,
+                const UndistortionMap* undistortion, float scale, SourceView* view) {
+  TexelLevel& level0 = view->color[0];
+  const bool wide = level0.format == TexelFormat::kHalf;
+  if (undistortion == nullptr) {
+    ParallelRows(ph, [&](int y) {
+      const size_t row = static_cast<size_t>(y) * pw;
+      for (int x = 0; x < pw; ++x) {
+        const glm::vec3 rgb = linear_at(x, y);
+        const bool usable = usable_at(x, y);
+        if (wide) {
+          level0.wide[row + x] = {ToHalf(rgb.r), ToHalf(rgb.g), ToHalf(rgb.b), ToHalf(usable ? 1.0f : 0.0f)};
+        } else {
+          level0.texels[row + x] = {EncodeSrgb8(rgb.r), EncodeSrgb8(rgb.g), EncodeSrgb8(rgb.b),
+                                    static_cast<uint8_t>(usable ? 255 : 0)};
+        }
+      }
+    });
+    return;
+  }
+  VDTM_CHECK(undistortion->pinhole.width == view->width() && undistortion->pinhole.height == view->height());
+  const float inv_scale = 1.0f / scale;
+  cv::Mat src(ph, pw, CV_16UC4);
+  ParallelRows(ph, [&](int y) {
+    uint16_t* out = src.ptr<uint16_t>(y);
+    for (int x = 0; x < pw; ++x) {
+      const glm::vec3 rgb = linear_at(x, y);
+      for (int c = 0; c < 3; ++c) {
+        out[4 * x + c] = static_cast<uint16_t>(std::clamp(rgb[c] * inv_scale, 0.0f, 1.0f) * 65535.0f + 0.5f);
+      }
+      out[4 * x + 3] = usable_at(x, y) ? 65535 : 0;
+    }
+  });
+  RemapToPinhole(src, *undistortion, scale, &level0);
+}
+
+void CheckInputs(const Camera& camera, int width, int height, const UndistortionMap* undistortion) {
+  VDTM_CHECK(width == static_cast<int>(camera.width) && height == static_cast<int>(camera.height));
+  VDTM_CHECK_MSG(IsPinholeModel(camera) || undistortion != nullptr, "a distorted camera needs its map");
+}
+
+// A decoded photo of 3 interleaved channels and its validity (empty: all valid) fit the camera.
+template <class Photo>
+void CheckPhoto(const Camera& camera, const Photo& photo, const std::vector<uint8_t>& validity,
+                const UndistortionMap* undistortion) {
+  CheckInputs(camera, photo.width, photo.height, undistortion);
+  const size_t pixels = static_cast<size_t>(photo.width) * photo.height;
+  VDTM_CHECK(photo.channels == 3 && photo.data.size() == 3 * pixels);
+  VDTM_CHECK(validity.empty() || validity.size() == pixels);
 }
 
 }  // namespace
@@ -375,43 +486,53 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const LocalMesh& mesh, const LocalFrame& frame,
                              const SourceViewOptions& options) {
   VDTM_CHECK(photo_linear.channels >= 3);
-  VDTM_CHECK(photo_linear.width == static_cast<int>(camera.width) &&
-             photo_linear.height == static_cast<int>(camera.height));
+  CheckInputs(camera, photo_linear.width, photo_linear.height, undistortion);
   VDTM_CHECK(validity == nullptr || (validity->width == photo_linear.width &&
                                      validity->height == photo_linear.height &&
                                      validity->channels == 1));
-  const bool distorted = !IsPinholeModel(camera);
-  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
-
-  SourceView view = StartSourceView(name, camera, cam_from_world, frame);
-  const int w = view.width(), h = view.height();
-  const auto usable_at = [&](int x, int y) {
-    return validity == nullptr || validity->at(x, y) >= 0.5f;
-  };
-  if (!distorted) {
-    ParallelRows(h, [&](int y) {
-      Rgba8* out = &view.color[0].texels[static_cast<size_t>(y) * w];
-      for (int x = 0; x < w; ++x) {
-        const float* rgb = photo_linear.pixel(x, y);
-        out[x] = {EncodeSrgb8(rgb[0]), EncodeSrgb8(rgb[1]), EncodeSrgb8(rgb[2]),
-                  static_cast<uint8_t>(usable_at(x, y) ? 255 : 0)};
-      }
-    });
-  } else {
-    VDTM_CHECK(undistortion->pinhole.width == w && undistortion->pinhole.height == h);
-    cv::Mat src(photo_linear.height, photo_linear.width, CV_16UC4);
-    ParallelRows(photo_linear.height, [&](int y) {
-      uint16_t* out = src.ptr<uint16_t>(y);
-      for (int x = 0; x < photo_linear.width; ++x) {
-        const float* rgb = photo_linear.pixel(x, y);
-        for (int c = 0; c < 3; ++c) {
-          out[4 * x + c] = static_cast<uint16_t>(std::clamp(rgb[c], 0.0f, 1.0f) * 65535.0f + 0.5f);
-        }
-        out[4 * x + 3] = usable_at(x, y) ? 65535 : 0;
-      }
-    });
-    RemapToPinhole(src, *undistortion, &view.color[0]);
+  const bool wide = options.precision == SourceViewOptions::Precision::k16;
+  SourceView view = StartSourceView(name, camera, cam_from_world, frame,
+                                    wide ? TexelFormat::kHalf : TexelFormat::kSrgb8);
+  float scale = 1.0f;
+  if (wide) {
+    for (size_t i = 0; i < photo_linear.data.size(); ++i) {
+      if (i % photo_linear.channels < 3 && photo_linear.data[i] <= 65504.0f) scale = std::max(scale, photo_linear.data[i]);
+    }
   }
+  FillLevel0(
+      [&](int x, int y) {
+        const float* rgb = photo_linear.pixel(x, y);
+        return glm::vec3(rgb[0], rgb[1], rgb[2]);
+      },
+      [&](int x, int y) { return validity == nullptr || validity->at(x, y) >= 0.5f; },
+      photo_linear.width, photo_linear.height, IsPinholeModel(camera) ? nullptr : undistortion,
+      scale, &view);
+  FinishSourceView(cam_from_world, mesh, frame, options, &view);
+  return view;
+}
+
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const HalfImage& photo,
+                             const std::vector<uint8_t>& validity,
+                             const UndistortionMap* undistortion, const LocalMesh& mesh,
+                             const LocalFrame& frame, const SourceViewOptions& options) {
+  CheckPhoto(camera, photo, validity, undistortion);
+  SourceView view = StartSourceView(name, camera, cam_from_world, frame, TexelFormat::kHalf);
+  float scale = 1.0f;
+  for (const uint16_t h : photo.data) {
+    const float v = imath_half_to_float(h);
+    if (v <= 65504.0f) scale = std::max(scale, v);
+  }
+  FillLevel0(
+      [&](int x, int y) {
+        const uint16_t* rgb = &photo.data[3 * (static_cast<size_t>(y) * photo.width + x)];
+        return glm::vec3(imath_half_to_float(rgb[0]), imath_half_to_float(rgb[1]),
+                         imath_half_to_float(rgb[2]));
+      },
+      [&](int x, int y) {
+        return validity.empty() || validity[static_cast<size_t>(y) * photo.width + x] != 0;
+      },
+      photo.width, photo.height, IsPinholeModel(camera) ? nullptr : undistortion, scale, &view);
   FinishSourceView(cam_from_world, mesh, frame, options, &view);
   return view;
 }
@@ -421,15 +542,10 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const std::vector<uint8_t>& validity,
                              const UndistortionMap* undistortion, const LocalMesh& mesh,
                              const LocalFrame& frame, const SourceViewOptions& options) {
-  VDTM_CHECK(photo.width == static_cast<int>(camera.width) &&
-             photo.height == static_cast<int>(camera.height));
-  const size_t pixels = static_cast<size_t>(photo.width) * photo.height;
-  VDTM_CHECK(photo.channels == 3 && photo.data.size() == 3 * pixels);
-  VDTM_CHECK(validity.empty() || validity.size() == pixels);
+  CheckPhoto(camera, photo, validity, undistortion);
   const bool distorted = !IsPinholeModel(camera);
-  VDTM_CHECK_MSG(!distorted || undistortion != nullptr, "a distorted camera needs its map");
 
-  SourceView view = StartSourceView(name, camera, cam_from_world, frame);
+  SourceView view = StartSourceView(name, camera, cam_from_world, frame, TexelFormat::kSrgb8);
   const int w = view.width(), h = view.height();
   const auto usable_at = [&](size_t i) { return validity.empty() || validity[i] != 0; };
   if (!distorted) {
@@ -457,7 +573,7 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
         out[4 * x + 3] = usable_at(row + x) ? 65535 : 0;
       }
     });
-    RemapToPinhole(src, *undistortion, &view.color[0]);
+    RemapToPinhole(src, *undistortion, 1.0f, &view.color[0]);
   }
   FinishSourceView(cam_from_world, mesh, frame, options, &view);
   return view;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <Imath/half.h>
 #include <glm/glm.hpp>
 
 #include "core/image.h"
@@ -38,6 +39,12 @@ struct SourceViewOptions {
   double depth_map_scale = 1.0;
   // Build a mip pyramid so that minified photos are sampled without aliasing.
   bool mipmaps = true;
+  // Colour storage: kAuto keeps 8-bit sRGB for 8-bit photos and half floats (TexelFormat::kHalf)
+  // for photos of more bits (16-bit files, EXR: the project's reader decides, see
+  // render_io/project_render.h); k8 always 8 bits (half the memory, low bits rounded away);
+  // k16 always half floats, also for linear float photos given in memory.
+  enum class Precision : uint8_t { kAuto = 0, k8 = 8, k16 = 16 };
+  Precision precision = Precision::kAuto;
 
   bool Validate(std::string* why) const;
 };
@@ -63,19 +70,41 @@ struct FileMapping {
   ~FileMapping();
 };
 
-// One level of a source's colour pyramid: sRGB 8-bit colour with the feather weight in alpha.
-// Prepared in this process (`texels`) or mapped from the cache (`mapped`); neither when the level
-// is not resident.
+// How a source's colour is stored: 8-bit sRGB (photos of 8 bits: JPEG, most PNG and TIFF) or
+// linear half floats (photos of more bits: 16-bit files, EXR), feather in alpha either way.
+enum class TexelFormat : uint8_t { kSrgb8 = 0, kHalf = 1 };
+inline size_t TexelBytes(TexelFormat format) {
+  return format == TexelFormat::kHalf ? sizeof(RgbaHalf) : sizeof(Rgba8);
+}
+
+// One level of a source's colour pyramid, in its format: `texels` (kSrgb8, feather in alpha) or
+// `wide` (kHalf). Prepared in this process or mapped from the cache (`mapped`, `mapped_wide`);
+// neither when the level is not resident.
 struct TexelLevel {
   int width = 0, height = 0;
+  TexelFormat format = TexelFormat::kSrgb8;
   std::vector<Rgba8> texels;
+  std::vector<RgbaHalf> wide;
   const Rgba8* mapped = nullptr;
+  const RgbaHalf* mapped_wide = nullptr;
 
   const Rgba8* data() const { return mapped != nullptr ? mapped : texels.data(); }
-  bool resident() const { return mapped != nullptr || !texels.empty(); }
+  const RgbaHalf* data_wide() const { return mapped_wide != nullptr ? mapped_wide : wide.data(); }
+  // The level's bytes as stored (either format).
+  const void* bytes() const {
+    return format == TexelFormat::kHalf ? static_cast<const void*>(data_wide())
+                                        : static_cast<const void*>(data());
+  }
+  size_t byte_count() const { return TexelBytes(format) * static_cast<size_t>(width) * height; }
+  bool resident() const {
+    return mapped != nullptr || mapped_wide != nullptr || !texels.empty() || !wide.empty();
+  }
+  bool on_heap() const { return !texels.empty() || !wide.empty(); }
   void Release() {
     std::vector<Rgba8>().swap(texels);
+    std::vector<RgbaHalf>().swap(wide);
     mapped = nullptr;
+    mapped_wide = nullptr;
   }
 };
 
@@ -135,9 +164,10 @@ struct SourceView {
 };
 
 // Bytes per photo pixel of a prepared source with every level resident, on a mesh of `faces`
-// faces: 4 of colour and 2 (or 4) of face ids per texel, each with its pyramid (x 4/3).
-inline double SourceBytesPerPixel(size_t faces) {
-  return (4.0 + (UsesShortFaceIds(faces) ? 2.0 : 4.0)) * 4.0 / 3.0;
+// faces: 4 of colour (8 for kHalf) and 2 (or 4) of face ids per texel, each with its pyramid
+// (x 4/3).
+inline double SourceBytesPerPixel(size_t faces, TexelFormat format = TexelFormat::kSrgb8) {
+  return (static_cast<double>(TexelBytes(format)) + (UsesShortFaceIds(faces) ? 2.0 : 4.0)) * 4.0 / 3.0;
 }
 
 // The depth level preselection tests against, the coarsest, always resident: no side longer
@@ -163,14 +193,29 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const UndistortionMap* undistortion, const LocalMesh& mesh,
                              const LocalFrame& frame, const SourceViewOptions& options);
 
-// Bilinear sample of a colour level at continuous pixel coordinates (u, v) of that level (pixel
-// centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
-// feather. Each tap is linearised through the sRGB table and premultiplied before the taps are
-// blended, so a masked texel's colour never leaks into a sample.
-// `lut` is SrgbDecodeTable(), passed in by loops that sample many times.
-inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
-                             const float* lut = SrgbDecodeTable()) {
-  const int w = level.width, h = level.height;
+// A photo of more than 8 bits (ReadImageHalfLinear): linear RGB half floats at the camera's
+// size; stored as TexelFormat::kHalf, so rendering at a source camera gives back its values
+// within half-float precision (values above 1 included).
+SourceView PrepareSourceView(const std::string& name, const Camera& camera,
+                             const Rigid3d& cam_from_world, const HalfImage& photo,
+                             const std::vector<uint8_t>& validity,
+                             const UndistortionMap* undistortion, const LocalMesh& mesh,
+                             const LocalFrame& frame, const SourceViewOptions& options);
+
+// One bilinear tap: the texel's linear colour premultiplied by its alpha, times `weight`.
+inline glm::vec4 Tap(const Rgba8& t, float weight, const float* lut) {
+  const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);
+  return glm::vec4(lut[t.r] * a, lut[t.g] * a, lut[t.b] * a, a);
+}
+inline glm::vec4 Tap(const RgbaHalf& t, float weight, const float* /*lut*/) {
+  const float a = weight * imath_half_to_float(t.a);
+  return glm::vec4(imath_half_to_float(t.r) * a, imath_half_to_float(t.g) * a,
+                   imath_half_to_float(t.b) * a, a);
+}
+
+// Bilinear sample of `texels` (w x h) at (u, v), as SampleLevel.
+template <class Texel>
+inline glm::vec4 SampleTexels(const Texel* texels, int w, int h, float u, float v, const float* lut) {
   const float x = u - 0.5f, y = v - 0.5f;
   const float fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = x - fx0, ay = y - fy0;
@@ -180,14 +225,23 @@ inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
   x1 = x1 < 0 ? 0 : (x1 >= w ? w - 1 : x1);
   y0 = y0 < 0 ? 0 : (y0 >= h ? h - 1 : y0);
   y1 = y1 < 0 ? 0 : (y1 >= h ? h - 1 : y1);
-  const Rgba8* row0 = level.data() + static_cast<size_t>(y0) * w;
-  const Rgba8* row1 = level.data() + static_cast<size_t>(y1) * w;
-  const auto tap = [lut](const Rgba8& t, float weight) {
-    const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);
-    return glm::vec4(lut[t.r] * a, lut[t.g] * a, lut[t.b] * a, a);
-  };
-  return tap(row0[x0], (1.0f - ax) * (1.0f - ay)) + tap(row0[x1], ax * (1.0f - ay)) +
-         tap(row1[x0], (1.0f - ax) * ay) + tap(row1[x1], ax * ay);
+  const Texel* row0 = texels + static_cast<size_t>(y0) * w;
+  const Texel* row1 = texels + static_cast<size_t>(y1) * w;
+  return Tap(row0[x0], (1.0f - ax) * (1.0f - ay), lut) + Tap(row0[x1], ax * (1.0f - ay), lut) +
+         Tap(row1[x0], (1.0f - ax) * ay, lut) + Tap(row1[x1], ax * ay, lut);
+}
+
+// Bilinear sample of a colour level at continuous pixel coordinates (u, v) of that level (pixel
+// centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
+// feather. Each tap is linearised (the sRGB table, or the half floats) and premultiplied before
+// the taps are blended, so a masked texel's colour never leaks into a sample.
+// `lut` is SrgbDecodeTable(), passed in by loops that sample many times.
+inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
+                             const float* lut = SrgbDecodeTable()) {
+  if (level.format == TexelFormat::kHalf) {
+    return SampleTexels(level.data_wide(), level.width, level.height, u, v, lut);
+  }
+  return SampleTexels(level.data(), level.width, level.height, u, v, lut);
 }
 
 inline glm::vec4 SampleBilinear(const SourceView& view, float u, float v) {

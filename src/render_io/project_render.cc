@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 
+#include <Imath/half.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -40,35 +41,63 @@ std::vector<const Image*> IncludedImages(const Reconstruction& model,
 
 }  // namespace
 
-SourceKey ProjectPhotoContentKey(const Project& project, const Image& image) {
+bool StoresWide(const Project& project, const Image& image, SourcePrecision precision) {
+  if (precision == SourcePrecision::k8) return false;
+  if (precision == SourcePrecision::k16) return true;
+  return ReadImageHeader(project.ImagePath(image)).wide;
+}
+
+SourceKey ProjectPhotoContentKey(const Project& project, const Image& image, bool wide) {
   SourceKeyHasher hasher;
   hasher.AddFile(project.ImagePath(image));
   const std::filesystem::path mask = project.MaskPath(image);
   hasher.AddString(mask.empty() ? "no mask" : "mask");
   if (!mask.empty()) hasher.AddFile(mask);
+  hasher.AddString(wide ? "half" : "srgb8");
   return hasher.Finish();
 }
 
-ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image) {
+ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image, SourcePrecision precision) {
   ProjectPhoto loaded;
   loaded.image = &image;
   const std::filesystem::path path = project.ImagePath(image);
-  loaded.content = ProjectPhotoContentKey(project, image);
-  loaded.photo = ReadImageSrgb8(path);
-  CheckPhotoSize(path, loaded.photo.width, loaded.photo.height, project.model.CameraOf(image));
-  loaded.validity = LoadValidity8(project, image, loaded.photo);
+  const bool wide = StoresWide(project, image, precision);
+  loaded.content = ProjectPhotoContentKey(project, image, wide);
+  const Camera& camera = project.model.CameraOf(image);
+  if (!wide) {
+    loaded.photo = ReadImageSrgb8(path);
+    CheckPhotoSize(path, loaded.photo.width, loaded.photo.height, camera);
+    loaded.validity = LoadValidity8(project, image, loaded.photo);
+    return loaded;
+  }
+  loaded.wide = ReadImageHalfLinear(path);
+  CheckPhotoSize(path, loaded.wide.width, loaded.wide.height, camera);
+  // The mask and the reserved-blue test read the photo's 8-bit encoding (reserved_blue.h).
+  Image8 srgb(loaded.wide.width, loaded.wide.height, 3);
+  for (size_t i = 0; i < srgb.data.size(); ++i) srgb.data[i] = EncodeSrgb8(imath_half_to_float(loaded.wide.data[i]));
+  loaded.validity = LoadValidity8(project, image, srgb);
   return loaded;
 }
 
+SourceView PrepareProjectPhoto(Renderer& renderer, const Project& project, const ProjectPhoto& photo) {
+  const Image& image = *photo.image;
+  const Camera& camera = project.model.CameraOf(image);
+  if (!photo.wide.empty()) {
+    return renderer.PrepareSource(image.name, camera, image.cam_from_world, photo.wide, photo.validity);
+  }
+  return renderer.PrepareSource(image.name, camera, image.cam_from_world, photo.photo, photo.validity);
+}
+
 std::vector<ProjectPhoto> LoadProjectPhotos(const Project& project,
-                                            const std::vector<std::string>& exclude) {
+                                            const std::vector<std::string>& exclude,
+                                            SourcePrecision precision) {
   const std::vector<const Image*> images = IncludedImages(project.model, exclude);
   std::vector<ProjectPhoto> loaded(images.size());
   std::vector<std::exception_ptr> errors(images.size());
   // Exceptions are caught inside the parallel region and rethrown after it, first one first.
   tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
     try {
-      loaded[i] = LoadProjectPhoto(project, *images[i]);
+      loaded[i] = LoadProjectPhoto(project, *images[i], precision);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -92,8 +121,10 @@ namespace {
 // Photos are prepared a batch at a time, in parallel, and added in model order. The batch is
 // as large as the budget allows: a photo being prepared costs about kPrepareBytesPerPixel per
 // pixel (8-bit photo, validity, colour levels, distance transform, depth map; twice the
-// resampling buffers for a distorted camera).
+// resampling buffers for a distorted camera); a wide photo (half floats) about
+// kPrepareWideBytesPerPixel.
 constexpr size_t kPrepareBytesPerPixel = 48;
+constexpr size_t kPrepareWideBytesPerPixel = 64;
 
 // The pixels of the largest photo (at least 1).
 size_t LargestPhoto(const Reconstruction& model, const std::vector<const Image*>& images) {
@@ -106,9 +137,9 @@ size_t LargestPhoto(const Reconstruction& model, const std::vector<const Image*>
 }
 
 // How many photos are prepared at once: one per thread, fewer when the budget is tight.
-size_t BatchSize(size_t budget, size_t largest) {
+size_t BatchSize(size_t budget, size_t largest, size_t bytes_per_pixel) {
   size_t batch = std::max<size_t>(1, static_cast<size_t>(tbb::this_task_arena::max_concurrency()));
-  if (budget > 0) batch = std::clamp<size_t>(budget / (2 * kPrepareBytesPerPixel * largest), 1, batch);
+  if (budget > 0) batch = std::clamp<size_t>(budget / (2 * bytes_per_pixel * largest), 1, batch);
   return batch;
 }
 
@@ -125,8 +156,10 @@ void PrepareItem(const Project& project, const Image& image, bool cached, Render
                  Item* item_out) {
   Item& item = *item_out;
   const Camera& camera = project.model.CameraOf(image);
+  const SourcePrecision precision = renderer->options().source.precision;
   if (cached) {
-    item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image), camera,
+    const bool wide = StoresWide(project, image, precision);
+    item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image, wide), camera,
                            image.cam_from_world);
     item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
     std::string why;
@@ -137,9 +170,8 @@ void PrepareItem(const Project& project, const Image& image, bool cached, Render
       return;
     }
   }
-  const ProjectPhoto loaded = LoadProjectPhoto(project, image);
-  item.view = renderer->PrepareSource(image.name, camera, image.cam_from_world,
-                                      loaded.photo, loaded.validity);
+  const ProjectPhoto loaded = LoadProjectPhoto(project, image, precision);
+  item.view = PrepareProjectPhoto(*renderer, project, loaded);
   if (cached) {
     WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
                     *item.key, item.view);
@@ -174,13 +206,17 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
   const bool cached = renderer->store().has_cache();
   const size_t largest = LargestPhoto(model, images);
   const size_t budget = renderer->store().options().budget_bytes;
-  const size_t batch = BatchSize(budget, largest);
+  // Any photo may be wide unless the precision rules it out.
+  const size_t per_pixel = renderer->options().source.precision == SourcePrecision::k8
+                               ? kPrepareBytesPerPixel
+                               : kPrepareWideBytesPerPixel;
+  const size_t batch = BatchSize(budget, largest, per_pixel);
 
   std::vector<SourceKey> keys;
   for (size_t first = 0; first < images.size(); first += batch) {
     const size_t count = std::min(batch, images.size() - first);
     // Room in the budget for the photos of this batch while they are prepared.
-    if (budget > 0) renderer->store().Reserve(count * kPrepareBytesPerPixel * largest);
+    if (budget > 0) renderer->store().Reserve(count * per_pixel * largest);
     std::vector<Item> items(count);
     // Exceptions are caught inside the parallel region and rethrown after it, first one first.
     tbb::parallel_for(size_t{0}, count, [&](size_t b) {
