@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/image_cv.h"
+#include "core/parallel_rows.h"
 
 namespace vdtm {
 namespace {
@@ -22,13 +23,6 @@ constexpr float kDepthJump = 0.02f;
 // Where the pinhole pixel has no preimage: far enough outside that bilinear taps see only the
 // constant border.
 constexpr float kOutside = -16.0f;
-
-template <typename F>
-void ParallelRows(int height, const F& body) {
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
-    for (int y = r.begin(); y != r.end(); ++y) body(y);
-  });
-}
 
 }  // namespace
 
@@ -100,97 +94,6 @@ const uint16_t* LinearU16Table() {
     return t;
   }();
   return table.data();
-}
-
-// Resamples a photo given as linear 16-bit RGB + validity (CV_16UC4, validity 65535 or 0; the
-// colour is linear / `scale`) onto the pinhole grid, in level 0's format: colour in 8-bit sRGB
-// or half floats, alpha 1 where every tap blended was usable.
-void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, float scale, TexelLevel* level0) {
-  const int w = map.pinhole.width, h = map.pinhole.height;
-  const cv::Mat map_x = MatView(map.map_x, w, h);
-  const cv::Mat map_y = MatView(map.map_y, w, h);
-  cv::Mat dst;
-  cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  const bool wide = level0->format == TexelFormat::kHalf;
-  ParallelRows(h, [&](int y) {
-    const uint16_t* in = dst.ptr<uint16_t>(y);
-    const size_t row = static_cast<size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      const uint16_t* q = in + 4 * x;
-      constexpr float kInv = 1.0f / 65535.0f;
-      const bool usable = q[3] >= 65470;
-      if (wide) {
-        const float s = scale * kInv;
-        level0->wide[row + x] = {imath_float_to_half(q[0] * s), imath_float_to_half(q[1] * s),
-                                 imath_float_to_half(q[2] * s), imath_float_to_half(usable ? 1.0f : 0.0f)};
-      } else {
-        level0->texels[row + x] = {EncodeSrgb8(q[0] * kInv), EncodeSrgb8(q[1] * kInv),
-                                   EncodeSrgb8(q[2] * kInv), static_cast<uint8_t>(usable ? 255 : 0)};
-      }
-    }
-  });
-}
-
-// A texel's linear colour and its alpha in the format's units (0..255 for 8 bits, 0..1 for half
-// floats), and back from a mean alpha in those units.
-inline glm::vec4 Decode(const Rgba8& t, const float* lut) {
-  return glm::vec4(lut[t.r], lut[t.g], lut[t.b], static_cast<float>(t.a));
-}
-inline glm::vec4 Decode(const RgbaHalf& t, const float* /*lut*/) {
-  return glm::vec4(imath_half_to_float(t.r), imath_half_to_float(t.g), imath_half_to_float(t.b),
-                   imath_half_to_float(t.a));
-}
-inline void Encode(const glm::vec3& linear, float alpha, Rgba8* t) {
-  *t = {EncodeSrgb8(linear.r), EncodeSrgb8(linear.g), EncodeSrgb8(linear.b),
-        static_cast<uint8_t>(std::lround(alpha))};
-}
-inline void Encode(const glm::vec3& linear, float alpha, RgbaHalf* t) {
-  *t = {imath_float_to_half(linear.r), imath_float_to_half(linear.g), imath_float_to_half(linear.b),
-        imath_float_to_half(alpha)};
-}
-
-// The 2x2 means of `fine` (fw x fh) into `coarse` (cw x ch): premultiplied in linear light,
-// re-encoded.
-template <class Texel>
-void DownsampleTexels(const std::vector<Texel>& fine, int fw, int fh, int cw, int ch,
-                      std::vector<Texel>* coarse) {
-  coarse->resize(static_cast<size_t>(cw) * ch);
-  const float* lut = SrgbDecodeTable();
-  ParallelRows(ch, [&](int y) {
-    const int y0 = std::min(2 * y, fh - 1), y1 = std::min(2 * y + 1, fh - 1);
-    for (int x = 0; x < cw; ++x) {
-      const int x0 = std::min(2 * x, fw - 1), x1 = std::min(2 * x + 1, fw - 1);
-      const Texel* taps[4] = {&fine[static_cast<size_t>(y0) * fw + x0], &fine[static_cast<size_t>(y0) * fw + x1],
-                              &fine[static_cast<size_t>(y1) * fw + x0], &fine[static_cast<size_t>(y1) * fw + x1]};
-      glm::vec3 sum(0.0f);
-      float a = 0.0f;
-      for (const Texel* t : taps) {
-        const glm::vec4 d = Decode(*t, lut);
-        sum += glm::vec3(d) * d.a;
-        a += d.a;
-      }
-      Texel& out = (*coarse)[static_cast<size_t>(y) * cw + x];
-      if (a > 0.0f) {
-        Encode(sum * (1.0f / a), a * 0.25f, &out);
-      } else {
-        out = Texel{};
-      }
-    }
-  });
-}
-
-// The next coarser colour level, in the same format.
-TexelLevel Downsample(const TexelLevel& fine) {
-  TexelLevel level;
-  level.width = (fine.width + 1) / 2;
-  level.height = (fine.height + 1) / 2;
-  level.format = fine.format;
-  if (fine.format == TexelFormat::kHalf) {
-    DownsampleTexels(fine.wide, fine.width, fine.height, level.width, level.height, &level.wide);
-  } else {
-    DownsampleTexels(fine.texels, fine.width, fine.height, level.width, level.height, &level.texels);
-  }
-  return level;
 }
 
 // The next coarser depth level: the texel nearest each coarse texel's centre (point sampling

@@ -15,13 +15,13 @@
 #include <string>
 #include <vector>
 
-#include <Imath/half.h>
 #include <glm/glm.hpp>
 
 #include "core/image.h"
 #include "geometry/camera.h"
 #include "geometry/rigid3.h"
 #include "render/rasterizer.h"
+#include "render/texels.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
@@ -68,44 +68,6 @@ struct FileMapping {
   FileMapping(const FileMapping&) = delete;
   FileMapping& operator=(const FileMapping&) = delete;
   ~FileMapping();
-};
-
-// How a source's colour is stored: 8-bit sRGB (photos of 8 bits: JPEG, most PNG and TIFF) or
-// linear half floats (photos of more bits: 16-bit files, EXR), feather in alpha either way.
-enum class TexelFormat : uint8_t { kSrgb8 = 0, kHalf = 1 };
-inline size_t TexelBytes(TexelFormat format) {
-  return format == TexelFormat::kHalf ? sizeof(RgbaHalf) : sizeof(Rgba8);
-}
-
-// One level of a source's colour pyramid, in its format: `texels` (kSrgb8, feather in alpha) or
-// `wide` (kHalf). Prepared in this process or mapped from the cache (`mapped`, `mapped_wide`);
-// neither when the level is not resident.
-struct TexelLevel {
-  int width = 0, height = 0;
-  TexelFormat format = TexelFormat::kSrgb8;
-  std::vector<Rgba8> texels;
-  std::vector<RgbaHalf> wide;
-  const Rgba8* mapped = nullptr;
-  const RgbaHalf* mapped_wide = nullptr;
-
-  const Rgba8* data() const { return mapped != nullptr ? mapped : texels.data(); }
-  const RgbaHalf* data_wide() const { return mapped_wide != nullptr ? mapped_wide : wide.data(); }
-  // The level's bytes as stored (either format).
-  const void* bytes() const {
-    return format == TexelFormat::kHalf ? static_cast<const void*>(data_wide())
-                                        : static_cast<const void*>(data());
-  }
-  size_t byte_count() const { return TexelBytes(format) * static_cast<size_t>(width) * height; }
-  bool resident() const {
-    return mapped != nullptr || mapped_wide != nullptr || !texels.empty() || !wide.empty();
-  }
-  bool on_heap() const { return !texels.empty() || !wide.empty(); }
-  void Release() {
-    std::vector<Rgba8>().swap(texels);
-    std::vector<RgbaHalf>().swap(wide);
-    mapped = nullptr;
-    mapped_wide = nullptr;
-  }
 };
 
 inline constexpr uint16_t kNoFace16 = 0xFFFF;
@@ -201,48 +163,6 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const std::vector<uint8_t>& validity,
                              const UndistortionMap* undistortion, const LocalMesh& mesh,
                              const LocalFrame& frame, const SourceViewOptions& options);
-
-// One bilinear tap: the texel's linear colour premultiplied by its alpha, times `weight`.
-inline glm::vec4 Tap(const Rgba8& t, float weight, const float* lut) {
-  const float a = weight * (1.0f / 255.0f) * static_cast<float>(t.a);
-  return glm::vec4(lut[t.r] * a, lut[t.g] * a, lut[t.b] * a, a);
-}
-inline glm::vec4 Tap(const RgbaHalf& t, float weight, const float* /*lut*/) {
-  const float a = weight * imath_half_to_float(t.a);
-  return glm::vec4(imath_half_to_float(t.r) * a, imath_half_to_float(t.g) * a,
-                   imath_half_to_float(t.b) * a, a);
-}
-
-// Bilinear sample of `texels` (w x h) at (u, v), as SampleLevel.
-template <class Texel>
-inline glm::vec4 SampleTexels(const Texel* texels, int w, int h, float u, float v, const float* lut) {
-  const float x = u - 0.5f, y = v - 0.5f;
-  const float fx0 = std::floor(x), fy0 = std::floor(y);
-  const float ax = x - fx0, ay = y - fy0;
-  int x0 = static_cast<int>(fx0), y0 = static_cast<int>(fy0);
-  int x1 = x0 + 1, y1 = y0 + 1;
-  x0 = x0 < 0 ? 0 : (x0 >= w ? w - 1 : x0);
-  x1 = x1 < 0 ? 0 : (x1 >= w ? w - 1 : x1);
-  y0 = y0 < 0 ? 0 : (y0 >= h ? h - 1 : y0);
-  y1 = y1 < 0 ? 0 : (y1 >= h ? h - 1 : y1);
-  const Texel* row0 = texels + static_cast<size_t>(y0) * w;
-  const Texel* row1 = texels + static_cast<size_t>(y1) * w;
-  return Tap(row0[x0], (1.0f - ax) * (1.0f - ay), lut) + Tap(row0[x1], ax * (1.0f - ay), lut) +
-         Tap(row1[x0], (1.0f - ax) * ay, lut) + Tap(row1[x1], ax * ay, lut);
-}
-
-// Bilinear sample of a colour level at continuous pixel coordinates (u, v) of that level (pixel
-// centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
-// feather. Each tap is linearised (the sRGB table, or the half floats) and premultiplied before
-// the taps are blended, so a masked texel's colour never leaks into a sample.
-// `lut` is SrgbDecodeTable(), passed in by loops that sample many times.
-inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
-                             const float* lut = SrgbDecodeTable()) {
-  if (level.format == TexelFormat::kHalf) {
-    return SampleTexels(level.data_wide(), level.width, level.height, u, v, lut);
-  }
-  return SampleTexels(level.data(), level.width, level.height, u, v, lut);
-}
 
 inline glm::vec4 SampleBilinear(const SourceView& view, float u, float v) {
   return SampleLevel(view.color[0], u, v);

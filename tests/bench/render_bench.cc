@@ -171,6 +171,16 @@ void BM_FrameWeights(benchmark::State& state) {
 }
 BENCHMARK(BM_FrameWeights)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
+// Arg: the bits sources keep (SourceViewOptions::Precision: 8, or 16 = half floats, as 16-bit
+// and EXR photos are stored); all 24 photos, so only the texel format differs.
+void BM_FrameSourcePrecision(benchmark::State& state) {
+  RenderOptions options;
+  options.source.precision = static_cast<SourceViewOptions::Precision>(state.range(0));
+  options.preselect = 0;
+  TimeFrames(state, Scene().MakeRenderer(options));
+}
+BENCHMARK(BM_FrameSourcePrecision)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
 // Arg: the supersampling factor (the frame is rendered at s^2 times the pixels).
 void BM_FrameSupersample(benchmark::State& state) {
   RenderOptions options;
