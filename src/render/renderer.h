@@ -2,7 +2,7 @@
 // Architecture from Photographs", ch. 6; Debevec, Yu, Borshukov 1998; Buehler et al. 2001,
 // "Unstructured Lumigraph Rendering"). The algorithm, in the order Render() runs it:
 //
-//   once per photo    PrepareSourceView: 8-bit pinhole image with the feather weight, mip
+//   once per photo    PrepareSourceView: 8-bit (or half-float) pinhole image with the feather weight, mip
 //                     levels, depth maps; kept by a SourceStore (source_store.h) within a
 //                     memory budget, prepared once into a disk cache (source_cache.h)
 //   per frame         Rasterize the proxy from the virtual camera -> G-buffer;

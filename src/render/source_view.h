@@ -95,8 +95,10 @@ struct DepthLevel {
 // Whether face ids of a mesh with `faces` faces fit the 16-bit maps.
 inline bool UsesShortFaceIds(size_t faces) { return faces < kNoFace16; }
 
-// A prepared source, compact (issue 13: ~8 bytes per photo pixel with every level resident):
-//   colour   level 0 is the prepared pinhole photo in 8-bit sRGB, feather in alpha; level l + 1
+// A prepared source, compact (issue 13: ~8 bytes per photo pixel with every level resident,
+// ~13 for photos of more than 8 bits):
+//   colour   level 0 is the prepared pinhole photo in 8-bit sRGB (or half floats: texels.h),
+//            feather in alpha; level l + 1
 //            is the premultiplied 2x2 mean of level l (sizes round up, the last row/column
 //            repeated), down to 1x1 (a single level without mip-maps);
 //   depth    face ids (DepthLevel), level 0 at depth_map_scale of the photo, level l + 1
