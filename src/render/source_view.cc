@@ -421,6 +421,27 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
                              const LocalFrame& frame, const SourceViewOptions& options) {
   CheckPhoto(camera, photo, validity, undistortion);
   SourceView view = StartSourceView(name, camera, cam_from_world, frame, TexelFormat::kHalf);
+  const auto usable_at = [&](size_t i) { return validity.empty() || validity[i] != 0; };
+  if (IsPinholeModel(camera)) {
+    // The photo's half floats are the texels', kept in [0, 65504]: negative values and NaN
+    // become 0, infinity the largest half.
+    const auto sane = [](uint16_t h) -> uint16_t {
+      if (h & 0x8000u) return 0;
+      if ((h & 0x7c00u) == 0x7c00u) return (h & 0x03ffu) != 0 ? 0 : 0x7bffu;
+      return h;
+    };
+    const uint16_t one = imath_float_to_half(1.0f);
+    RgbaHalf* texels = view.color[0].wide.data();
+    ParallelRows(photo.height, [&](int y) {
+      const size_t row = static_cast<size_t>(y) * photo.width;
+      for (int x = 0; x < photo.width; ++x) {
+        const uint16_t* rgb = &photo.data[3 * (row + x)];
+        texels[row + x] = {sane(rgb[0]), sane(rgb[1]), sane(rgb[2]), usable_at(row + x) ? one : uint16_t{0}};
+      }
+    });
+    FinishSourceView(cam_from_world, mesh, frame, options, &view);
+    return view;
+  }
   float scale = 1.0f;
   for (const uint16_t h : photo.data) {
     const float v = imath_half_to_float(h);
@@ -432,10 +453,8 @@ SourceView PrepareSourceView(const std::string& name, const Camera& camera,
         return glm::vec3(imath_half_to_float(rgb[0]), imath_half_to_float(rgb[1]),
                          imath_half_to_float(rgb[2]));
       },
-      [&](int x, int y) {
-        return validity.empty() || validity[static_cast<size_t>(y) * photo.width + x] != 0;
-      },
-      photo.width, photo.height, IsPinholeModel(camera) ? nullptr : undistortion, scale, &view);
+      [&](int x, int y) { return usable_at(static_cast<size_t>(y) * photo.width + x); },
+      photo.width, photo.height, undistortion, scale, &view);
   FinishSourceView(cam_from_world, mesh, frame, options, &view);
   return view;
 }
