@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -213,6 +214,16 @@ TEST(WideSources, TheCacheKeepsHalfTexelsAndAWarmRenderEqualsTheColdOne) {
     EXPECT_EQ(0, std::memcmp(back.color[l].bytes(), view.color[l].bytes(), view.color[l].byte_count()))
         << "level " << l;
   }
+  // A header naming another texel size (bytes 22-23) is no entry of this version.
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    const uint16_t five = 5;
+    f.seekp(22);
+    f.write(reinterpret_cast<const char*>(&five), sizeof(five));
+  }
+  SourceView damaged = renderer.ShellOf(image.name, camera, image.cam_from_world);
+  EXPECT_FALSE(ReadSourceShell(file, key, &damaged, &why));
+  EXPECT_EQ(why, "unknown texel size 5 (expected 4 or 8 bytes)");
   // The 8-bit decoding of the same photo is another entry.
   EXPECT_FALSE(ProjectPhotoContentKey(project, image, false) == photo.content);
 }

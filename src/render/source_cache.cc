@@ -241,10 +241,13 @@ bool ReadTable(const File& file, const SourceKey& key, Header* header, std::vect
     return false;
   }
   if (header->color_levels < 1 || header->color_levels > 32 || header->depth_levels < 1 ||
-      header->depth_levels > 32 || (header->face_id_bytes != 2 && header->face_id_bytes != 4) ||
-      (header->texel_bytes != TexelBytes(TexelFormat::kSrgb8) &&
-       header->texel_bytes != TexelBytes(TexelFormat::kHalf))) {
+      header->depth_levels > 32 || (header->face_id_bytes != 2 && header->face_id_bytes != 4)) {
     *why = "bad level count";
+    return false;
+  }
+  if (header->texel_bytes != TexelBytes(TexelFormat::kSrgb8) &&
+      header->texel_bytes != TexelBytes(TexelFormat::kHalf)) {
+    *why = "unknown texel size " + std::to_string(header->texel_bytes) + " (expected 4 or 8 bytes)";
     return false;
   }
   entries->resize(header->color_levels + header->depth_levels);
