@@ -75,13 +75,19 @@ inline glm::vec4 Tap(const RgbaHalf& t, float weight, const float* /*lut*/) {
                    imath_half_to_float(t.b) * a, a);
 }
 
+// floor(x) as an int, for texel coordinates (|x| < 2^31): the truncation, one less below it.
+// The same value as std::floor, which without SSE4.1 is a call per tap.
+inline int FloorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i) ? 1 : 0);
+}
+
 // Bilinear sample of `texels` (w x h) at (u, v), as SampleLevel.
 template <class Texel>
 inline glm::vec4 SampleTexels(const Texel* texels, int w, int h, float u, float v, const float* lut) {
   const float x = u - 0.5f, y = v - 0.5f;
-  const float fx0 = std::floor(x), fy0 = std::floor(y);
-  const float ax = x - fx0, ay = y - fy0;
-  int x0 = static_cast<int>(fx0), y0 = static_cast<int>(fy0);
+  int x0 = FloorToInt(x), y0 = FloorToInt(y);
+  const float ax = x - static_cast<float>(x0), ay = y - static_cast<float>(y0);
   int x1 = x0 + 1, y1 = y0 + 1;
   x0 = x0 < 0 ? 0 : (x0 >= w ? w - 1 : x0);
   x1 = x1 < 0 ? 0 : (x1 >= w ? w - 1 : x1);
