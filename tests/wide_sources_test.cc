@@ -47,8 +47,8 @@ void WriteWithOiio(const fs::path& path, int width, int height, OIIO::TypeDesc t
 // 4 (values up to 4; the model's image names and the masks follow the new extension). With
 // `radial`, the camera becomes SIMPLE_RADIAL with k = 0: the same projection, through the
 // resampling path of distorted cameras.
-Project MakeWideCapture(const fs::path& dir, bool exr, bool radial = false) {
-  GenerateSyntheticCapture(testing::SmallCapture(6, 160, 120, 1), dir);
+Project MakeWideCapture(const fs::path& dir, bool exr, bool radial = false, int photos = 6) {
+  GenerateSyntheticCapture(testing::SmallCapture(photos, 160, 120, 1), dir);
   Reconstruction model = ReadReconstruction(dir / "sparse/0");
   if (radial) {
     for (Camera& camera : model.cameras) {
@@ -226,6 +226,43 @@ TEST(WideSources, TheCacheKeepsHalfTexelsAndAWarmRenderEqualsTheColdOne) {
   EXPECT_EQ(why, "unknown texel size 5 (expected 4 or 8 bytes)");
   // The 8-bit decoding of the same photo is another entry.
   EXPECT_FALSE(ProjectPhotoContentKey(project, image, false) == photo.content);
+}
+
+TEST(WideSources, ABudgetForFiveOfTwelveWidePhotosRendersTheSameFrames) {
+  TempDir dir("wide_budget");
+  const Project project = MakeWideCapture(dir.path() / "capture", false, false, 12);
+  RenderOptions options;
+  options.k = 2;
+  options.preselect = 4;  // so that one frame's photos fit a budget for five
+  // Exposure compensation off: it samples every photo at once at a coarse level (longer side
+  // <= 256, here the photos themselves) and goes coarser when those do not fit the budget, so
+  // its gains, unlike the blend, depend on a budget this small (exposure.cc, CoarseLevels).
+  options.exposure = false;
+  Renderer unbudgeted(*project.mesh, options);
+  AddProjectSources(project, {}, &unbudgeted);
+  size_t one_photo = 0, shells = 0;
+  for (const SourceView& v : unbudgeted.sources()) {
+    ASSERT_EQ(v.color[0].format, TexelFormat::kHalf);
+    one_photo = std::max(one_photo, v.BytesFrom(0));
+    shells += v.BytesFrom(v.color_levels());
+  }
+  const size_t budget = shells + 5 * one_photo;
+  fs::create_directories(dir.path() / "cache");
+  Renderer budgeted(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
+  AddProjectSources(project, {}, &budgeted);
+  // Every photo's camera in turn: each frame keeps other photos, so the store evicts.
+  for (const Image& image : project.model.images) {
+    const Camera& camera = project.model.CameraOf(image);
+    const ViewRender expected = RenderCameraView(unbudgeted, camera, image.cam_from_world, 0, 0);
+    const ViewRender frame = RenderCameraView(budgeted, camera, image.cam_from_world, 0, 0);
+    EXPECT_EQ(frame.result.dropped_for_budget, 0) << image.name;
+    EXPECT_TRUE(frame.rgba.data == expected.rgba.data) << image.name;
+  }
+  const SourceStore::Stats stats = budgeted.store().stats();
+  std::printf("12 wide photos, all sources %zu bytes, budget %zu: peak resident %zu, %zu evictions\n",
+              shells + 12 * one_photo, budget, stats.peak_resident_bytes, stats.evictions);
+  EXPECT_LE(stats.peak_resident_bytes, budget);
+  EXPECT_GT(stats.evictions, 0u);
 }
 
 }  // namespace
