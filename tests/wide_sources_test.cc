@@ -263,6 +263,13 @@ TEST(WideSources, ABudgetForFiveOfTwelveWidePhotosRendersTheSameFrames) {
               shells + 12 * one_photo, budget, stats.peak_resident_bytes, stats.evictions);
   EXPECT_LE(stats.peak_resident_bytes, budget);
   EXPECT_GT(stats.evictions, 0u);
+
+  // With exposure compensation the same budget makes its estimate coarser, and says so.
+  options.exposure = true;
+  Renderer roomy(*project.mesh, options);
+  EXPECT_EQ(AddProjectSources(project, {}, &roomy).exposure.coarser_levels, 0);
+  Renderer tight(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
+  EXPECT_GE(AddProjectSources(project, {}, &tight).exposure.coarser_levels, 1);
 }
 
 }  // namespace

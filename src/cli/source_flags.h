@@ -125,6 +125,11 @@ inline std::string DescribeSources(const PrepareReport& report, const SourceStor
                    report.pruned.files, FormatBytes(report.pruned.bytes),
                    FormatBytes(store_options.cache_limit_bytes));
   }
+  if (report.exposure.coarser_levels > 0) {
+    line += Format("; exposure gains estimated %d mip level(s) coarser to fit --memory-budget "
+                   "(they differ slightly from a larger budget's)",
+                   report.exposure.coarser_levels);
+  }
   return line;
 }
 

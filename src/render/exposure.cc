@@ -191,8 +191,10 @@ std::vector<double> SolveLogGains(int photos, const std::vector<LogRatio>& pairs
 
 namespace {
 
-// Coarse colour levels of every photo at once, coarser while they do not fit the budget.
-std::vector<int> CoarseLevels(const SourceStore& store, const ExposureOptions& exposure) {
+// Coarse colour levels of every photo at once, coarser while they do not fit the budget (by
+// `*extra_out` levels).
+std::vector<int> CoarseLevels(const SourceStore& store, const ExposureOptions& exposure,
+                              int* extra_out) {
   const int n = static_cast<int>(store.size());
   int extra = 0;
   std::vector<int> levels(n);
@@ -207,6 +209,7 @@ std::vector<int> CoarseLevels(const SourceStore& store, const ExposureOptions& e
     }
     if (bytes <= store.SourceBytesAvailable() || coarsest) break;
   }
+  *extra_out = extra;
   return levels;
 }
 
@@ -325,7 +328,7 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
   estimate.gains.assign(n, glm::vec3(1.0f));
   if (n < 2) return estimate;
 
-  const std::vector<int> levels = CoarseLevels(store, exposure);
+  const std::vector<int> levels = CoarseLevels(store, exposure, &estimate.coarser_levels);
   std::vector<std::pair<int32_t, int>> requests;
   for (int j = 0; j < n; ++j) requests.push_back({j, levels[j]});
   const SourceStore::Lease lease = store.Acquire(requests);

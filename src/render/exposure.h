@@ -85,6 +85,10 @@ struct ExposureEstimate {
   size_t samples = 0;  // sample pairs compared
   double seconds = 0.0;
   bool from_cache = false;
+  // Levels coarser than ExposureOptions::color_size the photos were sampled at because their
+  // coarse levels did not all fit the memory budget at once (0: the budget played no part; else
+  // the gains differ slightly from those of a larger budget).
+  int coarser_levels = 0;
 };
 
 // Estimates the gains of every source of `store` (visibility with `options`' depth bias). Makes
