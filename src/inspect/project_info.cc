@@ -200,6 +200,25 @@ nlohmann::json ProjectInfoJson(const Project& project, const ProjectInfo& info) 
   return out;
 }
 
+namespace {
+
+// The text report's memory budget and source cache lines.
+void WriteMemoryAndCache(const ProjectInfo& info, std::FILE* out) {
+  std::fprintf(out, "memory    budget %s (%s; machine %s), a whole prepared source up to %s%s\n",
+               FormatBytes(info.memory_budget).c_str(),
+               info.memory_budget_given ? "--memory-budget" : "default, half the machine's",
+               FormatBytes(info.physical_memory).c_str(), FormatBytes(info.largest_source).c_str(),
+               info.wide_sources ? " (photos of more than 8 bits kept as half floats; "
+                                   "--source-precision 8 halves their colour)"
+                                 : "");
+  std::fprintf(out, "cache     %s: %zu prepared sources, %s (limit %s)\n",
+               info.cache_dir.string().c_str(), info.cache.files,
+               FormatBytes(info.cache.bytes).c_str(),
+               info.cache_limit == 0 ? "none" : FormatBytes(info.cache_limit).c_str());
+}
+
+}  // namespace
+
 void WriteProjectInfoText(const Project& project, const ProjectInfo& info, std::FILE* out) {
   const Reconstruction& model = project.model;
   const std::vector<ImageFileStatus>& files = info.files;
@@ -258,17 +277,7 @@ void WriteProjectInfoText(const Project& project, const ProjectInfo& info, std::
                  info.auto_path->coverage.span_deg, info.auto_path->coverage.largest_gap_deg);
     std::fprintf(out, "          --path auto: %s\n", info.auto_path->description.c_str());
   }
-  std::fprintf(out, "memory    budget %s (%s; machine %s), a whole prepared source up to %s%s\n",
-               FormatBytes(info.memory_budget).c_str(),
-               info.memory_budget_given ? "--memory-budget" : "default, half the machine's",
-               FormatBytes(info.physical_memory).c_str(), FormatBytes(info.largest_source).c_str(),
-               info.wide_sources ? " (photos of more than 8 bits kept as half floats; "
-                                   "--source-precision 8 halves their colour)"
-                                 : "");
-  std::fprintf(out, "cache     %s: %zu prepared sources, %s (limit %s)\n",
-               info.cache_dir.string().c_str(), info.cache.files,
-               FormatBytes(info.cache.bytes).c_str(),
-               info.cache_limit == 0 ? "none" : FormatBytes(info.cache_limit).c_str());
+  WriteMemoryAndCache(info, out);
   for (const std::string& warning : project.warnings) std::fprintf(out, "warning   %s\n", warning.c_str());
   std::fprintf(out, "photos\n");
   for (size_t i = 0; i < model.images.size(); ++i) {

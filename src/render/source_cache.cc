@@ -338,6 +338,94 @@ bool ReadSourceShell(const std::filesystem::path& path, const SourceKey& key, So
   return true;
 }
 
+namespace {
+
+// [begin, end) of `file` mapped read-only, populated up front (one call instead of a page fault
+// per 4 KiB, which dominated loading on this project's VM), kept by `view` until eviction.
+const char* MapRange(const File& file, const std::filesystem::path& path, uint64_t begin,
+                     uint64_t end, SourceView* view) {
+  const uint64_t page = static_cast<uint64_t>(::sysconf(_SC_PAGE_SIZE));
+  const uint64_t start = begin / page * page;
+  auto mapping = std::make_shared<FileMapping>();
+  void* base = ::mmap(nullptr, end - start, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd(),
+                      static_cast<off_t>(start));
+  if (base == MAP_FAILED) {
+    throw InputError(path.string(), std::string("cannot map: ") + std::strerror(errno));
+  }
+  mapping->base = base;
+  mapping->length = end - start;
+  view->mappings.push_back(mapping);
+  return static_cast<const char*>(base) + (begin - start);
+}
+
+// What mapping one file's levels reads: the file, its header and level table, the verifier.
+struct LevelFile {
+  const File& file;
+  const std::filesystem::path& path;
+  const Header& header;
+  const std::vector<LevelEntry>& entries;
+  const LevelVerifier& verifier;
+};
+
+// Colour levels [level, view->first_resident) mapped in one range, each checked against its
+// checksum unless this file version's level was verified before.
+void MapColourLevels(const LevelFile& in, int level, SourceView* view) {
+  const std::vector<LevelEntry>& entries = in.entries;
+  const int last = view->first_resident - 1;
+  const uint64_t begin = entries[level].offset;
+  const uint32_t texel_bytes = in.header.texel_bytes;
+  const char* bytes = MapRange(in.file, in.path, begin,
+                               entries[last].offset + ColorBytes(entries[last].width, entries[last].height, texel_bytes),
+                               view);
+  for (int l = level; l <= last; ++l) {
+    const LevelEntry& e = entries[l];
+    TexelLevel& t = view->color[l];
+    if (FormatOf(texel_bytes) != t.format) throw InputError(in.path.string(), "changed since it was opened");
+    if (t.format == TexelFormat::kHalf) {
+      t.mapped_wide = reinterpret_cast<const RgbaHalf*>(bytes + (e.offset - begin));
+    } else {
+      t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
+    }
+    if (in.verifier.NeedsHash(l)) {
+      if (Checksum(t.bytes(), ColorBytes(e.width, e.height, texel_bytes)) != e.checksum) {
+        t.mapped = nullptr;
+        t.mapped_wide = nullptr;
+        throw InputError(in.path.string(), "checksum mismatch in colour level " + std::to_string(l) +
+                                               " (a damaged cache entry: delete it to prepare again)");
+      }
+      in.verifier.Verified(l);
+    }
+  }
+}
+
+// Depth levels [first, end) mapped in one range, checked as the colour levels are.
+void MapDepthLevels(const LevelFile& in, int first, int end, SourceView* view) {
+  const int c = view->color_levels();
+  const uint32_t id_bytes = in.header.face_id_bytes;
+  const LevelEntry& last = in.entries[c + end - 1];
+  const uint64_t begin = in.entries[c + first].offset;
+  const char* bytes = MapRange(in.file, in.path, begin, last.offset + DepthBytes(last.width, last.height, id_bytes), view);
+  for (int l = first; l < end; ++l) {
+    const LevelEntry& e = in.entries[c + l];
+    DepthLevel& z = view->depth[l];
+    const char* at = bytes + (e.offset - begin);
+    if (in.verifier.NeedsHash(c + l)) {
+      if (Checksum(at, DepthBytes(e.width, e.height, id_bytes)) != e.checksum) {
+        throw InputError(in.path.string(), "checksum mismatch in depth level " + std::to_string(l) +
+                                               " (a damaged cache entry: delete it to prepare again)");
+      }
+      in.verifier.Verified(c + l);
+    }
+    if (id_bytes == 2) {
+      z.mapped16 = reinterpret_cast<const uint16_t*>(at);
+    } else {
+      z.mapped32 = reinterpret_cast<const int32_t*>(at);
+    }
+  }
+}
+
+}  // namespace
+
 void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* view) {
   if (level >= view->first_resident) return;
   const File file(path);
@@ -350,79 +438,17 @@ void ReadSourceLevels(const std::filesystem::path& path, int level, SourceView* 
   const SourceKey key{header.key_high, header.key_low};
   if (!ReadTable(file, key, &header, &entries, &why)) throw InputError(path.string(), why);
   const LevelVerifier verifier(file.fd());
-  const int c = view->color_levels();
-  if (static_cast<int>(header.color_levels) != c ||
+  if (static_cast<int>(header.color_levels) != view->color_levels() ||
       static_cast<int>(header.depth_levels) != view->depth_levels()) {
     throw InputError(path.string(), "changed since it was opened");
   }
   // The missing levels are contiguous in the file (colour levels in order, then depth levels):
-  // one read-only mapping per kind, populated up front (one call instead of a page fault per
-  // 4 KiB, which dominated loading on this project's VM), kept by the view until eviction.
-  const auto map_range = [&](uint64_t begin, uint64_t end) -> const char* {
-    const uint64_t page = static_cast<uint64_t>(::sysconf(_SC_PAGE_SIZE));
-    const uint64_t start = begin / page * page;
-    auto mapping = std::make_shared<FileMapping>();
-    void* base = ::mmap(nullptr, end - start, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd(),
-                        static_cast<off_t>(start));
-    if (base == MAP_FAILED) {
-      throw InputError(path.string(), std::string("cannot map: ") + std::strerror(errno));
-    }
-    mapping->base = base;
-    mapping->length = end - start;
-    view->mappings.push_back(mapping);
-    return static_cast<const char*>(base) + (begin - start);
-  };
-  if (level < view->first_resident) {
-    const int last = view->first_resident - 1;
-    const uint64_t begin = entries[level].offset;
-    const uint32_t texel_bytes = header.texel_bytes;
-    const char* bytes = map_range(
-        begin, entries[last].offset + ColorBytes(entries[last].width, entries[last].height, texel_bytes));
-    for (int l = level; l <= last; ++l) {
-      const LevelEntry& e = entries[l];
-      TexelLevel& t = view->color[l];
-      if (FormatOf(texel_bytes) != t.format) throw InputError(path.string(), "changed since it was opened");
-      if (t.format == TexelFormat::kHalf) {
-        t.mapped_wide = reinterpret_cast<const RgbaHalf*>(bytes + (e.offset - begin));
-      } else {
-        t.mapped = reinterpret_cast<const Rgba8*>(bytes + (e.offset - begin));
-      }
-      if (verifier.NeedsHash(l)) {
-        if (Checksum(t.bytes(), ColorBytes(e.width, e.height, texel_bytes)) != e.checksum) {
-          t.mapped = nullptr;
-          t.mapped_wide = nullptr;
-          throw InputError(path.string(), "checksum mismatch in colour level " + std::to_string(l) +
-                                              " (a damaged cache entry: delete it to prepare again)");
-        }
-        verifier.Verified(l);
-      }
-    }
-  }
+  // one read-only mapping per kind.
+  const LevelFile in{file, path, header, entries, verifier};
+  MapColourLevels(in, level, view);
   const int first_depth = view->DepthLevelFor(level);
   const int resident_depth = view->DepthLevelFor(view->first_resident);
-  if (first_depth < resident_depth) {
-    const uint32_t id_bytes = header.face_id_bytes;
-    const LevelEntry& last = entries[c + resident_depth - 1];
-    const uint64_t begin = entries[c + first_depth].offset;
-    const char* bytes = map_range(begin, last.offset + DepthBytes(last.width, last.height, id_bytes));
-    for (int l = first_depth; l < resident_depth; ++l) {
-      const LevelEntry& e = entries[c + l];
-      DepthLevel& z = view->depth[l];
-      const char* at = bytes + (e.offset - begin);
-      if (verifier.NeedsHash(c + l)) {
-        if (Checksum(at, DepthBytes(e.width, e.height, id_bytes)) != e.checksum) {
-          throw InputError(path.string(), "checksum mismatch in depth level " + std::to_string(l) +
-                                              " (a damaged cache entry: delete it to prepare again)");
-        }
-        verifier.Verified(c + l);
-      }
-      if (id_bytes == 2) {
-        z.mapped16 = reinterpret_cast<const uint16_t*>(at);
-      } else {
-        z.mapped32 = reinterpret_cast<const int32_t*>(at);
-      }
-    }
-  }
+  if (first_depth < resident_depth) MapDepthLevels(in, first_depth, resident_depth, view);
   view->first_resident = level;
 }
 
