@@ -234,10 +234,7 @@ TEST(WideSources, ABudgetForFiveOfTwelveWidePhotosRendersTheSameFrames) {
   RenderOptions options;
   options.k = 2;
   options.preselect = 4;  // so that one frame's photos fit a budget for five
-  // Exposure compensation off: it samples every photo at once at a coarse level (longer side
-  // <= 256, here the photos themselves) and goes coarser when those do not fit the budget, so
-  // its gains, unlike the blend, depend on a budget this small (exposure.cc, CoarseLevels).
-  options.exposure = false;
+  options.exposure = false;  // first the blend alone; exposure below
   Renderer unbudgeted(*project.mesh, options);
   AddProjectSources(project, {}, &unbudgeted);
   size_t one_photo = 0, shells = 0;
@@ -264,12 +261,28 @@ TEST(WideSources, ABudgetForFiveOfTwelveWidePhotosRendersTheSameFrames) {
   EXPECT_LE(stats.peak_resident_bytes, budget);
   EXPECT_GT(stats.evictions, 0u);
 
-  // With exposure compensation the same budget makes its estimate coarser, and says so.
+  // With exposure compensation: the estimate reads the photos a group at a time under this
+  // budget, and its gains, hence the frames, are those of the unbudgeted run.
   options.exposure = true;
   Renderer roomy(*project.mesh, options);
-  EXPECT_EQ(AddProjectSources(project, {}, &roomy).exposure.coarser_levels, 0);
-  Renderer tight(*project.mesh, options, SourceStoreOptions{budget, dir.path() / "cache"});
-  EXPECT_GE(AddProjectSources(project, {}, &tight).exposure.coarser_levels, 1);
+  const ExposureEstimate all = AddProjectSources(project, {}, &roomy).exposure;
+  EXPECT_EQ(all.groups, 1u);
+  const fs::path cache2 = dir.path() / "cache2";  // not the first cache: no estimate to read
+  fs::create_directories(cache2);
+  Renderer tight(*project.mesh, options, SourceStoreOptions{budget, cache2});
+  const ExposureEstimate grouped = AddProjectSources(project, {}, &tight).exposure;
+  std::printf("exposure under the budget: %zu groups, %zu pairs (%zu without the budget)\n",
+              grouped.groups, grouped.pairs, all.pairs);
+  EXPECT_GE(grouped.groups, 2u);
+  EXPECT_EQ(grouped.coarser_levels, 0);
+  EXPECT_EQ(grouped.pairs, all.pairs);
+  for (size_t j = 0; j < all.gains.size(); ++j) {
+    EXPECT_EQ(grouped.gains[j], all.gains[j]) << "photo " << j;
+  }
+  const Image& first = project.model.images[0];
+  const ViewRender a = RenderCameraView(roomy, project.model.CameraOf(first), first.cam_from_world, 0, 0);
+  const ViewRender b = RenderCameraView(tight, project.model.CameraOf(first), first.cam_from_world, 0, 0);
+  EXPECT_TRUE(a.rgba.data == b.rgba.data);
 }
 
 }  // namespace

@@ -191,26 +191,54 @@ std::vector<double> SolveLogGains(int photos, const std::vector<LogRatio>& pairs
 
 namespace {
 
-// Coarse colour levels of every photo at once, coarser while they do not fit the budget (by
-// `*extra_out` levels).
+// The photos' coarse colour levels (longer side at most color_size), coarser by `*extra_out`
+// only where a single photo's would not fit the budget.
 std::vector<int> CoarseLevels(const SourceStore& store, const ExposureOptions& exposure,
                               int* extra_out) {
   const int n = static_cast<int>(store.size());
   int extra = 0;
   std::vector<int> levels(n);
   for (;; ++extra) {
-    size_t bytes = 0;
+    size_t largest = 0;
     bool coarsest = true;
     for (int j = 0; j < n; ++j) {
       const SourceView& v = store.view(j);
       levels[j] = std::min(CoarseLevel(v, exposure.color_size) + extra, v.color_levels() - 1);
       coarsest &= levels[j] == v.color_levels() - 1;
-      bytes += v.BytesFrom(levels[j]) - v.BytesFrom(v.color_levels());
+      largest = std::max(largest, v.BytesFrom(levels[j]) - v.BytesFrom(v.color_levels()));
     }
-    if (bytes <= store.SourceBytesAvailable() || coarsest) break;
+    if (largest <= store.SourceBytesAvailable() || coarsest) break;
   }
   *extra_out = extra;
   return levels;
+}
+
+// The sources in consecutive groups whose coarse levels fit the budget together: one group when
+// all fit (no budget, or a roomy one). The estimate reads one group's levels at a time, so its
+// result does not depend on the grouping, hence on the budget.
+std::vector<std::vector<int>> GroupsWithinBudget(const SourceStore& store, const std::vector<int>& levels) {
+  const size_t available = store.SourceBytesAvailable();
+  std::vector<std::vector<int>> groups(1);
+  size_t bytes = 0;
+  for (int j = 0; j < static_cast<int>(levels.size()); ++j) {
+    const SourceView& v = store.view(j);
+    const size_t b = v.BytesFrom(levels[j]) - v.BytesFrom(v.color_levels());
+    if (!groups.back().empty() && bytes + b > available) {
+      groups.emplace_back();
+      bytes = 0;
+    }
+    groups.back().push_back(j);
+    bytes += b;
+  }
+  return groups;
+}
+
+// The group's coarse levels resident (pinned) while the lease lives.
+SourceStore::Lease AcquireGroup(SourceStore& store, const std::vector<int>& group,
+                                const std::vector<int>& levels) {
+  std::vector<std::pair<int32_t, int>> requests;
+  for (int j : group) requests.push_back({j, levels[j]});
+  return store.Acquire(requests);
 }
 
 // The photos that may see source i's (non-empty) samples, most nearly parallel to it first, at
@@ -329,37 +357,56 @@ ExposureEstimate EstimateExposure(SourceStore& store, const RenderOptions& optio
   if (n < 2) return estimate;
 
   const std::vector<int> levels = CoarseLevels(store, exposure, &estimate.coarser_levels);
-  std::vector<std::pair<int32_t, int>> requests;
-  for (int j = 0; j < n; ++j) requests.push_back({j, levels[j]});
-  const SourceStore::Lease lease = store.Acquire(requests);
+  const std::vector<std::vector<int>> groups = GroupsWithinBudget(store, levels);
+  estimate.groups = groups.size();
 
   std::vector<Candidate> coarse;
   for (int j = 0; j < n; ++j) coarse.push_back(MakeCoarseCandidate(store.view(j), j, options));
   std::vector<Frustum> frusta;
   for (const Candidate& c : coarse) frusta.push_back(FrustumOf(c));
 
-  // Per source: its samples and partners, found once.
+  // Per source: its samples and partners, found once, a group at a time.
   std::vector<std::vector<SurfaceSample>> samples(n);
   std::vector<std::vector<int>> partners(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    samples[i] = SamplesOf(store.view(i), levels[i], exposure);
-    if (samples[i].empty()) return;
-    partners[i] = PartnersOf(i, samples[i], coarse, frusta, exposure);
-  });
+  for (const std::vector<int>& group : groups) {
+    const SourceStore::Lease lease = AcquireGroup(store, group, levels);
+    tbb::parallel_for(size_t{0}, group.size(), [&](size_t g) {
+      const int i = group[g];
+      samples[i] = SamplesOf(store.view(i), levels[i], exposure);
+      if (!samples[i].empty()) partners[i] = PartnersOf(i, samples[i], coarse, frusta, exposure);
+    });
+  }
+  // Which group holds each source.
+  std::vector<size_t> group_of(n, 0);
+  for (size_t g = 0; g < groups.size(); ++g) {
+    for (int j : groups[g]) group_of[j] = g;
+  }
 
-  // Passes: pair medians with the range test at the previous pass's gains, then the solve.
+  // Passes: pair medians with the range test at the previous pass's gains, then the solve. A
+  // pair is measured while its partner's group is resident; the pairs are kept in partner
+  // order, so the solve sums them in the same order whatever the grouping.
   const PassInput in{store, levels, coarse, samples, exposure};
   std::vector<glm::vec3> log_gain(n, glm::vec3(0.0f));
   for (int pass = 0; pass < exposure.passes; ++pass) {
-    std::vector<std::vector<PairRatio>> found(n);
+    std::vector<std::vector<std::optional<PairRatio>>> measured(n);
+    for (int i = 0; i < n; ++i) measured[i].resize(partners[i].size());
     std::vector<size_t> compared(n, 0);
-    tbb::parallel_for(0, n, [&](int i) {
-      std::vector<float> r[3];
-      for (int j : partners[i]) {
-        const std::optional<PairRatio> pair = MeasurePair(in, i, j, log_gain, r, &compared[i]);
+    for (size_t g = 0; g < groups.size(); ++g) {
+      const SourceStore::Lease lease = AcquireGroup(store, groups[g], levels);
+      tbb::parallel_for(0, n, [&](int i) {
+        std::vector<float> r[3];
+        for (size_t p = 0; p < partners[i].size(); ++p) {
+          const int j = partners[i][p];
+          if (group_of[j] == g) measured[i][p] = MeasurePair(in, i, j, log_gain, r, &compared[i]);
+        }
+      });
+    }
+    std::vector<std::vector<PairRatio>> found(n);
+    for (int i = 0; i < n; ++i) {
+      for (const std::optional<PairRatio>& pair : measured[i]) {
         if (pair) found[i].push_back(*pair);
       }
-    });
+    }
     SolvePass(found, compared, exposure, &log_gain, &estimate);
   }
   for (int i = 0; i < n; ++i) estimate.gains[i] = glm::exp(log_gain[i]);

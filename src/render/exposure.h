@@ -85,10 +85,12 @@ struct ExposureEstimate {
   size_t samples = 0;  // sample pairs compared
   double seconds = 0.0;
   bool from_cache = false;
-  // Levels coarser than ExposureOptions::color_size the photos were sampled at because their
-  // coarse levels did not all fit the memory budget at once (0: the budget played no part; else
-  // the gains differ slightly from those of a larger budget).
+  // Levels coarser than ExposureOptions::color_size the photos were sampled at because one
+  // photo's coarse level alone did not fit the memory budget (0: the budget played no part;
+  // else the gains differ slightly from those of a larger budget). Photos whose coarse levels
+  // do not fit together are read a group at a time, with the same result.
   int coarser_levels = 0;
+  size_t groups = 1;  // how many groups the photos were read in
 };
 
 // Estimates the gains of every source of `store` (visibility with `options`' depth bias). Makes
