@@ -141,6 +141,20 @@ TEST(WideSources, SixteenBitPhotosRenderWithTheirLowBits) {
   // (84 dB measured).
   EXPECT_LT(eight.score.psnr, 62.0);
   EXPECT_GE(wide.score.psnr, eight.score.psnr + 20.0);
+  // The command says how it keeps them (and, at 8 bits, says nothing of it).
+  const test_util::CommandResult run = test_util::RunCommand(
+      std::string(VDTM_EXE) + " render " + dir.path().string() + " --view photo_00.png --cache none -o " +
+      (dir.path() / "out.exr").string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE((run.out + run.err).find("6 kept as half floats (photos of more than 8 bits; "
+                                     "--source-precision 8 stores them in 8 bits"),
+            std::string::npos)
+      << run.out << run.err;
+  const test_util::CommandResult run8 = test_util::RunCommand(
+      std::string(VDTM_EXE) + " render " + dir.path().string() +
+      " --view photo_00.png --cache none --source-precision 8 -o " + (dir.path() / "out8.exr").string());
+  ASSERT_EQ(run8.exit_code, 0) << run8.err;
+  EXPECT_EQ((run8.out + run8.err).find("half floats"), std::string::npos);
   // The coarser levels are the same image in either storage (premultiplied means).
   const ImageScore coarse = CompareImages(wide.half_size, eight.half_size);
   std::printf("at half size, half floats against 8 bits: %.1f dB\n", coarse.psnr);

@@ -134,7 +134,18 @@ inline std::string DescribeSources(const PrepareReport& report, const SourceStor
 }
 
 inline std::string DescribeSources(const PrepareReport& report, const SourceStore& store) {
-  return DescribeSources(report, store.stats(), store.options());
+  std::string line = DescribeSources(report, store.stats(), store.options());
+  size_t wide = 0;
+  for (size_t j = 0; j < store.size(); ++j) {
+    const SourceView& view = store.view(j);
+    wide += !view.color.empty() && view.color[0].format == TexelFormat::kHalf;
+  }
+  if (wide > 0) {
+    line += Format("; %zu kept as half floats (photos of more than 8 bits; --source-precision 8 "
+                   "stores them in 8 bits, half the colour's memory)",
+                   wide);
+  }
+  return line;
 }
 
 }  // namespace vdtm::cli
