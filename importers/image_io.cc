@@ -77,12 +77,19 @@ std::vector<T> ReadPixels(OIIO::ImageInput& input, const std::filesystem::path& 
 
 }  // namespace
 
+namespace {
+
+// More than 8 bits per channel (16-bit integers, half, float): ImageHeader::wide.
+bool IsWide(const OIIO::ImageSpec& spec) {
+  return spec.format.basetype != OIIO::TypeDesc::UINT8 && spec.format.basetype != OIIO::TypeDesc::INT8;
+}
+
+}  // namespace
+
 ImageHeader ReadImageHeader(const std::filesystem::path& path) {
   auto input = OpenInput(path);
   const OIIO::ImageSpec& spec = input->spec();
-  const bool wide = spec.format.basetype != OIIO::TypeDesc::UINT8 &&
-                    spec.format.basetype != OIIO::TypeDesc::INT8;
-  return ImageHeader{spec.width, spec.height, spec.nchannels, wide};
+  return ImageHeader{spec.width, spec.height, spec.nchannels, IsWide(spec)};
 }
 
 namespace {
@@ -132,9 +139,10 @@ void DecodeLinearRgb(OIIO::ImageInput& input, const std::filesystem::path& path,
 
 }  // namespace
 
-FloatImage ReadImageLinear(const std::filesystem::path& path) {
+FloatImage ReadImageLinear(const std::filesystem::path& path, bool* wide) {
   auto input = OpenInput(path);
   const OIIO::ImageSpec& spec = input->spec();
+  if (wide != nullptr) *wide = IsWide(spec);
   FloatImage image(std::max(0, spec.width), std::max(0, spec.height), 3);
   DecodeLinearRgb(*input, path, [&](size_t o, float value) { image.data[o] = value; });
   return image;

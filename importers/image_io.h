@@ -21,8 +21,9 @@ struct ImageHeader {
 // Throws InputError naming the file when it is missing or not a readable image.
 ImageHeader ReadImageHeader(const std::filesystem::path& path);
 
-// RGB in linear light (grey images are expanded to RGB, alpha dropped).
-FloatImage ReadImageLinear(const std::filesystem::path& path);
+// RGB in linear light (grey images are expanded to RGB, alpha dropped); `wide`, when given, is
+// set as ImageHeader::wide.
+FloatImage ReadImageLinear(const std::filesystem::path& path, bool* wide = nullptr);
 
 // RGB as 8-bit sRGB codes (grey expanded, alpha dropped): 8-bit files as stored, 16-bit ones
 // rounded to 8 bits, float formats (linear) encoded. Photos are kept so for rendering

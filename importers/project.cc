@@ -149,7 +149,7 @@ std::vector<ImageFileStatus> CheckImageFiles(const Project& project) {
     }
     FloatImage photo;
     try {
-      photo = ReadImageLinear(path);
+      photo = ReadImageLinear(path, &status.wide);
       status.width = photo.width;
       status.height = photo.height;
     } catch (const InputError& e) {

@@ -95,6 +95,7 @@ struct ImageFileStatus {
   State state = State::kOk;
   int width = 0;   // as found in the file (0 when missing/unreadable)
   int height = 0;
+  bool wide = false;    // more than 8 bits per channel (ImageHeader::wide)
   std::string message;  // the InputError text for anything but kOk
 };
 

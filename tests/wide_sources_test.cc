@@ -155,6 +155,12 @@ TEST(WideSources, SixteenBitPhotosRenderWithTheirLowBits) {
       " --view photo_00.png --cache none --source-precision 8 -o " + (dir.path() / "out8.exr").string());
   ASSERT_EQ(run8.exit_code, 0) << run8.err;
   EXPECT_EQ((run8.out + run8.err).find("half floats"), std::string::npos);
+  const test_util::CommandResult info = test_util::RunCommand(std::string(VDTM_EXE) + " info " + dir.path().string());
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("(photos of more than 8 bits kept as half floats; --source-precision 8 "
+                          "halves their colour)"),
+            std::string::npos)
+      << info.out;
   // The coarser levels are the same image in either storage (premultiplied means).
   const ImageScore coarse = CompareImages(wide.half_size, eight.half_size);
   std::printf("at half size, half floats against 8 bits: %.1f dB\n", coarse.psnr);

@@ -6,7 +6,6 @@
 
 #include "core/format.h"
 #include "core/memory_budget.h"
-#include "importers/image_io.h"
 #include "importers/mesh/point_cloud.h"
 #include "render/coverage.h"
 #include "render/source_view.h"
@@ -95,22 +94,15 @@ ProjectInfo ComputeProjectInfo(const Project& project, const ProjectInfoOptions&
   info.cache_dir = options.cache_dir;
   info.cache = MeasureCache(options.cache_dir);
   info.cache_limit = options.cache_limit;
-  for (const Camera& camera : model.cameras) {
-    // The camera's photos are as wide as its first one (--source-precision auto): half floats
-    // for 16-bit and float files; a photo that cannot be read counts as 8-bit here.
-    TexelFormat format = TexelFormat::kSrgb8;
-    for (const Image& image : model.images) {
-      if (image.camera_id != camera.camera_id) continue;
-      try {
-        if (ReadImageHeader(project.ImagePath(image)).wide) format = TexelFormat::kHalf;
-      } catch (const InputError&) {
-      }
-      break;
-    }
-    const double per_pixel = SourceBytesPerPixel(project.mesh ? project.mesh->faces.size() : 0, format);
+  // Each photo as --source-precision auto keeps it: half floats for 16-bit and float files (as
+  // CheckImageFiles decoded them; a photo that cannot be read counts as 8-bit here).
+  const size_t faces = project.mesh ? project.mesh->faces.size() : 0;
+  for (const ImageFileStatus& status : info.files) {
+    const TexelFormat format = status.wide ? TexelFormat::kHalf : TexelFormat::kSrgb8;
+    const Camera& camera = model.CameraOf(*status.image);
     info.largest_source = std::max(info.largest_source,
-                                   static_cast<size_t>(per_pixel * camera.width * camera.height));
-    info.wide_sources |= format == TexelFormat::kHalf;
+                                   static_cast<size_t>(SourceBytesPerPixel(faces, format) * camera.width * camera.height));
+    info.wide_sources |= status.wide;
   }
 
   // The default fly-around's choice (flyaround frames the mesh; without one, the scene).

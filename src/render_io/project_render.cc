@@ -57,11 +57,13 @@ SourceKey ProjectPhotoContentKey(const Project& project, const Image& image, boo
   return hasher.Finish();
 }
 
-ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image, SourcePrecision precision) {
+namespace {
+
+// LoadProjectPhoto with its storage decided (StoresWide).
+ProjectPhoto LoadProjectPhotoAs(const Project& project, const Image& image, bool wide) {
   ProjectPhoto loaded;
   loaded.image = &image;
   const std::filesystem::path path = project.ImagePath(image);
-  const bool wide = StoresWide(project, image, precision);
   loaded.content = ProjectPhotoContentKey(project, image, wide);
   const Camera& camera = project.model.CameraOf(image);
   if (!wide) {
@@ -77,6 +79,12 @@ ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image, Source
   for (size_t i = 0; i < srgb.data.size(); ++i) srgb.data[i] = EncodeSrgb8(imath_half_to_float(loaded.wide.data[i]));
   loaded.validity = LoadValidity8(project, image, srgb);
   return loaded;
+}
+
+}  // namespace
+
+ProjectPhoto LoadProjectPhoto(const Project& project, const Image& image, SourcePrecision precision) {
+  return LoadProjectPhotoAs(project, image, StoresWide(project, image, precision));
 }
 
 SourceView PrepareProjectPhoto(Renderer& renderer, const Project& project, const ProjectPhoto& photo) {
@@ -156,9 +164,8 @@ void PrepareItem(const Project& project, const Image& image, bool cached, Render
                  Item* item_out) {
   Item& item = *item_out;
   const Camera& camera = project.model.CameraOf(image);
-  const SourcePrecision precision = renderer->options().source.precision;
+  const bool wide = StoresWide(project, image, renderer->options().source.precision);
   if (cached) {
-    const bool wide = StoresWide(project, image, precision);
     item.key = SourceKeyOf(*renderer, ProjectPhotoContentKey(project, image, wide), camera,
                            image.cam_from_world);
     item.view = renderer->ShellOf(image.name, camera, image.cam_from_world);
@@ -170,7 +177,7 @@ void PrepareItem(const Project& project, const Image& image, bool cached, Render
       return;
     }
   }
-  const ProjectPhoto loaded = LoadProjectPhoto(project, image, precision);
+  const ProjectPhoto loaded = LoadProjectPhotoAs(project, image, wide);
   item.view = PrepareProjectPhoto(*renderer, project, loaded);
   if (cached) {
     WriteSourceFile(SourceCachePath(renderer->store().options().cache_dir, *item.key),
