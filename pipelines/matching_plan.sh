@@ -36,12 +36,15 @@ plan_photo_names() {
 # (DSC_0001.JPG, DSC_0002.JPG, ... or frame_0010.png, frame_0020.png): a camera numbers its photos
 # in the order they were taken, and a capture is taken walking along the subject. Else 0.
 plan_names_ordered() {
+  # Reads every name even once one is out of order (`next`, not `exit`): closing the pipe early
+  # would fail the writer with SIGPIPE under the callers' pipefail.
   LC_ALL=C awk '
+    bad { next }
     {
       name = $0; sub(/\.[^.\/]*$/, "", name)
-      if (!match(name, /[0-9]+$/)) { bad = 1; exit }
+      if (!match(name, /[0-9]+$/)) { bad = 1; next }
       stem = substr(name, 1, RSTART - 1); number = substr(name, RSTART) + 0
-      if (NR > 1 && (stem != first_stem || number <= last)) { bad = 1; exit }
+      if (NR > 1 && (stem != first_stem || number <= last)) { bad = 1; next }
       if (NR == 1) first_stem = stem
       last = number
     }
@@ -71,8 +74,10 @@ plan_capture() {
   names=$(plan_photo_names "$dir")
   PLAN_PHOTOS=$(printf '%s\n' "$names" | grep -c . || true)
   PLAN_ORDERED=$({ printf '%s\n' "$names" | grep . || true; } | plan_names_ordered)
-  PLAN_FIRST=$(printf '%s\n' "$names" | head -n 1)
-  PLAN_LAST=$(printf '%s\n' "$names" | tail -n 1)
+  # Parameter expansion, not `| head -n 1`: under pipefail, head closing the pipe before
+  # printf has written it all fails the assignment with SIGPIPE (exit 141) now and then.
+  PLAN_FIRST=${names%%$'\n'*}
+  PLAN_LAST=${names##*$'\n'}
   PLAN_GPS=0 PLAN_GPS_READ=0
   local exhaustive_pairs=$((PLAN_PHOTOS * (PLAN_PHOTOS - 1) / 2))
   local small=0
