@@ -213,8 +213,11 @@ struct CompositeFrame {
 
 // One task's scratch, reused by its tiles and their pixels.
 struct TileScratch {
-  explicit TileScratch(int n) : probes(n), tile(n) { chosen.reserve(n); }
+  explicit TileScratch(int n) : probes(n), order(n + 3), failed(n + 3), tile(n) { chosen.reserve(n); }
   std::vector<Probe> probes;  // one pixel's, by penalty
+  // The tile's slots in the order of the previous pixel's penalties: neighbouring pixels rank
+  // the photos alike, so the next pixel's sort starts almost sorted.
+  std::vector<int32_t> order, failed;
   TileCandidates tile;
   std::vector<int32_t> tile_faces;
   std::vector<Sample> chosen;  // one pixel's running selection
@@ -250,6 +253,7 @@ inline bool CullTile(const CompositeFrame& frame, int x0, int y0, int x1, int y1
     if (any_side && BoxMayBeInside(frame.frusta[j], lo, hi)) tile.Set(tile.count++, j, frame.candidates[j]);
   }
   tile.Pad();
+  for (int q = 0; q < tile.count; ++q) s->order[q] = q;
   return true;
 }
 
@@ -271,9 +275,13 @@ inline int ProbeCandidates(const CompositeFrame& frame, const SurfacePixel& px,
   // 1. Project into every kept candidate; reject cheaply (side, frame); score.
   // Survivors go into a dense list, sorted by penalty (insertion: a handful).
   ProbeAll(tile, px.p, px.normal, px.virtual_ray, options.fitness == FitnessMetric::kThesis);
-  int valid = 0;
-  for (int q = 0; q < tile.count; ++q) {
-    if (tile.penalty[q] == kInf) continue;
+  int valid = 0, failed = 0;
+  for (int o = 0; o < tile.count; ++o) {
+    const int q = s->order[o];
+    if (tile.penalty[q] == kInf) {
+      s->failed[failed++] = q;
+      continue;
+    }
     const int32_t j = tile.index[q];
     Probe pr;
     pr.q = q;
@@ -285,14 +293,18 @@ inline int ProbeCandidates(const CompositeFrame& frame, const SurfacePixel& px,
     } else {
       pr.penalty = tile.penalty[q];
     }
-    // Insertion keeps ties in candidate order (stable): deterministic.
+    // By penalty, ties in candidate order (slots follow the candidates' order): one order
+    // whatever the order the slots come in, so deterministic.
     int at = valid++;
-    while (at > 0 && probes[at - 1].penalty > pr.penalty) {
+    while (at > 0 && (probes[at - 1].penalty > pr.penalty ||
+                      (probes[at - 1].penalty == pr.penalty && probes[at - 1].q > pr.q))) {
       probes[at] = probes[at - 1];
       --at;
     }
     probes[at] = pr;
   }
+  for (int o = 0; o < valid; ++o) s->order[o] = probes[o].q;
+  std::copy(s->failed.begin(), s->failed.begin() + failed, s->order.begin() + valid);
   return valid;
 }
 

@@ -84,18 +84,23 @@ void FillPhase(const std::vector<int32_t>& face_id, const std::vector<int32_t>* 
 }
 
 // Marks (kEmpty, for the fill to pass over) every hole deeper than `max_depth`; returns them.
-std::vector<size_t> SetAsideDeepHoles(int w, int h, int max_depth, std::vector<PixelState>* state) {
+// `holes`: every hole pixel, in increasing order.
+std::vector<size_t> SetAsideDeepHoles(int w, int h, int max_depth, const std::vector<size_t>& holes,
+                                      std::vector<PixelState>* state) {
   const size_t pixels = static_cast<size_t>(w) * h;
   constexpr int kUnreached = std::numeric_limits<int>::max();
   std::vector<int> depth(pixels, kUnreached);
   std::vector<size_t> queue;
   const auto visit_neighbours = [&](size_t i, auto&& visit) { ForNeighbours(w, h, i, visit); };
-  // Breadth-first from every coloured pixel through the holes: chessboard distance.
-  for (size_t i = 0; i < pixels; ++i) {
-    if ((*state)[i] == PixelState::kColoured) {
-      depth[i] = 0;
-      queue.push_back(i);
-    }
+  // Breadth-first from the coloured pixels through the holes: chessboard distance. Only
+  // coloured pixels beside a hole start it (the others reach no hole in one step, and every
+  // start is at distance 0, so the distances are the same as from all of them).
+  for (size_t i : holes) {
+    ForNeighbours(w, h, i, [&](size_t n) {
+      if ((*state)[n] != PixelState::kColoured || depth[n] == 0) return;
+      depth[n] = 0;
+      queue.push_back(n);
+    });
   }
   for (size_t head = 0; head < queue.size(); ++head) {
     const size_t i = queue[head];
@@ -108,8 +113,8 @@ std::vector<size_t> SetAsideDeepHoles(int w, int h, int max_depth, std::vector<P
   // Each hole's deepest pixel decides for the whole hole.
   std::vector<uint8_t> labelled(pixels, 0);
   std::vector<size_t> deep, component;
-  for (size_t seed = 0; seed < pixels; ++seed) {
-    if ((*state)[seed] != PixelState::kHole || labelled[seed]) continue;
+  for (size_t seed : holes) {
+    if (labelled[seed]) continue;
     component.assign(1, seed);
     labelled[seed] = 1;
     int deepest = 0;
@@ -141,8 +146,17 @@ void FillHoles(const std::vector<int32_t>& face_id, FloatImage* color,
                const std::vector<int32_t>* face_region) {
   const size_t pixels = static_cast<size_t>(color->width) * color->height;
   VDTM_CHECK(color->channels >= 3 && face_id.size() == pixels && state->size() == pixels);
+  const auto holes_now = [&] {
+    std::vector<size_t> holes;
+    for (size_t i = 0; i < pixels; ++i) {
+      if ((*state)[i] == PixelState::kHole) holes.push_back(i);
+    }
+    return holes;
+  };
+  std::vector<size_t> holes = holes_now();
+  if (holes.empty()) return;
   std::vector<size_t> deep;
-  if (max_depth >= 0) deep = SetAsideDeepHoles(color->width, color->height, max_depth, state);
+  if (max_depth >= 0) deep = SetAsideDeepHoles(color->width, color->height, max_depth, holes, state);
   struct Restore {
     std::vector<PixelState>* state;
     const std::vector<size_t>& deep;
@@ -151,10 +165,7 @@ void FillHoles(const std::vector<int32_t>& face_id, FloatImage* color,
     }
   } restore{state, deep};
   for (const bool same_face : {true, false}) {
-    std::vector<size_t> holes;
-    for (size_t i = 0; i < pixels; ++i) {
-      if ((*state)[i] == PixelState::kHole) holes.push_back(i);
-    }
+    holes = holes_now();
     if (holes.empty()) return;
     FillPhase(face_id, face_region, same_face, color, state, std::move(holes));
   }
