@@ -187,13 +187,12 @@ inline glm::vec4 SampleFiltered(const SourceView& view, int first_level, float u
   if (level < static_cast<float>(first_level)) level = static_cast<float>(first_level);
   const int l0 = static_cast<int>(level);
   const float t = level - static_cast<float>(l0);
-  const auto at = [&](int l) {
-    const float s = 1.0f / static_cast<float>(1 << l);
-    return SampleLevel(view.color[l], u * s, v * s, lut);
-  };
-  const glm::vec4 a = at(l0);
+  // Written out rather than as a helper lambda, which compilers leave as a call.
+  const float s0 = 1.0f / static_cast<float>(1 << l0);
+  const glm::vec4 a = SampleLevel(view.color[l0], u * s0, v * s0, lut);
   if (t <= 0.0f || l0 >= last) return a;
-  return a + t * (at(l0 + 1) - a);
+  const float s1 = 1.0f / static_cast<float>(1 << (l0 + 1));
+  return a + t * (SampleLevel(view.color[l0 + 1], u * s1, v * s1, lut) - a);
 }
 
 }  // namespace vdtm

@@ -277,6 +277,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
   if (m > k_) m = KeepLargest(k_, m, ids, weights);
 
   PixelBlend blend;
+  const float* lut = SrgbDecodeTable();
   for (int e = 0; e < m; ++e) {
     if (!(weights[e] > 0.0f)) continue;
     const Candidate& c = candidates[ids[e]];
@@ -287,14 +288,20 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     if (!(u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height)) continue;
     const glm::vec3 d = p - c.center;
     const float n_dot_d = glm::dot(normal, d), d2 = glm::dot(d, d);
-    const float tan_incidence =
-        std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-    if (!VisibleIn(c, p, u, v, hz, face, tan_incidence)) continue;
+    // Visible: the depth map's face, or on that face's plane (the slope term only then).
+    const int32_t seen = SeenFaceAt(c, u, v);
+    if (seen != face) {
+      if (seen == kNoFace) continue;
+      const float tan_incidence =
+          std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
+      if (!OnSeenFace(c, seen, p, hz, tan_incidence)) continue;
+    }
     const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
     // A photo fading out of the frame's preselection (Candidate::presence) fades its weight;
     // it keeps its place in the evaluation points' selection until it is left out.
     glm::vec4 texel =
-        SampleFiltered(*c.view, c.first_level, u, v, SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v));
+        SampleFiltered(*c.view, c.first_level, u, v,
+                       SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v), lut);
     if (c.presence != 1.0f) texel *= c.presence;
     if (!(texel.w > 0.0f)) continue;
     const float weight = weights[e] * texel.w;

@@ -5,11 +5,18 @@
 // The cheaper modes (issue 6): frame time per weighting (pixel, vertex, face, subdivided), per
 // supersampling factor, and against the number of photos (24 vs 96, smaller photos) with and
 // without per-frame pre-selection (target: <= 1.2x from 24 to 96 with it).
+#include <atomic>
+
 #include <benchmark/benchmark.h>
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
 
 #include "geometry/camera.h"
+#include "render/candidate.h"
 #include "render/render_test_util.h"
 #include "render/renderer.h"
+#include "render/texels.h"
+#include "render/view_geometry.h"
 
 namespace vdtm {
 namespace {
@@ -160,6 +167,107 @@ void BM_Frame1280x720From24Photos(benchmark::State& state) {
   state.counters["photos"] = static_cast<double>(scene.poses.size());
 }
 BENCHMARK(BM_Frame1280x720From24Photos)->Arg(4)->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+// The floor under the blend (issue 13): the same frame, but each covered pixel does only the
+// work no blend of k photos can skip: in a fixed order over its tile's candidates (the same
+// frame cull as the compositor), project, test against the depth map's face, and take a
+// bilinear RGBA8 fetch, until k photos are fetched; then their mean. No ranking, no weights, no
+// mip levels, no fill. Arg: k (run with k + 1 to match the blend, which fetches k + 1 photos).
+void BM_BareLoop(benchmark::State& state) {
+  const int k = static_cast<int>(state.range(0));
+  const BenchScene& scene = Scene();
+  RenderOptions options;
+  options.preselect = 0;
+  const Renderer renderer = scene.MakeRenderer(options);
+  const PinholeIntrinsics intrinsics{800.0, 800.0, 640.0, 360.0, 1280, 720};
+  const Rigid3d pose = LookAt({1.0, -1.0, -4.2}, {0, 0, 0}, {0, -1, 0});
+  RenderResult r;
+  renderer.Render(intrinsics, pose, {}, &r);  // makes the sources' level 0 resident
+  const LocalFrame frame = LocalFrameFor(scene.mesh);
+  const LocalMesh mesh = LocalMesh::Make(scene.mesh, frame);
+  const ViewCamera view = ViewCamera::Make(intrinsics, pose, frame);
+  std::vector<Candidate> candidates;
+  std::vector<Frustum> frusta;
+  for (size_t j = 0; j < renderer.sources().size(); ++j) {
+    const SourceView& source = renderer.sources()[j];
+    candidates.push_back(MakeCandidate(source, static_cast<int32_t>(j), options, source.first_resident));
+    frusta.push_back(FrustumOf(candidates.back()));
+  }
+  GBuffer g;
+  std::vector<glm::vec4> out(static_cast<size_t>(intrinsics.width) * intrinsics.height);
+  std::atomic<long> lookups{0}, fetches{0};
+  constexpr int kTile = 16;
+  const int tiles_x = (intrinsics.width + kTile - 1) / kTile;
+  const int tiles_y = (intrinsics.height + kTile - 1) / kTile;
+  for (auto _ : state) {
+    Rasterize(mesh, view, GBufferContents::kFull, &g);
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4), [&](const tbb::blocked_range2d<int>& range) {
+      const float* lut = SrgbDecodeTable();
+      std::vector<int> kept;
+      std::vector<int32_t> faces;
+      long tile_lookups = 0, tile_fetches = 0;
+      for (int ty = range.rows().begin(); ty != range.rows().end(); ++ty) {
+        for (int tx = range.cols().begin(); tx != range.cols().end(); ++tx) {
+          const int x0 = tx * kTile, y0 = ty * kTile;
+          const int x1 = std::min(g.width, x0 + kTile), y1 = std::min(g.height, y0 + kTile);
+          glm::vec3 lo(INFINITY), hi(-INFINITY);
+          faces.clear();
+          for (int y = y0; y < y1; ++y) {
+            for (int x = x0; x < x1; ++x) {
+              const size_t i = g.Index(x, y);
+              if (!g.Covered(i)) continue;
+              lo = glm::min(lo, g.position[i]);
+              hi = glm::max(hi, g.position[i]);
+              if (std::find(faces.begin(), faces.end(), g.face_id[i]) == faces.end()) faces.push_back(g.face_id[i]);
+            }
+          }
+          // The compositor's culls: the tile's box in the photo's frame, and a tile face seen
+          // from the virtual camera's side.
+          kept.clear();
+          for (size_t j = 0; j < candidates.size(); ++j) {
+            bool same_side = false;
+            for (int32_t f : faces) {
+              const glm::vec3 n = mesh.face_normals[f];
+              const float offset = glm::dot(n, mesh.vertices[mesh.faces[f][0]]);
+              same_side |= (glm::dot(n, view.center) - offset) * (glm::dot(n, candidates[j].center) - offset) > 0.0f;
+            }
+            if (same_side && BoxMayBeInside(frusta[j], lo, hi)) kept.push_back(static_cast<int>(j));
+          }
+          for (int y = y0; y < y1; ++y) {
+            for (int x = x0; x < x1; ++x) {
+              const size_t i = g.Index(x, y);
+              if (!g.Covered(i)) continue;
+              const glm::vec3 p = g.position[i];
+              glm::vec4 sum(0.0f);
+              int taken = 0;
+              for (int j : kept) {
+                const Candidate& c = candidates[j];
+                ++tile_lookups;
+                const float hz = glm::dot(glm::vec3(c.rows[2]), p) + c.rows[2].w;
+                if (!(hz > 0.0f)) continue;
+                const float u = (glm::dot(glm::vec3(c.rows[0]), p) + c.rows[0].w) / hz;
+                const float v = (glm::dot(glm::vec3(c.rows[1]), p) + c.rows[1].w) / hz;
+                if (!(u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height)) continue;
+                if (SeenFaceAt(c, u, v) != g.face_id[i]) continue;
+                sum += SampleLevel(c.view->color[c.first_level], u, v, lut);
+                if (++taken == k) break;
+              }
+              tile_fetches += taken;
+              out[i] = taken > 0 ? sum / static_cast<float>(taken) : glm::vec4(0.0f);
+            }
+          }
+        }
+      }
+      lookups += tile_lookups;
+      fetches += tile_fetches;
+    });
+    benchmark::DoNotOptimize(out.data());
+  }
+  const double covered = static_cast<double>(g.CoveredCount()) * static_cast<double>(state.iterations());
+  state.counters["lookups_per_pixel"] = static_cast<double>(lookups.load()) / covered;
+  state.counters["fetches_per_pixel"] = static_cast<double>(fetches.load()) / covered;
+}
+BENCHMARK(BM_BareLoop)->Arg(1)->Arg(2)->Arg(4)->Arg(5)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 // Arg: WeightMode (0 pixel, 1 vertex, 2 face, 3 subdivided N = 4); all 24 photos (no
 // pre-selection), so the weighting alone differs.
