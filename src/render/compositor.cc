@@ -429,7 +429,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                const std::vector<int32_t>& face_rank, RenderResult* out,
                const InterpolatedWeights* interpolated) {
   const int w = g.width, h = g.height;
-  out->ClearLayers(w, h);
+  out->SizeLayers(w, h);  // each tile clears its own pixels
   const int n = static_cast<int>(candidates.size());
   std::vector<Frustum> frusta;
   for (const Candidate& c : candidates) frusta.push_back(FrustumOf(c));
@@ -448,6 +448,7 @@ void Composite(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
           for (int tx = range.cols().begin(); tx != range.cols().end(); ++tx) {
             const int x0 = tx * kTile, y0 = ty * kTile;
             const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+            for (int y = y0; y < y1; ++y) out->ClearPixels(g.Index(x0, y), g.Index(x1, y));
             if (!CullTile(frame, x0, y0, x1, y1, &scratch)) continue;
             for (int y = y0; y < y1; ++y) {
               for (int x = x0; x < x1; ++x) CompositePixel(frame, g.Index(x, y), lut, &scratch, out);

@@ -1,6 +1,7 @@
 // Options and results of rendering one frame (see renderer.h for the algorithm).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -96,16 +97,30 @@ struct RenderResult {
   // Every field but the G-buffer sized for `width` x `height` and emptied (transparent, kEmpty,
   // no weight, no source), reusing the memory.
   void ClearLayers(int width, int height) {
+    SizeLayers(width, height);
+    ClearPixels(0, static_cast<size_t>(width) * height);
+  }
+  // Every field but the G-buffer sized for `width` x `height`, their pixels left as they were
+  // (for a caller that writes or clears every pixel, ClearPixels), reusing the memory.
+  void SizeLayers(int width, int height) {
     const size_t pixels = static_cast<size_t>(width) * height;
     color.width = width;
     color.height = height;
     color.channels = 4;
-    color.data.assign(pixels * 4, 0.0f);
-    state.assign(pixels, PixelState::kEmpty);
-    total_weight.assign(pixels, 0.0f);
-    top_source.assign(pixels, -1);
-    contributors.assign(pixels, 0);
+    color.data.resize(pixels * 4);
+    state.resize(pixels);
+    total_weight.resize(pixels);
+    top_source.resize(pixels);
+    contributors.resize(pixels);
     environment = FloatImage();
+  }
+  // Pixels [begin, end) emptied, as ClearLayers leaves them.
+  void ClearPixels(size_t begin, size_t end) {
+    std::fill(color.data.begin() + 4 * begin, color.data.begin() + 4 * end, 0.0f);
+    std::fill(state.begin() + begin, state.begin() + end, PixelState::kEmpty);
+    std::fill(total_weight.begin() + begin, total_weight.begin() + end, 0.0f);
+    std::fill(top_source.begin() + begin, top_source.begin() + end, -1);
+    std::fill(contributors.begin() + begin, contributors.begin() + end, 0);
   }
 };
 
