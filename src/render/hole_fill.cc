@@ -156,7 +156,9 @@ void FillHoles(const std::vector<int32_t>& face_id, FloatImage* color,
   std::vector<size_t> holes = holes_now();
   if (holes.empty()) return;
   std::vector<size_t> deep;
-  if (max_depth >= 0) deep = SetAsideDeepHoles(color->width, color->height, max_depth, holes, state);
+  if (max_depth >= 0) {
+    deep = SetAsideDeepHoles(color->width, color->height, max_depth, holes, state);
+  }
   struct Restore {
     std::vector<PixelState>* state;
     const std::vector<size_t>& deep;

@@ -190,7 +190,8 @@ void BM_BareLoop(benchmark::State& state) {
   std::vector<Frustum> frusta;
   for (size_t j = 0; j < renderer.sources().size(); ++j) {
     const SourceView& source = renderer.sources()[j];
-    candidates.push_back(MakeCandidate(source, static_cast<int32_t>(j), options, source.first_resident));
+    candidates.push_back(
+        MakeCandidate(source, static_cast<int32_t>(j), options, source.first_resident));
     frusta.push_back(FrustumOf(candidates.back()));
   }
   GBuffer g;
@@ -201,7 +202,8 @@ void BM_BareLoop(benchmark::State& state) {
   const int tiles_y = (intrinsics.height + kTile - 1) / kTile;
   for (auto _ : state) {
     Rasterize(mesh, view, GBufferContents::kFull, &g);
-    tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 4), [&](const tbb::blocked_range2d<int>& range) {
+    const tbb::blocked_range2d<int> tiles(0, tiles_y, 1, 0, tiles_x, 4);
+    tbb::parallel_for(tiles, [&](const tbb::blocked_range2d<int>& range) {
       const float* lut = SrgbDecodeTable();
       std::vector<int> kept;
       std::vector<int32_t> faces;
@@ -218,7 +220,9 @@ void BM_BareLoop(benchmark::State& state) {
               if (!g.Covered(i)) continue;
               lo = glm::min(lo, g.position[i]);
               hi = glm::max(hi, g.position[i]);
-              if (std::find(faces.begin(), faces.end(), g.face_id[i]) == faces.end()) faces.push_back(g.face_id[i]);
+              if (std::find(faces.begin(), faces.end(), g.face_id[i]) == faces.end()) {
+                faces.push_back(g.face_id[i]);
+              }
             }
           }
           // The compositor's culls: the tile's box in the photo's frame, and a tile face seen
@@ -229,9 +233,12 @@ void BM_BareLoop(benchmark::State& state) {
             for (int32_t f : faces) {
               const glm::vec3 n = mesh.face_normals[f];
               const float offset = glm::dot(n, mesh.vertices[mesh.faces[f][0]]);
-              same_side |= (glm::dot(n, view.center) - offset) * (glm::dot(n, candidates[j].center) - offset) > 0.0f;
+              same_side |= (glm::dot(n, view.center) - offset) *
+                               (glm::dot(n, candidates[j].center) - offset) > 0.0f;
             }
-            if (same_side && BoxMayBeInside(frusta[j], lo, hi)) kept.push_back(static_cast<int>(j));
+            if (same_side && BoxMayBeInside(frusta[j], lo, hi)) {
+              kept.push_back(static_cast<int>(j));
+            }
           }
           for (int y = y0; y < y1; ++y) {
             for (int x = x0; x < x1; ++x) {
@@ -263,7 +270,8 @@ void BM_BareLoop(benchmark::State& state) {
     });
     benchmark::DoNotOptimize(out.data());
   }
-  const double covered = static_cast<double>(g.CoveredCount()) * static_cast<double>(state.iterations());
+  const double covered =
+      static_cast<double>(g.CoveredCount()) * static_cast<double>(state.iterations());
   state.counters["lookups_per_pixel"] = static_cast<double>(lookups.load()) / covered;
   state.counters["fetches_per_pixel"] = static_cast<double>(fetches.load()) / covered;
 }
