@@ -213,7 +213,7 @@ struct CompositeFrame {
 
 // One task's scratch, reused by its tiles and their pixels.
 struct TileScratch {
-  explicit TileScratch(int n) : probes(n), order(n + 3), failed(n + 3), tile(n) { chosen.reserve(n); }
+  explicit TileScratch(int n) : probes(n), order(n), failed(n), tile(n) { chosen.reserve(n); }
   std::vector<Probe> probes;  // one pixel's, by penalty
   // The tile's slots in the order of the previous pixel's penalties: neighbouring pixels rank
   // the photos alike, so the next pixel's sort starts almost sorted.
