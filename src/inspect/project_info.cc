@@ -100,8 +100,8 @@ ProjectInfo ComputeProjectInfo(const Project& project, const ProjectInfoOptions&
   for (const ImageFileStatus& status : info.files) {
     const TexelFormat format = status.wide ? TexelFormat::kHalf : TexelFormat::kSrgb8;
     const Camera& camera = model.CameraOf(*status.image);
-    info.largest_source = std::max(info.largest_source,
-                                   static_cast<size_t>(SourceBytesPerPixel(faces, format) * camera.width * camera.height));
+    const double bytes = SourceBytesPerPixel(faces, format) * camera.width * camera.height;
+    info.largest_source = std::max(info.largest_source, static_cast<size_t>(bytes));
     info.wide_sources |= status.wide;
   }
 

@@ -96,7 +96,7 @@ std::vector<size_t> SetAsideDeepHoles(int w, int h, int max_depth, const std::ve
   // coloured pixels beside a hole start it (the others reach no hole in one step, and every
   // start is at distance 0, so the distances are the same as from all of them).
   for (size_t i : holes) {
-    ForNeighbours(w, h, i, [&](size_t n) {
+    visit_neighbours(i, [&](size_t n) {
       if ((*state)[n] != PixelState::kColoured || depth[n] == 0) return;
       depth[n] = 0;
       queue.push_back(n);
