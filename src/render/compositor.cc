@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -22,12 +23,27 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kTile = 16;
 
-// A candidate that passed the frame and side tests at one pixel: its penalty and its slot in
-// the tile's arrays (TileCandidates), where its projection waits until the walk reaches it.
-struct Probe {
+// A candidate that passed the frame and side tests at one pixel, as one sortable key: its
+// penalty's bits above its slot in the tile's arrays (TileCandidates), where its projection
+// waits until the walk reaches it. Penalties are >= +0 (PenaltyBits), whose bits order as the
+// floats do, so keys order by penalty with ties by slot: one integer comparison.
+using Probe = uint64_t;
+inline uint32_t PenaltyBits(float penalty) {
+  uint32_t bits;
+  const float canonical = penalty + 0.0f;  // -0 -> +0, which compares equal to it
+  std::memcpy(&bits, &canonical, sizeof(bits));
+  return bits;
+}
+inline Probe MakeProbe(float penalty, int32_t q) {
+  return static_cast<uint64_t>(PenaltyBits(penalty)) << 32 | static_cast<uint32_t>(q);
+}
+inline int32_t SlotOf(Probe p) { return static_cast<int32_t>(p & 0xFFFFFFFFu); }
+inline float PenaltyOf(Probe p) {
+  const uint32_t bits = static_cast<uint32_t>(p >> 32);
   float penalty;
-  int32_t q;
-};
+  std::memcpy(&penalty, &bits, sizeof(penalty));
+  return penalty;
+}
 
 // A visible candidate with its sample, in the running selection of one pixel.
 struct Sample {
@@ -213,14 +229,15 @@ struct CompositeFrame {
 
 // One task's scratch, reused by its tiles and their pixels.
 struct TileScratch {
-  explicit TileScratch(int n) : probes(n), order(n), failed(n), tile(n) { chosen.reserve(n); }
+  explicit TileScratch(int n) : probes(n), order(n), failed(n), tile(n), chosen(n) {}
   std::vector<Probe> probes;  // one pixel's, by penalty
   // The tile's slots in the order of the previous pixel's penalties: neighbouring pixels rank
   // the photos alike, so the next pixel's sort starts almost sorted.
   std::vector<int32_t> order, failed;
   TileCandidates tile;
   std::vector<int32_t> tile_faces;
-  std::vector<Sample> chosen;  // one pixel's running selection
+  std::vector<Sample> chosen;  // one pixel's running selection: its first `chosen_count`
+  int chosen_count = 0;
 };
 
 // The tile [x0, x1) x [y0, y1) into `s->tile`: false when it shows no surface.
@@ -271,63 +288,60 @@ inline int ProbeCandidates(const CompositeFrame& frame, const SurfacePixel& px,
                            const int32_t* rank_row, TileScratch* s) {
   const RenderOptions& options = frame.options;
   TileCandidates& tile = s->tile;
-  std::vector<Probe>& probes = s->probes;
   // 1. Project into every kept candidate; reject cheaply (side, frame); score.
   // Survivors go into a dense list, sorted by penalty (insertion: a handful).
   ProbeAll(tile, px.p, px.normal, px.virtual_ray, options.fitness == FitnessMetric::kThesis);
   int valid = 0, failed = 0;
+  Probe* probes = s->probes.data();
+  int32_t* order = s->order.data();
   for (int o = 0; o < tile.count; ++o) {
-    const int q = s->order[o];
-    if (tile.penalty[q] == kInf) {
+    const int q = order[o];
+    float penalty = tile.penalty[q];
+    if (penalty == kInf) {
       s->failed[failed++] = q;
       continue;
     }
-    const int32_t j = tile.index[q];
-    Probe pr;
-    pr.q = q;
     if (rank_row != nullptr) {
-      pr.penalty = static_cast<float>(rank_row[j]);
+      penalty = static_cast<float>(rank_row[tile.index[q]]);
     } else if (options.fitness != FitnessMetric::kThesis) {
-      const glm::vec3 d = px.p - frame.candidates[j].center;
-      pr.penalty = FitnessPenalty(options.fitness, d, px.virtual_ray, px.normal);
-    } else {
-      pr.penalty = tile.penalty[q];
+      const glm::vec3 d = px.p - frame.candidates[tile.index[q]].center;
+      penalty = FitnessPenalty(options.fitness, d, px.virtual_ray, px.normal);
     }
-    // By penalty, ties in candidate order (slots follow the candidates' order): one order
-    // whatever the order the slots come in, so deterministic.
+    // By penalty, ties in slot order (slots follow the candidates' order): one order whatever
+    // the order the slots come in, so deterministic.
+    const Probe pr = MakeProbe(penalty, q);
     int at = valid++;
-    while (at > 0 && (probes[at - 1].penalty > pr.penalty ||
-                      (probes[at - 1].penalty == pr.penalty && probes[at - 1].q > pr.q))) {
+    while (at > 0 && probes[at - 1] > pr) {
       probes[at] = probes[at - 1];
       --at;
     }
     probes[at] = pr;
   }
-  for (int o = 0; o < valid; ++o) s->order[o] = probes[o].q;
+  for (int o = 0; o < valid; ++o) order[o] = SlotOf(probes[o]);
   std::copy(s->failed.begin(), s->failed.begin() + failed, s->order.begin() + valid);
   return valid;
 }
 
-// Step 2 of a pixel's blend: its selection from the `valid` probes into `s->chosen`; returns
-// the selection's mass (the sum of its slot shares). `needed`: k + 1.
+// Step 2 of a pixel's blend: its selection from the `valid` probes into `s->chosen` (count in
+// `s->chosen_count`); returns the selection's mass (the sum of its slot shares). `needed`: k + 1.
 inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, int valid,
                            float needed, const float* lut, TileScratch* s) {
   const BlendMode mode = frame.mode;
   const TileCandidates& tile = s->tile;
-  std::vector<Sample>& chosen = s->chosen;
+  Sample* chosen = s->chosen.data();
+  int count = 0;
   // 2. Walk candidates by increasing penalty D, keep the visible ones whose
   // feather (frame edge, mask, silhouette) is not 0, until their slot shares
   // (SlotShare, fitness.h) add up to k+1: the k to blend and the threshold of
   // ULR's falloff, each photo counted by its feather. A masked photo counts for nothing and leaves its slot to the
   // next; one fading out at the edge of its support fades out of the count, so
   // the threshold, hence every weight, is continuous across every such edge.
-  chosen.clear();
   const int wanted = mode == BlendMode::kAverage ? frame.n : 1;  // the baselines
   float mass = 0.0f;
   for (int q = 0; q < valid; ++q) {
-    if (mode != BlendMode::kViewDependent && static_cast<int>(chosen.size()) == wanted) break;
-    const Probe& pr = s->probes[q];
-    const int t = pr.q;
+    if (mode != BlendMode::kViewDependent && count == wanted) break;
+    const Probe pr = s->probes[q];
+    const int t = SlotOf(pr);
     const int32_t j = tile.index[t];
     const Candidate& c = frame.candidates[j];
     const float inv_z = 1.0f / tile.hz[t];
@@ -354,29 +368,32 @@ inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, 
     if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
     // A photo fading in or out of the frame's set (Candidate::presence) holds
     // that part of its slot.
-    chosen.push_back({j, pr.penalty, texel, SlotShare(texel.w) * c.presence});
-    mass += chosen.back().share;
+    const float share = SlotShare(texel.w) * c.presence;
+    chosen[count++] = {j, PenaltyOf(pr), texel, share};
+    mass += share;
     if (mode == BlendMode::kViewDependent && mass >= needed) break;
   }
+  s->chosen_count = count;
   return mass;
 }
 
 // Step 3 of a pixel's blend: the blend of its selection `chosen` (of that `mass`).
-inline PixelBlend WeighSamples(const CompositeFrame& frame, const std::vector<Sample>& chosen,
+inline PixelBlend WeighSamples(const CompositeFrame& frame, const Sample* chosen, int count,
                                float mass, float needed) {
   const BlendMode mode = frame.mode;
   const std::vector<Candidate>& candidates = frame.candidates;
   // 3. Weights: ULR falloff x feather (or the baselines' flat weights), with the
   // threshold where the slot shares reach k+1 (SlotThreshold).
   float thresh = kInf;
-  if (mode == BlendMode::kViewDependent && !chosen.empty()) {
-    const Sample& last = chosen.back();
-    const float before = chosen.size() >= 2 ? chosen[chosen.size() - 2].penalty : 0.0f;
+  if (mode == BlendMode::kViewDependent && count > 0) {
+    const Sample& last = chosen[count - 1];
+    const float before = count >= 2 ? chosen[count - 2].penalty : 0.0f;
     thresh = UlrThreshold(chosen[0].penalty,
                           SlotThreshold(before, last.penalty, last.share, mass, needed));
   }
   PixelBlend blend;
-  for (const Sample& sample : chosen) {
+  for (int o = 0; o < count; ++o) {
+    const Sample& sample = chosen[o];
     float weight = sample.texel.w * candidates[sample.candidate].presence;
     if (mode == BlendMode::kViewDependent) {
       weight *= UlrWeight(sample.penalty, thresh, frame.options.epsilon);
@@ -418,7 +435,7 @@ inline void CompositePixel(const CompositeFrame& frame, size_t i, const float* l
   const int valid = ProbeCandidates(frame, px, rank_row, s);
   const float needed = static_cast<float>(frame.k + 1);
   const float mass = ChooseSamples(frame, px, valid, needed, lut, s);
-  WritePixel(i, WeighSamples(frame, s->chosen, mass, needed), out);
+  WritePixel(i, WeighSamples(frame, s->chosen.data(), s->chosen_count, mass, needed), out);
 }
 
 }  // namespace
