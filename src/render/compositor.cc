@@ -229,11 +229,11 @@ struct CompositeFrame {
 
 // One task's scratch, reused by its tiles and their pixels.
 struct TileScratch {
-  explicit TileScratch(int n) : probes(n), order(n), failed(n), tile(n), chosen(n) {}
+  explicit TileScratch(int n) : probes(n), order(n), tile(n), chosen(n) {}
   std::vector<Probe> probes;  // one pixel's, by penalty
   // The tile's slots in the order of the previous pixel's penalties: neighbouring pixels rank
   // the photos alike, so the next pixel's sort starts almost sorted.
-  std::vector<int32_t> order, failed;
+  std::vector<int32_t> order;
   TileCandidates tile;
   std::vector<int32_t> tile_faces;
   std::vector<Sample> chosen;  // one pixel's running selection: its first `chosen_count`
@@ -291,34 +291,36 @@ inline int ProbeCandidates(const CompositeFrame& frame, const SurfacePixel& px,
   // 1. Project into every kept candidate; reject cheaply (side, frame); score.
   // Survivors go into a dense list, sorted by penalty (insertion: a handful).
   ProbeAll(tile, px.p, px.normal, px.virtual_ray, options.fitness == FitnessMetric::kThesis);
-  int valid = 0, failed = 0;
+  // Every slot gets a key, the failed ones with penalty +inf: their keys sort after all others
+  // (by slot), so the sort needs no branch on failure and leaves the failed ones last.
+  const int m = tile.count;
   Probe* probes = s->probes.data();
   int32_t* order = s->order.data();
-  for (int o = 0; o < tile.count; ++o) {
+  const bool plain = rank_row == nullptr && options.fitness == FitnessMetric::kThesis;
+  for (int o = 0; o < m; ++o) {
     const int q = order[o];
     float penalty = tile.penalty[q];
-    if (penalty == kInf) {
-      s->failed[failed++] = q;
-      continue;
-    }
-    if (rank_row != nullptr) {
-      penalty = static_cast<float>(rank_row[tile.index[q]]);
-    } else if (options.fitness != FitnessMetric::kThesis) {
-      const glm::vec3 d = px.p - frame.candidates[tile.index[q]].center;
-      penalty = FitnessPenalty(options.fitness, d, px.virtual_ray, px.normal);
+    if (!plain && penalty != kInf) {
+      if (rank_row != nullptr) {
+        penalty = static_cast<float>(rank_row[tile.index[q]]);
+      } else {
+        const glm::vec3 d = px.p - frame.candidates[tile.index[q]].center;
+        penalty = FitnessPenalty(options.fitness, d, px.virtual_ray, px.normal);
+      }
     }
     // By penalty, ties in slot order (slots follow the candidates' order): one order whatever
     // the order the slots come in, so deterministic.
     const Probe pr = MakeProbe(penalty, q);
-    int at = valid++;
+    int at = o;
     while (at > 0 && probes[at - 1] > pr) {
       probes[at] = probes[at - 1];
       --at;
     }
     probes[at] = pr;
   }
-  for (int o = 0; o < valid; ++o) order[o] = SlotOf(probes[o]);
-  std::copy(s->failed.begin(), s->failed.begin() + failed, s->order.begin() + valid);
+  int valid = m;
+  while (valid > 0 && !(PenaltyOf(probes[valid - 1]) < kInf)) --valid;
+  for (int o = 0; o < m; ++o) order[o] = SlotOf(probes[o]);
   return valid;
 }
 
