@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -170,6 +171,15 @@ inline glm::vec4 SampleBilinear(const SourceView& view, float u, float v) {
   return SampleLevel(view.color[0], u, v);
 }
 
+// 2^-level, colour level `level`'s pixels per level-0 pixel (level < 127): built from its
+// exponent bits, exact.
+inline float LevelScale(int level) {
+  const uint32_t bits = static_cast<uint32_t>(127 - level) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof(scale));
+  return scale;
+}
+
 // Trilinear sample for a footprint of `footprint` source pixels per output pixel: level
 // log2(footprint) - 0.5 of the pyramid (a half-level bias towards sharpness: bilinear taps
 // already average over about a pixel), blended between the two nearest levels; plain bilinear
@@ -187,11 +197,12 @@ inline glm::vec4 SampleFiltered(const SourceView& view, int first_level, float u
   if (level < static_cast<float>(first_level)) level = static_cast<float>(first_level);
   const int l0 = static_cast<int>(level);
   const float t = level - static_cast<float>(l0);
-  // Written out rather than as a helper lambda, which compilers leave as a call.
-  const float s0 = 1.0f / static_cast<float>(1 << l0);
+  // Written out rather than as a helper lambda, which compilers leave as a call. Level l's
+  // scale 2^-l is exact in a float: a multiplication, not the division it would take.
+  const float s0 = LevelScale(l0);
   const glm::vec4 a = SampleLevel(view.color[l0], u * s0, v * s0, lut);
   if (t <= 0.0f || l0 >= last) return a;
-  const float s1 = 1.0f / static_cast<float>(1 << (l0 + 1));
+  const float s1 = 0.5f * s0;
   return a + t * (SampleLevel(view.color[l0 + 1], u * s1, v * s1, lut) - a);
 }
 
