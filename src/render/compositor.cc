@@ -134,10 +134,13 @@ void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const g
         _mm_add_ps(_mm_add_ps(_mm_mul_ps(crx, crx), _mm_mul_ps(cry, cry)), _mm_mul_ps(crz, crz)));
     const __m128 cos_len = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, vx), _mm_mul_ps(dy, vy)), _mm_mul_ps(dz, vz));
     const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-    const __m128 backward = _mm_sub_ps(_mm_mul_ps(two, _mm_sqrt_ps(d2)), sin_len);
     const __m128 forward_mask = _mm_cmpge_ps(cos_len, zero);
-    const __m128 numerator =
-        _mm_or_ps(_mm_and_ps(forward_mask, sin_len), _mm_andnot_ps(forward_mask, backward));
+    __m128 numerator = sin_len;
+    if (_mm_movemask_ps(forward_mask) != 0xF) {  // rays more than 90 degrees apart: 2|d| - sin
+      const __m128 backward = _mm_sub_ps(_mm_mul_ps(two, _mm_sqrt_ps(d2)), sin_len);
+      numerator =
+          _mm_or_ps(_mm_and_ps(forward_mask, sin_len), _mm_andnot_ps(forward_mask, backward));
+    }
     const __m128 penalty = _mm_div_ps(numerator, _mm_andnot_ps(sign, nd));
     __m128 ok = _mm_cmpgt_ps(hz, zero);
     ok = _mm_and_ps(ok, _mm_cmpge_ps(hx, zero));
