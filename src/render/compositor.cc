@@ -283,6 +283,7 @@ struct SurfacePixel {
   glm::vec3 p, normal, virtual_ray;
   float cos_v;
   float pixel_footprint;  // z_v / f_v
+  float cos_ratio_bound;  // the footprint's cos_r / cos_v at cos_r = 1, capped (SourceFootprint)
 };
 
 // Step 1 of a pixel's blend: its candidates that pass into `s->probes`, by penalty; returns
@@ -361,14 +362,22 @@ inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, 
       if (!OnSeenFace(c, seen, px.p, z, tan_incidence)) continue;
     }
     // Source pixels per output pixel: the surface patch one output pixel
-    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
-    const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
-    const float footprint = SourceFootprint(px.pixel_footprint, c.focal, z, cos_r, px.cos_v);
+    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r. Its bound
+    // with |cos_r| <= 1 needs no square root: below SingleLevelFootprint it picks the
+    // frame's first level whatever the footprint is.
+    glm::vec4 texel;
+    if (px.pixel_footprint * c.focal * inv_z * px.cos_ratio_bound <
+        SingleLevelFootprint(c.first_level)) {
+      texel = SampleSingleLevel(*c.view, c.first_level, u, v, lut);
+    } else {
+      const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
+      const float footprint = SourceFootprint(px.pixel_footprint, c.focal, z, cos_r, px.cos_v);
+      texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
+    }
     // The frame's own edge: the feather's outermost texels are not 0 (a photo
     // reproduces itself to its border), so it is ramped to 0 over the last half
     // pixel, where bilinear sampling clamps: continuous at the frame edge too.
     const float edge = std::min({u, c.width - u, v, c.height - v});
-    glm::vec4 texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
     if (edge < 0.5f) texel *= 2.0f * std::max(edge, 0.0f);
     if (!(texel.w > 0.0f)) continue;  // masked or outside: the next photo serves
     // A photo fading in or out of the frame's set (Candidate::presence) holds
@@ -426,6 +435,7 @@ inline void CompositePixel(const CompositeFrame& frame, size_t i, const float* l
   px.virtual_ray = glm::normalize(px.p - frame.virtual_center);
   px.cos_v = std::max(std::abs(glm::dot(px.normal, px.virtual_ray)), 1e-3f);
   px.pixel_footprint = g.depth[i] * frame.inv_focal;  // z_v / f_v
+  px.cos_ratio_bound = std::min(1.0f / px.cos_v, kMaxFootprintCosRatio);
   if (frame.interpolated != nullptr) {
     PixelBlend blend;
     if (frame.interpolated->Blend(frame.candidates, frame.mesh, face, px.p, px.normal, px.cos_v,

@@ -180,6 +180,19 @@ inline float LevelScale(int level) {
   return scale;
 }
 
+// SampleFiltered reads level `first_level` alone at every footprint below this, whatever the
+// pyramid: sqrt(2) 2^first_level, less a relative margin of 1e-3 that covers log2's rounding
+// and that of a caller's bound on the footprint (the compositor's, which skips computing it).
+inline float SingleLevelFootprint(int first_level) {
+  return 0.999f * 1.41421356f * static_cast<float>(1 << first_level);
+}
+// SampleFiltered's sample where it reads level `first_level` alone.
+inline glm::vec4 SampleSingleLevel(const SourceView& view, int first_level, float u, float v,
+                                   const float* lut) {
+  const float s = LevelScale(first_level);
+  return SampleLevel(view.color[first_level], u * s, v * s, lut);
+}
+
 // Trilinear sample for a footprint of `footprint` source pixels per output pixel: level
 // log2(footprint) - 0.5 of the pyramid (a half-level bias towards sharpness: bilinear taps
 // already average over about a pixel), blended between the two nearest levels; plain bilinear
