@@ -283,7 +283,7 @@ struct SurfacePixel {
   glm::vec3 p, normal, virtual_ray;
   float cos_v;
   float pixel_footprint;  // z_v / f_v
-  float cos_ratio_bound;  // the footprint's cos_r / cos_v at cos_r = 1, capped (SourceFootprint)
+  float cos_ratio_bound;  // SampleForFootprint's
 };
 
 // Step 1 of a pixel's blend: its candidates that pass into `s->probes`, by penalty; returns
@@ -362,18 +362,9 @@ inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, 
       if (!OnSeenFace(c, seen, px.p, z, tan_incidence)) continue;
     }
     // Source pixels per output pixel: the surface patch one output pixel
-    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r. Its bound
-    // with |cos_r| <= 1 needs no square root: below SingleLevelFootprint it picks the
-    // frame's first level whatever the footprint is.
-    glm::vec4 texel;
-    if (px.pixel_footprint * c.focal * inv_z * px.cos_ratio_bound <
-        SingleLevelFootprint(c.first_level)) {
-      texel = SampleSingleLevel(*c.view, c.first_level, u, v, lut);
-    } else {
-      const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
-      const float footprint = SourceFootprint(px.pixel_footprint, c.focal, z, cos_r, px.cos_v);
-      texel = SampleFiltered(*c.view, c.first_level, u, v, footprint, lut);
-    }
+    // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
+    glm::vec4 texel = SampleForFootprint(c, u, v, z, n_dot_d, d2, px.pixel_footprint, px.cos_v,
+                                         px.cos_ratio_bound, lut);
     // The frame's own edge: the feather's outermost texels are not 0 (a photo
     // reproduces itself to its border), so it is ramped to 0 over the last half
     // pixel, where bilinear sampling clamps: continuous at the frame edge too.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -23,6 +24,24 @@ inline constexpr float kMaxFootprintCosRatio = 4.0f;
 inline float SourceFootprint(float pixel_footprint, float source_focal, float source_z,
                              float cos_r, float cos_v) {
   return pixel_footprint * source_focal / source_z * std::min(cos_r / cos_v, kMaxFootprintCosRatio);
+}
+
+// The sample of candidate `c` at its pixel (u, v), camera depth z, for an output pixel of
+// `pixel_footprint` (z_v / f_v) seeing the surface at cos_v, the source at cos_r =
+// |n_dot_d| / sqrt(d2): SampleFiltered at SourceFootprint. `cos_ratio_bound` is
+// min(1 / cos_v, kMaxFootprintCosRatio), the footprint's ratio at cos_r = 1: where that bound
+// is below SingleLevelFootprint the sample reads the frame's first level whatever the
+// footprint, which is then not computed (no square root, one division less).
+inline glm::vec4 SampleForFootprint(const Candidate& c, float u, float v, float z, float n_dot_d,
+                                    float d2, float pixel_footprint, float cos_v,
+                                    float cos_ratio_bound, const float* lut) {
+  const float scale = pixel_footprint * c.focal / z;  // SourceFootprint's, in its order
+  if (scale * cos_ratio_bound < SingleLevelFootprint(c.first_level)) {
+    return SampleSingleLevel(*c.view, c.first_level, u, v, lut);
+  }
+  const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
+  return SampleFiltered(*c.view, c.first_level, u, v,
+                        scale * std::min(cos_r / cos_v, kMaxFootprintCosRatio), lut);
 }
 
 // One pixel's blend in progress: the weighted sum of the samples' colours.

@@ -278,6 +278,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
 
   PixelBlend blend;
   const float* lut = SrgbDecodeTable();
+  const float cos_ratio_bound = std::min(1.0f / cos_v, kMaxFootprintCosRatio);
   for (int e = 0; e < m; ++e) {
     if (!(weights[e] > 0.0f)) continue;
     const Candidate& c = candidates[ids[e]];
@@ -296,12 +297,10 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
           std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
       if (!OnSeenFace(c, seen, p, hz, tan_incidence)) continue;
     }
-    const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
     // A photo fading out of the frame's preselection (Candidate::presence) fades its weight;
     // it keeps its place in the evaluation points' selection until it is left out.
-    glm::vec4 texel =
-        SampleFiltered(*c.view, c.first_level, u, v,
-                       SourceFootprint(pixel_footprint, c.focal, hz, cos_r, cos_v), lut);
+    glm::vec4 texel = SampleForFootprint(c, u, v, hz, n_dot_d, d2, pixel_footprint, cos_v,
+                                         cos_ratio_bound, lut);
     if (c.presence != 1.0f) texel *= c.presence;
     if (!(texel.w > 0.0f)) continue;
     const float weight = weights[e] * texel.w;
