@@ -63,12 +63,13 @@ struct TileCandidates {
   std::vector<float> r0x, r0y, r0z, r0w, r1x, r1y, r1z, r1w, r2x, r2y, r2z, r2w;
   std::vector<float> cx, cy, cz, width, height;
   // Per pixel results.
-  std::vector<float> hx, hy, hz, d2, n_dot_d, penalty;
+  // u, v: the projection in the candidate's pixels (hx / hz, hy / hz), hz its camera depth.
+  std::vector<float> u, v, hz, d2, n_dot_d, penalty;
 
   explicit TileCandidates(int candidates) {
     const int n = (candidates + 3) / 4 * 4;
     for (std::vector<float>* v : {&r0x, &r0y, &r0z, &r0w, &r1x, &r1y, &r1z, &r1w, &r2x, &r2y,
-                                  &r2z, &r2w, &cx, &cy, &cz, &width, &height, &hx, &hy, &hz,
+                                  &r2z, &r2w, &cx, &cy, &cz, &width, &height, &u, &v, &hz,
                                   &d2, &n_dot_d, &penalty}) {
       v->resize(n);
     }
@@ -149,8 +150,11 @@ void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const g
     ok = _mm_and_ps(ok, _mm_cmple_ps(hy, _mm_mul_ps(_mm_loadu_ps(&t.height[q]), hz)));
     ok = _mm_and_ps(ok, _mm_cmpgt_ps(_mm_mul_ps(nd, ndv), zero));
     const __m128 score = _mm_or_ps(_mm_and_ps(use_penalty, penalty), _mm_andnot_ps(use_penalty, zero));
-    _mm_storeu_ps(&t.hx[q], hx);
-    _mm_storeu_ps(&t.hy[q], hy);
+    // The projection divided out here, four at a time, off the way from a walked sample to its
+    // taps; the same operations as the scalar 1 / z and products.
+    const __m128 inv_z = _mm_div_ps(_mm_set1_ps(1.0f), hz);
+    _mm_storeu_ps(&t.u[q], _mm_mul_ps(hx, inv_z));
+    _mm_storeu_ps(&t.v[q], _mm_mul_ps(hy, inv_z));
     _mm_storeu_ps(&t.hz[q], hz);
     _mm_storeu_ps(&t.d2[q], d2);
     _mm_storeu_ps(&t.n_dot_d[q], nd);
@@ -165,8 +169,9 @@ void ProbeAll(TileCandidates& t, const glm::vec3& p, const glm::vec3& n, const g
     const float nd = glm::dot(n, d);
     const bool ok = hz > 0.0f && hx >= 0.0f && hy >= 0.0f && hx <= t.width[q] * hz &&
                     hy <= t.height[q] * hz && nd * n_dot_v > 0.0f;
-    t.hx[q] = hx;
-    t.hy[q] = hy;
+    const float inv_z = 1.0f / hz;
+    t.u[q] = hx * inv_z;
+    t.v[q] = hy * inv_z;
     t.hz[q] = hz;
     t.d2[q] = glm::dot(d, d);
     t.n_dot_d[q] = nd;
@@ -350,8 +355,7 @@ inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, 
     const int t = SlotOf(pr);
     const int32_t j = tile.index[t];
     const Candidate& c = frame.candidates[j];
-    const float inv_z = 1.0f / tile.hz[t];
-    const float u = tile.hx[t] * inv_z, v = tile.hy[t] * inv_z, z = tile.hz[t];
+    const float u = tile.u[t], v = tile.v[t], z = tile.hz[t];
     const float d2 = tile.d2[t], n_dot_d = tile.n_dot_d[t];
     // Visible: the depth map's face, or (rarely) on that face's plane.
     const int32_t seen = SeenFaceAt(c, u, v);

@@ -35,13 +35,15 @@ inline float SourceFootprint(float pixel_footprint, float source_focal, float so
 inline glm::vec4 SampleForFootprint(const Candidate& c, float u, float v, float z, float n_dot_d,
                                     float d2, float pixel_footprint, float cos_v,
                                     float cos_ratio_bound, const float* lut) {
-  const float scale = pixel_footprint * c.focal / z;  // SourceFootprint's, in its order
-  if (scale * cos_ratio_bound < SingleLevelFootprint(c.first_level)) {
+  // The bound's test, multiplied out by z > 0 (the margin covers its rounding).
+  const float focal_footprint = pixel_footprint * c.focal;
+  if (focal_footprint * cos_ratio_bound < SingleLevelFootprint(c.first_level) * z) {
     return SampleSingleLevel(*c.view, c.first_level, u, v, lut);
   }
   const float cos_r = std::abs(n_dot_d) / std::sqrt(d2);
   return SampleFiltered(*c.view, c.first_level, u, v,
-                        scale * std::min(cos_r / cos_v, kMaxFootprintCosRatio), lut);
+                        focal_footprint / z * std::min(cos_r / cos_v, kMaxFootprintCosRatio),
+                        lut);  // SourceFootprint, in its order
 }
 
 // One pixel's blend in progress: the weighted sum of the samples' colours.

@@ -67,7 +67,7 @@ TEST(SampleForFootprint, GivesSampleFilteredAtSourceFootprintBitForBit) {
       ASSERT_TRUE(SameBits(expected, got))
           << "first level " << first_level << " footprint " << footprint << " at (" << u << ", "
           << v << ")";
-      (pixel_footprint * c.focal / z * bound < SingleLevelFootprint(first_level) ? shortcut
+      (pixel_footprint * c.focal * bound < SingleLevelFootprint(first_level) * z ? shortcut
                                                                                  : full)++;
     }
   }
