@@ -103,8 +103,9 @@ inline glm::vec4 SampleTexels(const Texel* texels, int w, int h, float u, float 
 // centres at +0.5), clamped to the edge: linear RGB premultiplied by the feather, and the
 // feather. Each tap is linearised (the sRGB table, or the half floats) and premultiplied before
 // the taps are blended, so a masked texel's colour never leaks into a sample.
-// `lut` is SrgbDecodeTable(), passed in by loops that sample many times.
-inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
+// `lut` is SrgbDecodeTable(), passed in by loops that sample many times. Always inlined: the
+// inner loops call it once per sample, and GCC otherwise leaves it a call in some of them.
+[[gnu::always_inline]] inline glm::vec4 SampleLevel(const TexelLevel& level, float u, float v,
                              const float* lut = SrgbDecodeTable()) {
   if (level.format == TexelFormat::kHalf) {
     return SampleTexels(level.data_wide(), level.width, level.height, u, v, lut);
