@@ -434,7 +434,7 @@ inline void CompositePixel(const CompositeFrame& frame, size_t i, const float* l
   if (frame.interpolated != nullptr) {
     PixelBlend blend;
     if (frame.interpolated->Blend(frame.candidates, frame.mesh, face, px.p, px.normal, px.cos_v,
-                                  px.pixel_footprint, &blend)) {
+                                  px.pixel_footprint, lut, &blend)) {
       WritePixel(i, blend, out);
       return;
     }

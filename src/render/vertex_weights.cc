@@ -240,7 +240,8 @@ const WeightEntry* InterpolatedWeights::At(int32_t face, int point) const {
 
 bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const LocalMesh& mesh,
                                 int32_t face, const glm::vec3& p, const glm::vec3& normal,
-                                float cos_v, float pixel_footprint, PixelBlend* out) const {
+                                float cos_v, float pixel_footprint, const float* lut,
+                                PixelBlend* out) const {
   const WeightEntry* corner[3] = {nullptr, nullptr, nullptr};
   float lambda[3] = {1.0f, 0.0f, 0.0f};
   if (mode_ == WeightMode::kFace) {
@@ -277,7 +278,6 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
   if (m > k_) m = KeepLargest(k_, m, ids, weights);
 
   PixelBlend blend;
-  const float* lut = SrgbDecodeTable();
   const float cos_ratio_bound = std::min(1.0f / cos_v, kMaxFootprintCosRatio);
   for (int e = 0; e < m; ++e) {
     if (!(weights[e] > 0.0f)) continue;

@@ -62,10 +62,11 @@ class InterpolatedWeights {
 
   // The blend of one pixel (surface point `p` on `face`, `cos_v` and `pixel_footprint` as in
   // Composite). False when no weighted photo sees the point; the caller then blends exactly.
-  // Its total weight is that of normalised weights times feathers: at most 1.
+  // Its total weight is that of normalised weights times feathers: at most 1. `lut`:
+  // SrgbDecodeTable(), which the caller holds for all its pixels.
   bool Blend(const std::vector<Candidate>& candidates, const LocalMesh& mesh, int32_t face,
              const glm::vec3& p, const glm::vec3& normal, float cos_v, float pixel_footprint,
-             PixelBlend* out) const;
+             const float* lut, PixelBlend* out) const;
 
   int points_per_face() const { return points_per_face_; }
   // The selection at evaluation point `point` of `face` (k + 1 entries, as EvaluateSelection
