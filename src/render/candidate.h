@@ -85,6 +85,11 @@ inline bool OnSeenFace(const Candidate& c, int32_t seen, const glm::vec3& p, flo
       z * c.bias_per_depth * (1.0f + std::min(tan_incidence, kMaxTanIncidence));
   return std::abs(seen_z - z) <= tolerance;
 }
+// tan(incidence) of the ray d from the candidate to a surface of unit normal n: from n . d and
+// d2 = |d|^2.
+inline float TanIncidence(float n_dot_d, float d2) {
+  return std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
+}
 // Is the local point p, at camera depth `z` and pixel (u, v) of the candidate, on the first
 // surface the candidate sees there? Same face as the depth map's texel (SeenFaceAt), or on that
 // face's plane (OnSeenFace); an empty texel sees nothing.
@@ -94,6 +99,15 @@ inline bool VisibleIn(const Candidate& c, const glm::vec3& p, float u, float v, 
   if (seen == face) return true;
   if (seen == kNoFace) return false;
   return OnSeenFace(c, seen, p, z, tan_incidence);
+}
+// VisibleIn for the ray d = p - c (n . d and |d|^2), its slope term computed only off the depth
+// map's face, where the plane test needs it (the per-pixel loops' form).
+inline bool VisibleAlong(const Candidate& c, const glm::vec3& p, float u, float v, float z,
+                         int32_t face, float n_dot_d, float d2) {
+  const int32_t seen = SeenFaceAt(c, u, v);
+  if (seen == face) return true;
+  if (seen == kNoFace) return false;
+  return OnSeenFace(c, seen, p, z, TanIncidence(n_dot_d, d2));
 }
 
 // The candidate's frame as five half-spaces of the local frame (a . p + w >= 0): x >= 0,

@@ -358,13 +358,7 @@ inline float ChooseSamples(const CompositeFrame& frame, const SurfacePixel& px, 
     const float u = tile.u[t], v = tile.v[t], z = tile.hz[t];
     const float d2 = tile.d2[t], n_dot_d = tile.n_dot_d[t];
     // Visible: the depth map's face, or (rarely) on that face's plane.
-    const int32_t seen = SeenFaceAt(c, u, v);
-    if (seen != px.face) {
-      if (seen == kNoFace) continue;
-      const float tan_incidence =
-          std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-      if (!OnSeenFace(c, seen, px.p, z, tan_incidence)) continue;
-    }
+    if (!VisibleAlong(c, px.p, u, v, z, px.face, n_dot_d, d2)) continue;
     // Source pixels per output pixel: the surface patch one output pixel
     // covers, z_v / (f_v |cos_v|), seen by the source at f_r |cos_r| / z_r.
     glm::vec4 texel = SampleForFootprint(c, u, v, z, n_dot_d, d2, px.pixel_footprint, px.cos_v,
@@ -430,7 +424,7 @@ inline void CompositePixel(const CompositeFrame& frame, size_t i, const float* l
   px.virtual_ray = glm::normalize(px.p - frame.virtual_center);
   px.cos_v = std::max(std::abs(glm::dot(px.normal, px.virtual_ray)), 1e-3f);
   px.pixel_footprint = g.depth[i] * frame.inv_focal;  // z_v / f_v
-  px.cos_ratio_bound = std::min(1.0f / px.cos_v, kMaxFootprintCosRatio);
+  px.cos_ratio_bound = CosRatioBound(px.cos_v);
   if (frame.interpolated != nullptr) {
     PixelBlend blend;
     if (frame.interpolated->Blend(frame.candidates, frame.mesh, face, px.p, px.normal, px.cos_v,

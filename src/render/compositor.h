@@ -26,12 +26,16 @@ inline float SourceFootprint(float pixel_footprint, float source_focal, float so
   return pixel_footprint * source_focal / source_z * std::min(cos_r / cos_v, kMaxFootprintCosRatio);
 }
 
+// SourceFootprint's cos ratio at cos_r = 1, its largest: one output pixel's bound for all its
+// samples (SampleForFootprint).
+inline float CosRatioBound(float cos_v) { return std::min(1.0f / cos_v, kMaxFootprintCosRatio); }
+
 // The sample of candidate `c` at its pixel (u, v), camera depth z, for an output pixel of
 // `pixel_footprint` (z_v / f_v) seeing the surface at cos_v, the source at cos_r =
 // |n_dot_d| / sqrt(d2): SampleFiltered at SourceFootprint. `cos_ratio_bound` is
-// min(1 / cos_v, kMaxFootprintCosRatio), the footprint's ratio at cos_r = 1: where that bound
-// is below SingleLevelFootprint the sample reads the frame's first level whatever the
-// footprint, which is then not computed (no square root, one division less).
+// CosRatioBound(cos_v): where the footprint's bound with it is below SingleLevelFootprint, the
+// sample reads the frame's first level whatever the footprint, which is then not computed (no
+// square root, no division).
 inline glm::vec4 SampleForFootprint(const Candidate& c, float u, float v, float z, float n_dot_d,
                                     float d2, float pixel_footprint, float cos_v,
                                     float cos_ratio_bound, const float* lut) {

@@ -144,8 +144,7 @@ void EvaluateSelection(const std::vector<Candidate>& candidates, const glm::vec3
     const bool in_frame = hz > 0.0f && u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height;
     if (at_pixel && !in_frame) continue;
     if (in_frame) {
-      const float tan_incidence =
-          std::sqrt(std::max(0.0f, glm::dot(d, d) - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
+      const float tan_incidence = TanIncidence(n_dot_d, glm::dot(d, d));
       if (!(at_pixel ? VisibleIn(c, p, u, v, hz, face, tan_incidence)
                      : VisibleNear(c, p, u, v, hz, face, tan_incidence, inside))) {
         continue;
@@ -278,7 +277,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
   if (m > k_) m = KeepLargest(k_, m, ids, weights);
 
   PixelBlend blend;
-  const float cos_ratio_bound = std::min(1.0f / cos_v, kMaxFootprintCosRatio);
+  const float cos_ratio_bound = CosRatioBound(cos_v);
   for (int e = 0; e < m; ++e) {
     if (!(weights[e] > 0.0f)) continue;
     const Candidate& c = candidates[ids[e]];
@@ -289,14 +288,7 @@ bool InterpolatedWeights::Blend(const std::vector<Candidate>& candidates, const 
     if (!(u >= 0.0f && v >= 0.0f && u <= c.width && v <= c.height)) continue;
     const glm::vec3 d = p - c.center;
     const float n_dot_d = glm::dot(normal, d), d2 = glm::dot(d, d);
-    // Visible: the depth map's face, or on that face's plane (the slope term only then).
-    const int32_t seen = SeenFaceAt(c, u, v);
-    if (seen != face) {
-      if (seen == kNoFace) continue;
-      const float tan_incidence =
-          std::sqrt(std::max(0.0f, d2 - n_dot_d * n_dot_d)) / std::abs(n_dot_d);
-      if (!OnSeenFace(c, seen, p, hz, tan_incidence)) continue;
-    }
+    if (!VisibleAlong(c, p, u, v, hz, face, n_dot_d, d2)) continue;
     // A photo fading out of the frame's preselection (Candidate::presence) fades its weight;
     // it keeps its place in the evaluation points' selection until it is left out.
     glm::vec4 texel = SampleForFootprint(c, u, v, hz, n_dot_d, d2, pixel_footprint, cos_v,
