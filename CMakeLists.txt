@@ -87,8 +87,14 @@ add_custom_command(
 target_sources(vdtm_web PRIVATE ${CMAKE_BINARY_DIR}/generated/web_assets.cc)
 vdtm_module(cli       DIR src/cli       DEPS vdtm_web vdtm_inspect vdtm_synth vdtm_eval vdtm_simplify vdtm_relief vdtm_proxy vdtm_refine vdtm_path vdtm_video CLI11::CLI11 nlohmann_json::nlohmann_json)
 
-add_executable(vdtm src/main.cc)
-target_link_libraries(vdtm PRIVATE vdtm_cli)
+# The program proper, vdtm-core; `vdtm`, the command users run, starts it with malloc's huge
+# pages set (src/launcher/main.cc) and links nothing else, so that it starts at once.
+add_executable(vdtm_core_program src/main.cc)
+target_link_libraries(vdtm_core_program PRIVATE vdtm_cli)
+set_target_properties(vdtm_core_program PROPERTIES OUTPUT_NAME vdtm-core)
+add_executable(vdtm src/launcher/main.cc)
+target_include_directories(vdtm PRIVATE ${CMAKE_SOURCE_DIR}/src)
+add_dependencies(vdtm vdtm_core_program)
 
 enable_testing()
 if(VDTM_BUILD_TESTS)

@@ -2,8 +2,9 @@
 
 #include <cstdlib>  // defines __GLIBC__ where glibc is the C library
 
-#include <cstring>
 #include <string>
+
+#include "core/hugepage_tunable.h"
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -27,12 +28,11 @@ void ReleaseFreedMemory() {
 
 void UseHugePagesForLargeBuffers(char** argv) {
 #if defined(__GLIBC__)
-  const char* opt_out = std::getenv("VDTM_NO_HUGEPAGES");
-  if (opt_out != nullptr && std::strcmp(opt_out, "1") == 0) return;
-  const char* current = std::getenv("GLIBC_TUNABLES");
-  std::string tunables = current != nullptr ? current : "";
-  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
-  tunables = tunables.empty() ? "glibc.malloc.hugetlb=1" : tunables + ":glibc.malloc.hugetlb=1";
+  std::string tunables;
+  if (!HugePageTunables(std::getenv("GLIBC_TUNABLES"), std::getenv("VDTM_NO_HUGEPAGES"),
+                        &tunables)) {
+    return;
+  }
   if (::setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
   ::execv("/proc/self/exe", argv);
   // Not re-executed (no /proc, say): carry on with normal pages.

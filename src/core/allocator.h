@@ -22,8 +22,10 @@ void ReleaseFreedMemory();
 // 24 MP: 119 ms per MP, 34.9 with transparent huge pages). glibc (2.35+) backs malloc with huge
 // pages only when the tunable glibc.malloc.hugetlb=1 is set before the process starts, so this
 // sets it and re-executes the program once (argv unchanged); it returns when the tunable is
-// already set, when VDTM_NO_HUGEPAGES=1, or when the re-exec fails. A no-op with other C
-// libraries, and harmless where the kernel has transparent huge pages off. Call first in main.
+// already set, when VDTM_NO_HUGEPAGES=1, or when the re-exec fails. The `vdtm` command users run
+// (src/launcher) sets it before starting the program proper, which then returns here at once:
+// the re-exec is for the program started by itself. A no-op with other C libraries, and
+// harmless where the kernel has transparent huge pages off. Call first in main.
 void UseHugePagesForLargeBuffers(char** argv);
 
 }  // namespace vdtm
