@@ -26,6 +26,14 @@ void ReleaseFreedMemory() {
 #endif
 }
 
+size_t FreedHeapBytes() {
+#if defined(__GLIBC__)
+  return mallinfo2().fordblks;
+#else
+  return 0;
+#endif
+}
+
 void UseHugePagesForLargeBuffers(char** argv) {
 #if defined(__GLIBC__)
   std::string tunables;

@@ -1,6 +1,8 @@
 // Process-wide allocator policy for rendering many frames.
 #pragma once
 
+#include <cstddef>
+
 namespace vdtm {
 
 // Every frame allocates a few buffers of megabytes (G-buffer, weights, output). glibc serves
@@ -16,6 +18,10 @@ void KeepFreedMemoryForReuse();
 // buffers below the mmap threshold would otherwise stay in the process (KeepFreedMemoryForReuse)
 // and count against the memory budget. A no-op with other C libraries.
 void ReleaseFreedMemory();
+
+// The bytes freed but kept in the process for reuse (glibc's free chunks, mallinfo2's
+// fordblks); 0 with other C libraries.
+size_t FreedHeapBytes();
 
 // Photos of 24 MP make preparation allocate and first-touch about 0.7 GB per photo; with 4 KiB
 // pages the page faults were 70% of it on this project's VM (`vdtm prepare` on 4 photos of

@@ -236,8 +236,15 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     for (const Item& item : items) {
       if (item.error) std::rethrow_exception(item.error);
     }
-    ReleaseFreedMemory();  // the batch's scratch leaves the process before the next one
     AddItems(&items, renderer, &report, &keys);
+    // The batch's scratch, freed, stays in the process for the next batch to reuse, whose fresh
+    // pages would cost their faults and zeroing again (lund_door: 60-68 -> 57 ms per MP), where
+    // the budget leaves the next batch its room beside it; after the last batch it leaves.
+    const size_t next = std::min(batch, images.size() - first - count) * per_pixel * largest;
+    if (next == 0 ||
+        (budget > 0 && renderer->store().stats().resident_bytes + FreedHeapBytes() + next > budget)) {
+      ReleaseFreedMemory();
+    }
   }
   report.seconds = stopwatch.Seconds();
   report.exposure = renderer->CompensateExposure(keys);
