@@ -293,6 +293,18 @@ const UndistortionMap* Renderer::MapFor(const Camera& camera) {
   return &maps_.back().second;
 }
 
+void Renderer::RetainUndistortionMaps(const std::vector<const Camera*>& cameras) {
+  std::lock_guard<std::mutex> lock(*maps_mutex_);
+  std::deque<std::pair<Camera, UndistortionMap>> kept;
+  for (auto& entry : maps_) {
+    const bool wanted = std::any_of(cameras.begin(), cameras.end(), [&](const Camera* c) {
+      return SameCamera(*c, entry.first);
+    });
+    if (wanted) kept.push_back(std::move(entry));
+  }
+  maps_.swap(kept);
+}
+
 void Renderer::AddSource(const std::string& name, const Camera& camera,
                          const Rigid3d& cam_from_world, const FloatImage& photo_linear,
                          const FloatImage* validity) {

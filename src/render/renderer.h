@@ -98,6 +98,12 @@ class Renderer {
                            const std::vector<uint8_t>& validity);
   // Adds a prepared source as number sources().size(); with a key, the store caches it.
   void AddPreparedSource(SourceView view, const std::optional<SourceKey>& key);
+  // Drops the undistortion maps (8 bytes per pinhole pixel, one per distinct distorted camera,
+  // made when a photo of that camera is prepared) of every camera not in `cameras`: a capture
+  // with a camera per photo, as COLMAP makes by default, would otherwise keep one per photo.
+  // Not thread-safe with preparing.
+  void RetainUndistortionMaps(const std::vector<const Camera*>& cameras);
+  size_t undistortion_maps() const { return maps_.size(); }
   // The shell of a source (name and camera set, no levels), for ReadSourceShell.
   SourceView ShellOf(const std::string& name, const Camera& camera, const Rigid3d& cam_from_world) const;
   // Adds a shell read from the cache file of `key`.

@@ -54,10 +54,17 @@ struct SourceViewOptions {
 // centres at integer coordinates), shared by all photos of one camera.
 struct UndistortionMap {
   PinholeIntrinsics pinhole;
-  std::vector<float> map_x;  // source x per pinhole pixel, -1 where the model cannot project
+  std::vector<float> map_x;  // source x per pinhole pixel, below -1 where there is none (the model
+                             // cannot project the ray, or it would be a ghost)
   std::vector<float> map_y;
 
-  static UndistortionMap Make(const Camera& camera);
+  // Which pixels the map checks against the model's inverse, to drop ghosts past a fold of the
+  // distortion: every pixel, or every pixel only where the map may fold (a cell turning over, the
+  // edge of the model's domain, or a lattice pixel failing the check), which gives the same map
+  // ~10 times faster for the usual lens.
+  enum class InverseCheck { kEveryPixel, kWhereMapMayFold };
+  static UndistortionMap Make(const Camera& camera,
+                              InverseCheck check = InverseCheck::kWhereMapMayFold);
 };
 
 // A read-only mapping of part of a prepared-source file (source_cache.h); unmapped when the last

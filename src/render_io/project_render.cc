@@ -12,6 +12,7 @@
 #include "core/allocator.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "geometry/pinhole.h"
 #include "importers/image_io.h"
 
 namespace vdtm {
@@ -130,9 +131,11 @@ namespace {
 // as large as the budget allows: a photo being prepared costs about kPrepareBytesPerPixel per
 // pixel (8-bit photo, validity, colour levels, distance transform, depth map; twice the
 // resampling buffers for a distorted camera); a wide photo (half floats) about
-// kPrepareWideBytesPerPixel.
+// kPrepareWideBytesPerPixel; a distorted camera's undistortion map adds kMapBytesPerPixel while
+// its photos are prepared.
 constexpr size_t kPrepareBytesPerPixel = 48;
 constexpr size_t kPrepareWideBytesPerPixel = 64;
+constexpr size_t kMapBytesPerPixel = 2 * sizeof(float);
 
 // The pixels of the largest photo (at least 1).
 size_t LargestPhoto(const Reconstruction& model, const std::vector<const Image*>& images) {
@@ -214,9 +217,14 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
   const size_t largest = LargestPhoto(model, images);
   const size_t budget = renderer->store().options().budget_bytes;
   // Any photo may be wide unless the precision rules it out.
-  const size_t per_pixel = renderer->options().source.precision == SourcePrecision::k8
-                               ? kPrepareBytesPerPixel
-                               : kPrepareWideBytesPerPixel;
+  size_t per_pixel = renderer->options().source.precision == SourcePrecision::k8
+                         ? kPrepareBytesPerPixel
+                         : kPrepareWideBytesPerPixel;
+  if (std::any_of(images.begin(), images.end(), [&](const Image* image) {
+        return !IsPinholeModel(model.CameraOf(*image));
+      })) {
+    per_pixel += kMapBytesPerPixel;
+  }
   const size_t batch = BatchSize(budget, largest, per_pixel);
 
   std::vector<SourceKey> keys;
@@ -224,6 +232,11 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
     const size_t count = std::min(batch, images.size() - first);
     // Room in the budget for the photos of this batch while they are prepared.
     if (budget > 0) renderer->store().Reserve(count * per_pixel * largest);
+    // The maps of this batch's cameras only: one shared camera keeps its map, a camera per photo
+    // does not keep one per photo.
+    std::vector<const Camera*> cameras;
+    for (size_t b = 0; b < count; ++b) cameras.push_back(&model.CameraOf(*images[first + b]));
+    renderer->RetainUndistortionMaps(cameras);
     std::vector<Item> items(count);
     // Exceptions are caught inside the parallel region and rethrown after it, first one first.
     tbb::parallel_for(size_t{0}, count, [&](size_t b) {
@@ -246,6 +259,7 @@ PrepareReport AddProjectSources(const Project& project, const std::vector<std::s
       ReleaseFreedMemory();
     }
   }
+  renderer->RetainUndistortionMaps({});
   report.seconds = stopwatch.Seconds();
   report.exposure = renderer->CompensateExposure(keys);
   const SourceStoreOptions& store = renderer->store().options();
