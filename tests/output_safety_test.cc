@@ -43,6 +43,11 @@ class OutputSafety : public test_util::CaptureSuite<OutputSafety> {
     EXPECT_EQ(RunCommand("cp -a " + Quote(P()) + " " + Quote(copy)).exit_code, 0);
     return copy;
   }
+  // Fills the cache with the capture's prepared sources, so that a "full disk" run meets it
+  // only at its output: with an empty cache the first write to fail is a prepared source's.
+  static void PrepareSources() {
+    ASSERT_EQ(RunCommand(Vdtm() + " prepare " + Quote(P())).exit_code, 0);
+  }
   // Runs `command` with files limited to `kib` KiB: the disk is "full" beyond that.
   static test_util::CommandResult WithFullDisk(const std::string& command, int kib) {
     // (double quotes outside: `command` quotes its paths with single quotes)
@@ -169,6 +174,7 @@ TEST_F(OutputSafety, FlyaroundEvalAndBenchOutputsIntoInputsAreRefused) {
 TEST_F(OutputSafety, FullDiskFailsAndKeepsTheOldOutput) {
   const fs::path out = Out("full_disk.png");
   std::ofstream(out) << "the previous render";
+  PrepareSources();
   const auto run = WithFullDisk(Render("-o " + Quote(out)), 4);
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(run.err, "vdtm: error: " + out.string() + ": cannot write: File too large\n");
@@ -179,6 +185,7 @@ TEST_F(OutputSafety, FullDiskFailsAndKeepsTheOldOutput) {
 }
 
 TEST_F(OutputSafety, FullDiskFailsAFlyaround) {
+  PrepareSources();
   const auto run = WithFullDisk(Fly("-o " + Quote(Out("full.mp4"))), 2);
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(run.err, "vdtm: error: " + (Out("full_frames") / "frame_00000.png").string() +
