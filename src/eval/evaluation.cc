@@ -255,7 +255,7 @@ ViewRender RenderTimed(const PreparedRenderer& prepared, const EvalView& view, i
   for (int i = 0; i < warmup + repeats; ++i) {
     const Stopwatch stopwatch;
     frame = RenderCameraView(*prepared.renderer, view.camera, view.cam_from_world, width, height,
-                             enabled);
+                             enabled, prepared.plans.get());
     if (i >= warmup) ms.push_back(stopwatch.Milliseconds());
   }
   *median_ms = Median(ms);

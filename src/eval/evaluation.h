@@ -87,6 +87,8 @@ struct PreparedRenderer {
   std::unique_ptr<Renderer> renderer;
   std::vector<std::string> names;  // source order
   double prepare_ms = 0.0;         // preparing the sources (depth maps, pyramids), not loading
+  // The last distorted camera's plan, made by the first view of that camera, reused by the next.
+  std::unique_ptr<CameraViewPlans> plans = std::make_unique<CameraViewPlans>();
 };
 // Prepares every photo of `sources` for `options` (which must validate), in parallel; with
 // `store`'s cache, each prepared source is written there and held within its budget.

@@ -7,9 +7,19 @@
 
 namespace vdtm {
 
+std::shared_ptr<const DistortedOutputPlan> CameraViewPlans::For(const Camera& camera) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (plan_ == nullptr || camera_.model != camera.model || camera_.width != camera.width ||
+      camera_.height != camera.height || camera_.params != camera.params) {
+    plan_ = std::make_shared<const DistortedOutputPlan>(PlanDistortedOutput(camera));
+    camera_ = camera;
+  }
+  return plan_;
+}
+
 ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
                             const Rigid3d& cam_from_world, int width, int height,
-                            const std::vector<bool>& enabled) {
+                            const std::vector<bool>& enabled, CameraViewPlans* plans) {
   ViewRender out;
   const PinholeIntrinsics k = IdealPinholeOf(camera);
   if (width <= 0 || height <= 0) {
@@ -43,7 +53,10 @@ ViewRender RenderCameraView(const Renderer& renderer, const Camera& camera,
     sized.width = static_cast<uint64_t>(width);
     sized.height = static_cast<uint64_t>(height);
   }
-  const DistortedOutputPlan plan = PlanDistortedOutput(sized);
+  const std::shared_ptr<const DistortedOutputPlan> planned =
+      plans != nullptr ? plans->For(sized)
+                       : std::make_shared<const DistortedOutputPlan>(PlanDistortedOutput(sized));
+  const DistortedOutputPlan& plan = *planned;
   out.result = renderer.Render(plan.canvas, cam_from_world, enabled);
   const auto to_output = [&](const FloatImage& canvas) {
     FloatImage image = ResampleToCamera(canvas, plan);

@@ -241,6 +241,21 @@ TEST(Renderer, DistortedPhotosAreResampledThroughTheirModel) {
     });
     EXPECT_GE(psnr, 38.0) << "photo " << i;
   }
+  // The views of one camera share its plan: the same images as planned afresh, one plan made.
+  CameraViewPlans plans;
+  const std::shared_ptr<const DistortedOutputPlan> first = plans.For(radial);
+  EXPECT_EQ(first->map_x, plan.map_x);
+  EXPECT_EQ(first->map_y, plan.map_y);
+  for (size_t i = 0; i < scene.poses.size(); i += 5) {
+    const ViewRender fresh = RenderCameraView(renderer, radial, scene.poses[i], 0, 0);
+    const ViewRender shared = RenderCameraView(renderer, radial, scene.poses[i], 0, 0, {}, &plans);
+    EXPECT_EQ(shared.rgba.data, fresh.rgba.data) << "photo " << i;
+  }
+  EXPECT_EQ(plans.For(radial), first);
+  Camera other = radial;
+  other.params[3] = -0.06;
+  EXPECT_NE(plans.For(other), first);
+  EXPECT_NE(plans.For(other)->map_x, plan.map_x);
 }
 
 TEST(HoleFill, FillsFromTheSameFaceFirst) {
