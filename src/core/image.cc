@@ -40,10 +40,9 @@ std::array<uint8_t, 65536> MakeEncodeTable() {
 
 }  // namespace
 
-uint8_t EncodeSrgb8(float linear) {
+const uint8_t* SrgbEncodeTable() {
   static const std::array<uint8_t, 65536> table = MakeEncodeTable();
-  const float clamped = linear > 0.0f ? (linear < 1.0f ? linear : 1.0f) : 0.0f;
-  return table[static_cast<size_t>(clamped * 65535.0f + 0.5f)];
+  return table.data();
 }
 
 }  // namespace vdtm

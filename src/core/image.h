@@ -74,9 +74,17 @@ struct RgbaHalf {
 // The linear value of each 8-bit sRGB code, exactly SrgbToLinear(code / 255).
 const float* SrgbDecodeTable();
 
+// EncodeSrgb8's table: the code of each linear value i / 65535.
+const uint8_t* SrgbEncodeTable();
+
 // The nearest 8-bit sRGB code of a linear value (clamped to [0, 1]), through a 65536-entry
 // table on the linear value: within 0.06 of a code of the exact encoding, and exact for the
-// decoded value of every code (EncodeSrgb8(SrgbDecodeTable()[c]) == c).
-uint8_t EncodeSrgb8(float linear);
+// decoded value of every code (EncodeSrgb8(SrgbDecodeTable()[c]) == c). `table` is
+// SrgbEncodeTable(), passed in by the loops that encode every pixel.
+inline uint8_t EncodeSrgb8(float linear, const uint8_t* table) {
+  const float clamped = linear > 0.0f ? (linear < 1.0f ? linear : 1.0f) : 0.0f;
+  return table[static_cast<size_t>(clamped * 65535.0f + 0.5f)];
+}
+inline uint8_t EncodeSrgb8(float linear) { return EncodeSrgb8(linear, SrgbEncodeTable()); }
 
 }  // namespace vdtm

@@ -412,6 +412,7 @@ void FillLevel0(const LinearAt& linear_at, const UsableAt& usable_at, int pw, in
   TexelLevel& level0 = view->color[0];
   const bool wide = level0.format == TexelFormat::kHalf;
   if (undistortion == nullptr) {
+    const uint8_t* encode = SrgbEncodeTable();
     ParallelRows(ph, [&](int y) {
       const size_t row = static_cast<size_t>(y) * pw;
       for (int x = 0; x < pw; ++x) {
@@ -420,8 +421,8 @@ void FillLevel0(const LinearAt& linear_at, const UsableAt& usable_at, int pw, in
         if (wide) {
           level0.wide[row + x] = {ToHalf(rgb.r), ToHalf(rgb.g), ToHalf(rgb.b), ToHalf(usable ? 1.0f : 0.0f)};
         } else {
-          level0.texels[row + x] = {EncodeSrgb8(rgb.r), EncodeSrgb8(rgb.g), EncodeSrgb8(rgb.b),
-                                    static_cast<uint8_t>(usable ? 255 : 0)};
+          level0.texels[row + x] = {EncodeSrgb8(rgb.r, encode), EncodeSrgb8(rgb.g, encode),
+                                    EncodeSrgb8(rgb.b, encode), static_cast<uint8_t>(usable ? 255 : 0)};
         }
       }
     });

@@ -20,11 +20,11 @@ inline glm::vec4 Decode(const RgbaHalf& t, const float* /*lut*/) {
   return glm::vec4(imath_half_to_float(t.r), imath_half_to_float(t.g), imath_half_to_float(t.b),
                    imath_half_to_float(t.a));
 }
-inline void Encode(const glm::vec3& linear, float alpha, Rgba8* t) {
-  *t = {EncodeSrgb8(linear.r), EncodeSrgb8(linear.g), EncodeSrgb8(linear.b),
+inline void Encode(const glm::vec3& linear, float alpha, const uint8_t* encode, Rgba8* t) {
+  *t = {EncodeSrgb8(linear.r, encode), EncodeSrgb8(linear.g, encode), EncodeSrgb8(linear.b, encode),
         static_cast<uint8_t>(std::lround(alpha))};
 }
-inline void Encode(const glm::vec3& linear, float alpha, RgbaHalf* t) {
+inline void Encode(const glm::vec3& linear, float alpha, const uint8_t* /*encode*/, RgbaHalf* t) {
   *t = {imath_float_to_half(linear.r), imath_float_to_half(linear.g), imath_float_to_half(linear.b),
         imath_float_to_half(alpha)};
 }
@@ -36,6 +36,7 @@ void DownsampleTexels(const std::vector<Texel>& fine, int fw, int fh, int cw, in
                       std::vector<Texel>* coarse) {
   coarse->resize(static_cast<size_t>(cw) * ch);
   const float* lut = SrgbDecodeTable();
+  const uint8_t* encode = SrgbEncodeTable();
   ParallelRows(ch, [&](int y) {
     const int y0 = std::min(2 * y, fh - 1), y1 = std::min(2 * y + 1, fh - 1);
     for (int x = 0; x < cw; ++x) {
@@ -51,7 +52,7 @@ void DownsampleTexels(const std::vector<Texel>& fine, int fw, int fh, int cw, in
       }
       Texel& out = (*coarse)[static_cast<size_t>(y) * cw + x];
       if (a > 0.0f) {
-        Encode(sum * (1.0f / a), a * 0.25f, &out);
+        Encode(sum * (1.0f / a), a * 0.25f, encode, &out);
       } else {
         out = Texel{};
       }
@@ -68,6 +69,7 @@ void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, float scale,
   cv::Mat dst;
   cv::remap(src, dst, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   const bool wide = level0->format == TexelFormat::kHalf;
+  const uint8_t* encode = SrgbEncodeTable();
   ParallelRows(h, [&](int y) {
     const uint16_t* in = dst.ptr<uint16_t>(y);
     const size_t row = static_cast<size_t>(y) * w;
@@ -80,8 +82,8 @@ void RemapToPinhole(const cv::Mat& src, const UndistortionMap& map, float scale,
         level0->wide[row + x] = {imath_float_to_half(q[0] * s), imath_float_to_half(q[1] * s),
                                  imath_float_to_half(q[2] * s), imath_float_to_half(usable ? 1.0f : 0.0f)};
       } else {
-        level0->texels[row + x] = {EncodeSrgb8(q[0] * kInv), EncodeSrgb8(q[1] * kInv),
-                                   EncodeSrgb8(q[2] * kInv), static_cast<uint8_t>(usable ? 255 : 0)};
+        level0->texels[row + x] = {EncodeSrgb8(q[0] * kInv, encode), EncodeSrgb8(q[1] * kInv, encode),
+                                   EncodeSrgb8(q[2] * kInv, encode), static_cast<uint8_t>(usable ? 255 : 0)};
       }
     }
   });
