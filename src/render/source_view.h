@@ -23,6 +23,7 @@
 #include "geometry/rigid3.h"
 #include "render/rasterizer.h"
 #include "render/texels.h"
+#include "render/undistortion_map.h"
 #include "render/view_geometry.h"
 
 namespace vdtm {
@@ -48,23 +49,6 @@ struct SourceViewOptions {
   Precision precision = Precision::kAuto;
 
   bool Validate(std::string* why) const;
-};
-
-// Resampling maps from an ideal pinhole image to a distorted photo (cv::remap convention: pixel
-// centres at integer coordinates), shared by all photos of one camera.
-struct UndistortionMap {
-  PinholeIntrinsics pinhole;
-  std::vector<float> map_x;  // source x per pinhole pixel, below -1 where there is none (the model
-                             // cannot project the ray, or it would be a ghost)
-  std::vector<float> map_y;
-
-  // Which pixels the map checks against the model's inverse, to drop ghosts past a fold of the
-  // distortion: every pixel, or every pixel only where the map may fold (a cell turning over, the
-  // edge of the model's domain, or a lattice pixel failing the check), which gives the same map
-  // ~10 times faster for the usual lens.
-  enum class InverseCheck { kEveryPixel, kWhereMapMayFold };
-  static UndistortionMap Make(const Camera& camera,
-                              InverseCheck check = InverseCheck::kWhereMapMayFold);
 };
 
 // A read-only mapping of part of a prepared-source file (source_cache.h); unmapped when the last
