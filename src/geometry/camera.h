@@ -33,4 +33,9 @@ struct Camera {
   double PrincipalPointY() const;
 };
 
+// The same model, image size and parameters (whatever the ids): the same pixels for every ray.
+inline bool SameCalibration(const Camera& a, const Camera& b) {
+  return a.model == b.model && a.width == b.width && a.height == b.height && a.params == b.params;
+}
+
 }  // namespace vdtm

@@ -9,8 +9,7 @@ namespace vdtm {
 
 std::shared_ptr<const DistortedOutputPlan> CameraViewPlans::For(const Camera& camera) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (plan_ == nullptr || camera_.model != camera.model || camera_.width != camera.width ||
-      camera_.height != camera.height || camera_.params != camera.params) {
+  if (plan_ == nullptr || !SameCalibration(camera_, camera)) {
     plan_ = std::make_shared<const DistortedOutputPlan>(PlanDistortedOutput(camera));
     camera_ = camera;
   }

@@ -19,10 +19,6 @@
 namespace vdtm {
 namespace {
 
-bool SameCamera(const Camera& a, const Camera& b) {
-  return a.model == b.model && a.width == b.width && a.height == b.height && a.params == b.params;
-}
-
 // A view-independent order of the photos per face (the "baked atlas" baseline): by the
 // projected area per unit surface at the face's centroid, cos(incidence) f^2 / z^2, photos that
 // see the centroid first. Returns faces x candidates ranks (0 = best).
@@ -287,7 +283,7 @@ const UndistortionMap* Renderer::MapFor(const Camera& camera) {
   if (IsPinholeModel(camera)) return nullptr;
   std::lock_guard<std::mutex> lock(*maps_mutex_);
   for (const auto& [known, map] : maps_) {
-    if (SameCamera(known, camera)) return &map;
+    if (SameCalibration(known, camera)) return &map;
   }
   maps_.emplace_back(camera, UndistortionMap::Make(camera));
   return &maps_.back().second;
@@ -298,7 +294,7 @@ void Renderer::RetainUndistortionMaps(const std::vector<const Camera*>& cameras)
   std::deque<std::pair<Camera, UndistortionMap>> kept;
   for (auto& entry : maps_) {
     const bool wanted = std::any_of(cameras.begin(), cameras.end(), [&](const Camera* c) {
-      return SameCamera(*c, entry.first);
+      return SameCalibration(*c, entry.first);
     });
     if (wanted) kept.push_back(std::move(entry));
   }

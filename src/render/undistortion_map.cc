@@ -86,8 +86,8 @@ UndistortionMap UndistortionMap::Make(const Camera& camera, InverseCheck check) 
     }
   });
   // 2. Ghosts dropped: each pixel kept only if the model's inverse gives its ray back. Inverting
-  // is ~10 times the projection (Newton's method), so where no cell of the map folds and a
-  // lattice of pixels (every 16th, and the frame's border) inverts, the map is kept as it is.
+  // is a Newton solve per pixel, so where no cell of the map folds and a lattice of pixels
+  // (every 16th, and the frame's border) inverts, the map is kept as it is.
   if (check == InverseCheck::kWhereMapMayFold && !MayFold(map)) {
     std::atomic<bool> holds{true};
     ParallelRows(k.height, [&](int y) {
@@ -112,7 +112,9 @@ UndistortionMap UndistortionMap::Make(const Camera& camera, InverseCheck check) 
       const size_t i = static_cast<size_t>(y) * k.width + x;
       if (map.map_x[i] == kOutside) continue;
       const std::optional<glm::dvec2> pixel = project(x, y);
-      if (!InverseGivesBack(camera, ray_of(x, y), *pixel)) map.map_x[i] = map.map_y[i] = kOutside;
+      if (!pixel || !InverseGivesBack(camera, ray_of(x, y), *pixel)) {
+        map.map_x[i] = map.map_y[i] = kOutside;
+      }
     }
   });
   return map;

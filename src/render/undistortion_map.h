@@ -20,7 +20,8 @@ struct UndistortionMap {
   // Which pixels the map checks against the model's inverse, to drop ghosts past a fold of the
   // distortion: every pixel, or every pixel only where the map may fold (a cell turning over, the
   // edge of the model's domain, or a lattice pixel failing the check), which gives the same map
-  // ~10 times faster for the usual lens.
+  // without a Newton solve per pixel for the usual lens (1 MP SIMPLE_RADIAL: 112 -> 24 ms,
+  // `render_bench --benchmark_filter=UndistortionMap`).
   enum class InverseCheck { kEveryPixel, kWhereMapMayFold };
   static UndistortionMap Make(const Camera& camera,
                               InverseCheck check = InverseCheck::kWhereMapMayFold);

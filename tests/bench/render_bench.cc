@@ -120,14 +120,17 @@ void BM_PrepareSource1MPDistorted(benchmark::State& state) {
 }
 BENCHMARK(BM_PrepareSource1MPDistorted)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
+// Arg: 0 the model's inverse checked at every pixel, 1 only where the map may fold (the default).
 void BM_UndistortionMap1MP(benchmark::State& state) {
   const Camera camera = PhotoCamera(CameraModelId::kSimpleRadial);
+  const auto check = state.range(0) == 0 ? UndistortionMap::InverseCheck::kEveryPixel
+                                         : UndistortionMap::InverseCheck::kWhereMapMayFold;
   for (auto _ : state) {
-    UndistortionMap map = UndistortionMap::Make(camera);
+    UndistortionMap map = UndistortionMap::Make(camera, check);
     benchmark::DoNotOptimize(map.map_x.data());
   }
 }
-BENCHMARK(BM_UndistortionMap1MP)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_UndistortionMap1MP)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 void BM_GBuffer1280x720(benchmark::State& state) {
   const BenchScene& scene = Scene();
